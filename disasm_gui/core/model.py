@@ -1,0 +1,277 @@
+"""The product model: plain dataclasses, as SPEC §1 describes a product file.
+
+Everything here is data. Loading and saving live in ``productfile``, the rules in
+``validation``, the hierarchy questions (parent, inside, ...) in ``hierarchy``.
+Order in each list is the file order, which is the order of matrix rows.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+DEFAULT_STANDOFF = 0.3
+DEFAULT_HOME = (0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
+DEFAULT_FEATURES = (
+    (-0.02, -0.02, 0.0),
+    (0.02, -0.02, 0.0),
+    (0.02, 0.02, 0.0),
+    (-0.02, 0.02, 0.0),
+)
+
+
+@dataclass
+class Pose:
+    """Position (m) and roll-pitch-yaw (rad, R = Rz(y)·Ry(p)·Rx(r)) in the world frame."""
+
+    xyz: tuple = (0.0, 0.0, 0.0)
+    rpy: tuple = (0.0, 0.0, 0.0)
+
+    def matrix(self) -> np.ndarray:
+        """The 4×4 homogeneous transform of this pose."""
+        return pose_matrix(self.xyz, self.rpy)
+
+
+def rpy_matrix(rpy) -> np.ndarray:
+    """Rotation matrix R = Rz(yaw)·Ry(pitch)·Rx(roll) (URDF convention)."""
+    r, p, y = (float(a) for a in rpy)
+    cr, sr = np.cos(r), np.sin(r)
+    cp, sp = np.cos(p), np.sin(p)
+    cy, sy = np.cos(y), np.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def pose_matrix(xyz, rpy) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = rpy_matrix(rpy)
+    m[:3, 3] = np.asarray(xyz, dtype=float)
+    return m
+
+
+@dataclass
+class Tool:
+    id: str
+    name: str = ""
+    change_cost: float = 0.0
+    standoff: float = DEFAULT_STANDOFF
+    yaw: float = 0.0
+
+    def __post_init__(self):
+        if not self.name:
+            self.name = self.id
+
+
+@dataclass
+class Component:
+    id: str
+    name: str = ""
+    pose: Optional[Pose] = None
+    features: Optional[list] = None  # list of [x, y, z]; None means the default square
+
+    def __post_init__(self):
+        if not self.name:
+            self.name = self.id
+
+    def feature_points(self) -> np.ndarray:
+        return feature_points(self.features)
+
+
+@dataclass
+class Fastener:
+    id: str
+    name: str = ""
+    fastens: list = field(default_factory=list)  # component ids
+    costs: dict = field(default_factory=dict)  # tool id -> base cost
+    pose: Optional[Pose] = None
+    features: Optional[list] = None
+
+    def __post_init__(self):
+        if not self.name:
+            self.name = self.id
+
+    def feature_points(self) -> np.ndarray:
+        return feature_points(self.features)
+
+
+@dataclass
+class Subassembly:
+    id: str
+    name: str = ""
+    members: list = field(default_factory=list)  # ids of components, fasteners, subassemblies
+    pose: Optional[Pose] = None
+    features: Optional[list] = None
+
+    def __post_init__(self):
+        if not self.name:
+            self.name = self.id
+
+    def feature_points(self) -> np.ndarray:
+        return feature_points(self.features)
+
+
+CONTACT = "contact"
+CLOSURE = "closure"
+UNION_KINDS = (CONTACT, CLOSURE)
+
+
+@dataclass
+class Union:
+    """A union between two components. For a closure, ``between[0]`` closes ``between[1]``."""
+
+    between: tuple  # (component id, component id), as written in the file
+    kind: str = CONTACT
+    costs: dict = field(default_factory=dict)  # tool id -> base cost
+    route: Optional[str] = None
+
+    @property
+    def a(self) -> str:
+        return self.between[0]
+
+    @property
+    def b(self) -> str:
+        return self.between[1]
+
+    def label(self) -> str:
+        sign = "→" if self.kind == CLOSURE else "–"
+        text = f"{self.between[0]} {sign} {self.between[1]}"
+        return text + (f" [{self.route}]" if self.route else "")
+
+
+ARM = "arm"
+FREE_CAMERA = "free_camera"
+
+
+@dataclass
+class Robot:
+    type: str = ARM  # "arm" (a URDF) or "free_camera"
+    urdf: str = "ur5"
+    tip_frame: str = "tool0"
+    home: tuple = DEFAULT_HOME
+    hand_eye: Pose = field(default_factory=lambda: Pose((0.0, 0.0, 0.05), (0.0, 0.0, 0.0)))
+    start: Optional[Pose] = None  # free camera start pose
+
+
+@dataclass
+class Camera:
+    fx: float = 800.0
+    fy: float = 800.0
+    cx: float = 320.0
+    cy: float = 240.0
+    width: int = 640
+    height: int = 480
+    calibration: Optional[str] = None  # the file the intrinsics were read from, if any
+
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+INTERACTION_MODES = ("current", "desired", "mean")
+
+
+@dataclass
+class ServoSettings:
+    enabled: bool = True
+    gain: float = 1.0
+    dt: float = 0.04
+    max_iterations: int = 1000
+    tolerance: float = 0.5
+    interaction: str = "current"
+    k_r: float = 0.5
+    k_v: float = 0.5
+    weight: float = 1.0
+
+
+@dataclass
+class PlannerSettings:
+    initial_tool: Optional[str] = None
+
+
+@dataclass
+class Product:
+    name: str = "Untitled product"
+    tools: list = field(default_factory=list)
+    components: list = field(default_factory=list)
+    fasteners: list = field(default_factory=list)
+    subassemblies: list = field(default_factory=list)
+    unions: list = field(default_factory=list)
+    robot: Robot = field(default_factory=Robot)
+    camera: Camera = field(default_factory=Camera)
+    servo: ServoSettings = field(default_factory=ServoSettings)
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
+    source: Optional[str] = None  # path of the file it was loaded from (not saved)
+    # Which optional sections the file spelled out, so a save writes them back as they were.
+    explicit_sections: set = field(default_factory=set)
+
+    # --- look-ups -------------------------------------------------------------------------
+    def tool_ids(self) -> list:
+        return [t.id for t in self.tools]
+
+    def component_ids(self) -> list:
+        return [c.id for c in self.components]
+
+    def fastener_ids(self) -> list:
+        return [f.id for f in self.fasteners]
+
+    def subassembly_ids(self) -> list:
+        return [s.id for s in self.subassemblies]
+
+    def tool(self, tool_id: str) -> Tool:
+        return _find(self.tools, tool_id)
+
+    def component(self, item_id: str) -> Component:
+        return _find(self.components, item_id)
+
+    def fastener(self, item_id: str) -> Fastener:
+        return _find(self.fasteners, item_id)
+
+    def subassembly(self, item_id: str) -> Subassembly:
+        return _find(self.subassemblies, item_id)
+
+    def item(self, item_id: str):
+        """A component, fastener, subassembly or tool by id, or None."""
+        for group in (self.components, self.fasteners, self.subassemblies, self.tools):
+            for it in group:
+                if it.id == item_id:
+                    return it
+        return None
+
+    def kind_of(self, item_id: str) -> Optional[str]:
+        """'component', 'fastener', 'subassembly', 'tool' or None."""
+        for kind, group in (
+            ("component", self.components),
+            ("fastener", self.fasteners),
+            ("subassembly", self.subassemblies),
+            ("tool", self.tools),
+        ):
+            if any(it.id == item_id for it in group):
+                return kind
+        return None
+
+    def all_ids(self) -> list:
+        return self.tool_ids() + self.component_ids() + self.fastener_ids() + self.subassembly_ids()
+
+    def copy(self) -> "Product":
+        return copy.deepcopy(self)
+
+
+def _find(group, item_id):
+    for it in group:
+        if it.id == item_id:
+            return it
+    raise KeyError(item_id)
+
+
+def feature_points(features) -> np.ndarray:
+    """Feature points (N×3) in the item frame; the default 0.04 m square if None."""
+    if features is None:
+        return np.array(DEFAULT_FEATURES, dtype=float)
+    return np.asarray(features, dtype=float).reshape(-1, 3)
