@@ -207,9 +207,9 @@ class Product:
     camera: Camera = field(default_factory=Camera)
     servo: ServoSettings = field(default_factory=ServoSettings)
     planner: PlannerSettings = field(default_factory=PlannerSettings)
-    source: Optional[str] = None  # path of the file it was loaded from (not saved)
+    source: Optional[str] = field(default=None, compare=False)  # file it was loaded from
     # Which optional sections the file spelled out, so a save writes them back as they were.
-    explicit_sections: set = field(default_factory=set)
+    explicit_sections: set = field(default_factory=set, compare=False)
 
     # --- look-ups -------------------------------------------------------------------------
     def tool_ids(self) -> list:

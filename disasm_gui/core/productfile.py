@@ -1,0 +1,689 @@
+"""Reading and writing product files (SPEC §1, ``format: disasm-product/1``, YAML).
+
+Loading goes in three stages, each collecting every problem it finds rather than stopping
+at the first:
+
+1. ``parse_yaml``: text → plain Python data plus a {document path: line} map.
+2. ``product_from_data``: data → ``Product``, checking keys and types (structure).
+3. ``validation.validate_product``: the semantic rules (ids, references, hierarchy, ...).
+
+``load_product`` raises ``ProductError`` (never anything else) when any stage found a problem.
+Saving writes a temporary file next to the target and renames it over (atomic).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import yaml
+
+from .model import (
+    ARM,
+    FREE_CAMERA,
+    Camera,
+    Component,
+    Fastener,
+    PlannerSettings,
+    Pose,
+    Product,
+    Robot,
+    ServoSettings,
+    Subassembly,
+    Tool,
+    Union,
+)
+from .problems import Problem, ProductError
+from .validation import validate_product
+
+FORMAT = "disasm-product/1"
+MAX_DEPTH = 64
+
+TOP_KEYS = (
+    "format", "name", "tools", "components", "fasteners", "subassemblies", "unions",
+    "robot", "camera", "servo", "planner",
+)
+TOOL_KEYS = ("id", "name", "change_cost", "standoff", "yaw")
+COMPONENT_KEYS = ("id", "name", "pose", "features")
+FASTENER_KEYS = ("id", "name", "fastens", "costs", "pose", "features")
+SUBASSEMBLY_KEYS = ("id", "name", "members", "pose", "features")
+UNION_KEYS = ("between", "kind", "costs", "route")
+ARM_KEYS = ("type", "urdf", "tip_frame", "home", "hand_eye")
+FREE_CAMERA_KEYS = ("type", "start")
+CAMERA_KEYS = ("fx", "fy", "cx", "cy", "width", "height")
+SERVO_KEYS = (
+    "enabled", "gain", "dt", "max_iterations", "tolerance", "interaction", "k_r", "k_v", "weight",
+)
+PLANNER_KEYS = ("initial_tool",)
+POSE_KEYS = ("xyz", "rpy")
+
+
+# --------------------------------------------------------------------------------------------
+# Stage 1: YAML text -> data + line map
+# --------------------------------------------------------------------------------------------
+class _DuplicateKey(Exception):
+    pass
+
+
+def parse_yaml(text, file=None):
+    """Parse YAML text. Returns (data, lines, problems); data is None when it cannot be read."""
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            return None, {}, [Problem(f"not a text file (UTF-8 decoding failed at byte {exc.start})", "", file)]
+    if "\x00" in text:
+        return None, {}, [Problem("not a text file (it contains NUL bytes)", "", file)]
+    try:
+        nodes = list(yaml.compose_all(text, Loader=yaml.SafeLoader))
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else None
+        what = exc.problem or exc.context or "unreadable YAML"
+        return None, {}, [Problem(f"not valid YAML: {what}", "", file, line)]
+    except (yaml.YAMLError, RecursionError, ValueError) as exc:
+        return None, {}, [Problem(f"not valid YAML: {exc}", "", file)]
+    nodes = [n for n in nodes if n is not None]
+    if not nodes:
+        return None, {}, [Problem("the file is empty; a product needs at least format, tools and components", "", file)]
+    if len(nodes) > 1:
+        return None, {}, [Problem("the file holds several YAML documents; a product is one document", "", file, nodes[1].start_mark.line + 1)]
+    lines = {}
+    problems = []
+    constructor = yaml.SafeLoader("")
+    try:
+        data = _node_to_data(nodes[0], "", lines, problems, constructor, file, 0)
+    except RecursionError:
+        return None, {}, [Problem("the document is nested too deeply", "", file)]
+    return data, lines, problems
+
+
+def _node_to_data(node, path, lines, problems, constructor, file, depth):
+    lines.setdefault(path, node.start_mark.line + 1)
+    if depth > MAX_DEPTH:
+        problems.append(Problem("nested too deeply", path, file, node.start_mark.line + 1))
+        return None
+    if isinstance(node, yaml.MappingNode):
+        out = {}
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                problems.append(Problem("a key must be a plain name", path, file, key_node.start_mark.line + 1))
+                continue
+            key = _scalar(key_node, constructor)
+            if not isinstance(key, str):
+                key = str(key)
+            sub = f"{path}.{key}" if path else key
+            if key in out:
+                problems.append(Problem(f"key '{key}' appears twice", sub, file, key_node.start_mark.line + 1))
+                continue
+            out[key] = _node_to_data(value_node, sub, lines, problems, constructor, file, depth + 1)
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        return [
+            _node_to_data(item, f"{path}[{i}]", lines, problems, constructor, file, depth + 1)
+            for i, item in enumerate(node.value)
+        ]
+    try:
+        return _scalar(node, constructor)
+    except (yaml.YAMLError, ValueError, OverflowError) as exc:
+        problems.append(Problem(f"unreadable value: {exc}", path, file, node.start_mark.line + 1))
+        return None
+
+
+def _scalar(node, constructor):
+    value = constructor.construct_object(node, deep=True)
+    # Dates, binary and other exotic YAML scalars are kept as text so the checks name them.
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    return str(node.value)
+
+
+# --------------------------------------------------------------------------------------------
+# Stage 2: data -> Product (keys and types)
+# --------------------------------------------------------------------------------------------
+class _Reader:
+    """Typed getters that record a problem (and return a default) instead of raising."""
+
+    def __init__(self, file):
+        self.file = file
+        self.problems = []
+
+    def problem(self, path, message):
+        self.problems.append(Problem(message, path, self.file))
+
+    def mapping(self, value, path, allowed, what):
+        if not isinstance(value, dict):
+            self.problem(path, f"{what} must be a mapping of keys to values, not {_type_name(value)}")
+            return None
+        for key in value:
+            if key not in allowed:
+                self.problem(_join(path, key), f"unknown key '{key}' in {what} (allowed: {', '.join(allowed)})")
+        return value
+
+    def sequence(self, value, path, what):
+        if value is None:
+            return []
+        if not isinstance(value, list):
+            self.problem(path, f"{what} must be a list, not {_type_name(value)}")
+            return []
+        return value
+
+    def string(self, value, path, what, default=None, allow_none=False):
+        if value is None:
+            if allow_none:
+                return None
+            if default is not None:
+                return default
+            self.problem(path, f"{what} is missing")
+            return default
+        if not isinstance(value, str):
+            self.problem(path, f"{what} must be text, not {_type_name(value)} {value!r}")
+            return default
+        return value
+
+    def number(self, value, path, what, default=None):
+        if value is None and default is not None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if value is None:
+                self.problem(path, f"{what} is missing")
+            else:
+                self.problem(path, f"{what} must be a number, not {_type_name(value)} {value!r}")
+            return default
+        try:
+            f = float(value)
+        except OverflowError:
+            self.problem(path, f"{what} is too large a number")
+            return default
+        if not math.isfinite(f):
+            self.problem(path, f"{what} must be a finite number, not {value!r}")
+            return default
+        return f
+
+    def integer(self, value, path, what, default=None):
+        if value is None and default is not None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and math.isfinite(value) and value == int(value):
+                return int(value)
+            self.problem(path, f"{what} must be a whole number, not {_type_name(value)} {value!r}")
+            return default
+        if abs(value) > 10**12:
+            self.problem(path, f"{what} is too large a number")
+            return default
+        return value
+
+    def boolean(self, value, path, what, default):
+        if value is None:
+            return default
+        if not isinstance(value, bool):
+            self.problem(path, f"{what} must be true or false, not {value!r}")
+            return default
+        return value
+
+    def vector(self, value, path, what, size=None, default=None):
+        if value is None and default is not None:
+            return default
+        if not isinstance(value, list):
+            self.problem(path, f"{what} must be a list of numbers, not {_type_name(value)}")
+            return default
+        if size is not None and len(value) != size:
+            self.problem(path, f"{what} must have {size} numbers, not {len(value)}")
+            return default
+        out = [self.number(v, f"{path}[{i}]", f"{what} entry {i}") for i, v in enumerate(value)]
+        if any(v is None for v in out):
+            return default
+        return tuple(out)
+
+    def pose(self, value, path, what):
+        if value is None:
+            return None
+        if self.mapping(value, path, POSE_KEYS, what) is None:
+            return None
+        xyz = self.vector(value.get("xyz"), _join(path, "xyz"), f"{what} xyz", 3, (0.0, 0.0, 0.0))
+        rpy = self.vector(value.get("rpy"), _join(path, "rpy"), f"{what} rpy", 3, (0.0, 0.0, 0.0))
+        return Pose(xyz if xyz is not None else (0.0, 0.0, 0.0), rpy if rpy is not None else (0.0, 0.0, 0.0))
+
+    def features(self, value, path):
+        if value is None:
+            return None
+        if not isinstance(value, list) or not value:
+            self.problem(path, "features must be a non-empty list of [x, y, z] points")
+            return None
+        points = [self.vector(p, f"{path}[{i}]", f"feature point {i}", 3) for i, p in enumerate(value)]
+        if any(p is None for p in points):
+            return None
+        return [list(p) for p in points]
+
+    def costs(self, value, path):
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            self.problem(path, f"costs must be a mapping of tool id to cost, not {_type_name(value)}")
+            return {}
+        out = {}
+        for tool, cost in value.items():
+            c = self.number(cost, _join(path, tool), f"cost of tool '{tool}'")
+            if c is not None:
+                out[tool] = c
+        return out
+
+
+def _join(path, key):
+    return f"{path}.{key}" if path else str(key)
+
+
+def _type_name(value):
+    return {
+        dict: "a mapping", list: "a list", str: "text", bool: "true/false", int: "a number",
+        float: "a number", type(None): "nothing",
+    }.get(type(value), type(value).__name__)
+
+
+def product_from_data(data, file=None, base_dir=None):
+    """Build a Product from parsed data.
+
+    Returns (product or None, structural problems, index) where index maps each list section
+    to the file indices of the entries that became model objects.
+    """
+    r = _Reader(file)
+    if r.mapping(data, "", TOP_KEYS, "a product file") is None:
+        return None, r.problems, None
+    fmt = data.get("format")
+    if fmt is None:
+        r.problem("format", f"format is missing (it must be '{FORMAT}')")
+    elif fmt != FORMAT:
+        r.problem("format", f"format must be '{FORMAT}', not {fmt!r}")
+    product = Product(name=r.string(data.get("name"), "name", "name", default="Untitled product"))
+    index = {"tools": [], "components": [], "fasteners": [], "subassemblies": [], "unions": []}
+    product.source = file
+    product.explicit_sections = {k for k in ("robot", "camera", "servo", "planner") if k in data}
+    if "tools" not in data:
+        r.problem("tools", "tools is missing (a list of tools, may be empty)")
+    if "components" not in data:
+        r.problem("components", "components is missing (a list of components)")
+
+    for i, t in enumerate(r.sequence(data.get("tools"), "tools", "tools")):
+        p = f"tools[{i}]"
+        if r.mapping(t, p, TOOL_KEYS, "a tool") is None:
+            continue
+        tid = r.string(t.get("id"), f"{p}.id", "the tool id", default="")
+        index["tools"].append(i)
+        product.tools.append(
+            Tool(
+                id=tid,
+                name=r.string(t.get("name"), f"{p}.name", "name", default=tid) or tid,
+                change_cost=r.number(t.get("change_cost"), f"{p}.change_cost", "change_cost", 0.0),
+                standoff=r.number(t.get("standoff"), f"{p}.standoff", "standoff", 0.3),
+                yaw=r.number(t.get("yaw"), f"{p}.yaw", "yaw", 0.0),
+            )
+        )
+    for i, c in enumerate(r.sequence(data.get("components"), "components", "components")):
+        p = f"components[{i}]"
+        if r.mapping(c, p, COMPONENT_KEYS, "a component") is None:
+            continue
+        cid = r.string(c.get("id"), f"{p}.id", "the component id", default="")
+        index["components"].append(i)
+        product.components.append(
+            Component(
+                id=cid,
+                name=r.string(c.get("name"), f"{p}.name", "name", default=cid) or cid,
+                pose=r.pose(c.get("pose"), f"{p}.pose", "pose"),
+                features=r.features(c.get("features"), f"{p}.features"),
+            )
+        )
+    for i, f in enumerate(r.sequence(data.get("fasteners"), "fasteners", "fasteners")):
+        p = f"fasteners[{i}]"
+        if r.mapping(f, p, FASTENER_KEYS, "a fastener") is None:
+            continue
+        fid = r.string(f.get("id"), f"{p}.id", "the fastener id", default="")
+        fastens = [
+            r.string(x, f"{p}.fastens[{j}]", "a fastened component id", default="")
+            for j, x in enumerate(r.sequence(f.get("fastens"), f"{p}.fastens", "fastens"))
+        ]
+        index["fasteners"].append(i)
+        product.fasteners.append(
+            Fastener(
+                id=fid,
+                name=r.string(f.get("name"), f"{p}.name", "name", default=fid) or fid,
+                fastens=fastens,
+                costs=r.costs(f.get("costs"), f"{p}.costs"),
+                pose=r.pose(f.get("pose"), f"{p}.pose", "pose"),
+                features=r.features(f.get("features"), f"{p}.features"),
+            )
+        )
+    for i, s in enumerate(r.sequence(data.get("subassemblies"), "subassemblies", "subassemblies")):
+        p = f"subassemblies[{i}]"
+        if r.mapping(s, p, SUBASSEMBLY_KEYS, "a subassembly") is None:
+            continue
+        sid = r.string(s.get("id"), f"{p}.id", "the subassembly id", default="")
+        members = [
+            r.string(x, f"{p}.members[{j}]", "a member id", default="")
+            for j, x in enumerate(r.sequence(s.get("members"), f"{p}.members", "members"))
+        ]
+        index["subassemblies"].append(i)
+        product.subassemblies.append(
+            Subassembly(
+                id=sid,
+                name=r.string(s.get("name"), f"{p}.name", "name", default=sid) or sid,
+                members=members,
+                pose=r.pose(s.get("pose"), f"{p}.pose", "pose"),
+                features=r.features(s.get("features"), f"{p}.features"),
+            )
+        )
+    for i, u in enumerate(r.sequence(data.get("unions"), "unions", "unions")):
+        p = f"unions[{i}]"
+        if r.mapping(u, p, UNION_KEYS, "a union") is None:
+            continue
+        between = r.sequence(u.get("between"), f"{p}.between", "between")
+        if "between" not in u:
+            r.problem(f"{p}.between", "between is missing (the two components of the union)")
+        ends = tuple(
+            r.string(x, f"{p}.between[{j}]", "a component id", default="") for j, x in enumerate(between)
+        )
+        kind = r.string(u.get("kind"), f"{p}.kind", "kind", default="contact")
+        route = u.get("route")
+        if route is not None and not isinstance(route, str):
+            if isinstance(route, (int, float)) and not isinstance(route, bool):
+                route = str(route)
+            else:
+                r.problem(f"{p}.route", f"route must be a label, not {_type_name(route)}")
+                route = None
+        index["unions"].append(i)
+        product.unions.append(Union(between=ends, kind=kind, costs=r.costs(u.get("costs"), f"{p}.costs"), route=route))
+
+    product.robot = _read_robot(r, data.get("robot"))
+    product.camera = _read_camera(r, data.get("camera"), base_dir)
+    product.servo = _read_servo(r, data.get("servo"))
+    pl = data.get("planner")
+    if pl is not None and r.mapping(pl, "planner", PLANNER_KEYS, "planner settings") is not None:
+        product.planner = PlannerSettings(
+            initial_tool=r.string(pl.get("initial_tool"), "planner.initial_tool", "initial_tool", allow_none=True)
+        )
+    return product, r.problems, index
+
+
+def _read_robot(r, value):
+    robot = Robot()
+    if value is None:
+        return robot
+    if not isinstance(value, dict):
+        r.problem("robot", f"robot must be a mapping, not {_type_name(value)}")
+        return robot
+    rtype = value.get("type", ARM)
+    if rtype == FREE_CAMERA:
+        r.mapping(value, "robot", FREE_CAMERA_KEYS, "a free-camera robot")
+        robot.type = FREE_CAMERA
+        robot.start = r.pose(value.get("start"), "robot.start", "start pose")
+        if value.get("start") is None:
+            r.problem("robot.start", "a free camera needs a start pose {xyz, rpy}")
+        return robot
+    if rtype != ARM:
+        r.problem("robot.type", f"robot type must be '{ARM}' or '{FREE_CAMERA}', not {rtype!r}")
+    r.mapping(value, "robot", ARM_KEYS, "robot settings")
+    robot.urdf = r.string(value.get("urdf"), "robot.urdf", "urdf", default="ur5")
+    robot.tip_frame = r.string(value.get("tip_frame"), "robot.tip_frame", "tip_frame", default="tool0")
+    home = r.vector(value.get("home"), "robot.home", "home", None, robot.home)
+    robot.home = home if home is not None else robot.home
+    if value.get("hand_eye") is not None:
+        robot.hand_eye = r.pose(value.get("hand_eye"), "robot.hand_eye", "hand_eye") or robot.hand_eye
+    return robot
+
+
+def _read_camera(r, value, base_dir):
+    camera = Camera()
+    if value is None:
+        return camera
+    if isinstance(value, dict) and "calibration" in value:
+        r.mapping(value, "camera", ("calibration",), "camera settings with a calibration file")
+        name = r.string(value.get("calibration"), "camera.calibration", "calibration")
+        if not name:
+            return camera
+        from .calibration import read_calibration
+
+        path = Path(base_dir or ".") / name
+        try:
+            loaded = read_calibration(path)
+        except ValueError as exc:
+            r.problem("camera.calibration", str(exc))
+            return camera
+        loaded.calibration = name
+        return loaded
+    if r.mapping(value, "camera", CAMERA_KEYS, "camera settings") is None:
+        return camera
+    for key in ("fx", "fy", "cx", "cy"):
+        v = r.number(value.get(key), f"camera.{key}", key, getattr(camera, key))
+        if v is not None:
+            setattr(camera, key, v)
+    for key in ("width", "height"):
+        v = r.integer(value.get(key), f"camera.{key}", key, getattr(camera, key))
+        if v is not None:
+            setattr(camera, key, v)
+    return camera
+
+
+def _read_servo(r, value):
+    servo = ServoSettings()
+    if value is None or r.mapping(value, "servo", SERVO_KEYS, "servo settings") is None:
+        return servo
+    servo.enabled = r.boolean(value.get("enabled"), "servo.enabled", "enabled", True)
+    for key in ("gain", "dt", "tolerance", "k_r", "k_v", "weight"):
+        v = r.number(value.get(key), f"servo.{key}", key, getattr(servo, key))
+        if v is not None:
+            setattr(servo, key, v)
+    mi = r.integer(value.get("max_iterations"), "servo.max_iterations", "max_iterations", servo.max_iterations)
+    if mi is not None:
+        servo.max_iterations = mi
+    servo.interaction = r.string(value.get("interaction"), "servo.interaction", "interaction", default="current")
+    return servo
+
+
+# --------------------------------------------------------------------------------------------
+# Public loading API
+# --------------------------------------------------------------------------------------------
+def read_product(text, file=None, base_dir=None):
+    """Text → (Product or None, every problem located with file and line). Never raises."""
+    try:
+        data, lines, problems = parse_yaml(text, file)
+        if data is None:
+            return None, problems
+        product, structural, index = product_from_data(data, file, base_dir)
+        problems = problems + structural
+        if product is not None:
+            problems += validate_product(product, base_dir=base_dir, index=index)
+        problems = [p.located(file, lines) for p in problems]
+        return product, _unique(problems)
+    except (RecursionError, MemoryError) as exc:  # pathological input: still a located problem
+        return None, [Problem(f"the document cannot be read ({type(exc).__name__})", "", file)]
+
+
+def _unique(problems):
+    seen, out = set(), []
+    for p in problems:
+        key = (p.path, p.message)
+        if key not in seen:
+            seen.add(key)
+            out.append(p)
+    return out
+
+
+def product_from_text(text, source=None, base_dir=None) -> Product:
+    """Parse and validate; raise ProductError listing every problem."""
+    if base_dir is None and source is not None:
+        base_dir = str(Path(source).parent)
+    product, problems = read_product(text, source, base_dir)
+    if problems or product is None:
+        raise ProductError(problems or [Problem("no product in the document", "", source)])
+    return product
+
+
+def load_product(path) -> Product:
+    """Load and validate a product file; raise ProductError (with located problems) on failure."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ProductError([Problem(f"cannot read the file: {exc.strerror or exc}", "", str(path))]) from None
+    return product_from_text(raw, str(path), str(path.parent))
+
+
+def check_file(path):
+    """Every problem of a product file (empty list when it is valid)."""
+    try:
+        load_product(path)
+    except ProductError as exc:
+        return exc.problems
+    return []
+
+
+# --------------------------------------------------------------------------------------------
+# Writing
+# --------------------------------------------------------------------------------------------
+def _num(x):
+    f = float(x)
+    return int(f) if f.is_integer() and abs(f) < 1e15 else f
+
+
+def _pose_dict(pose: Pose):
+    return {"xyz": _Flow(_num(v) for v in pose.xyz), "rpy": _Flow(_num(v) for v in pose.rpy)}
+
+
+class _Flow(list):
+    """A list written in YAML flow style ([a, b, c])."""
+
+
+class _FlowMap(dict):
+    """A mapping written in YAML flow style ({a: 1})."""
+
+
+class _Dumper(yaml.SafeDumper):
+    pass
+
+
+_Dumper.add_representer(_Flow, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", v, flow_style=True))
+_Dumper.add_representer(_FlowMap, lambda d, v: d.represent_mapping("tag:yaml.org,2002:map", v.items(), flow_style=True))
+_Dumper.add_representer(tuple, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", list(v), flow_style=True))
+
+
+def _item_common(item, out):
+    if item.name != item.id:
+        out["name"] = item.name
+    if item.pose is not None:
+        out["pose"] = _FlowMap(_pose_dict(item.pose))
+    if item.features is not None:
+        out["features"] = [_Flow(_num(v) for v in p) for p in item.features]
+    return out
+
+
+def product_to_dict(product: Product) -> dict:
+    """The product as plain data in file order, defaults left out, ready for YAML."""
+    doc = {"format": FORMAT, "name": product.name}
+    tools = []
+    for t in product.tools:
+        d = {"id": t.id}
+        if t.name != t.id:
+            d["name"] = t.name
+        if t.change_cost != 0.0:
+            d["change_cost"] = _num(t.change_cost)
+        if t.standoff != 0.3:
+            d["standoff"] = _num(t.standoff)
+        if t.yaw != 0.0:
+            d["yaw"] = _num(t.yaw)
+        tools.append(_FlowMap(d))
+    doc["tools"] = tools
+    doc["components"] = [_item_common(c, {"id": c.id}) for c in product.components]
+    if product.fasteners:
+        fs = []
+        for f in product.fasteners:
+            d = {"id": f.id}
+            if f.name != f.id:
+                d["name"] = f.name
+            d["fastens"] = _Flow(f.fastens)
+            d["costs"] = _FlowMap({k: _num(v) for k, v in f.costs.items()})
+            if f.pose is not None:
+                d["pose"] = _FlowMap(_pose_dict(f.pose))
+            if f.features is not None:
+                d["features"] = [_Flow(_num(v) for v in p) for p in f.features]
+            fs.append(d)
+        doc["fasteners"] = fs
+    if product.subassemblies:
+        doc["subassemblies"] = [
+            _item_common(s, {"id": s.id, "members": _Flow(s.members)}) for s in product.subassemblies
+        ]
+    if product.unions:
+        us = []
+        for u in product.unions:
+            d = {"between": _Flow(u.between), "kind": u.kind}
+            if u.route is not None:
+                d["route"] = u.route
+            d["costs"] = _FlowMap({k: _num(v) for k, v in u.costs.items()})
+            us.append(_FlowMap(d))
+        doc["unions"] = us
+    default = Product()
+    sections = product.explicit_sections
+    robot = product.robot
+    if "robot" in sections or robot != default.robot:
+        if robot.type == FREE_CAMERA:
+            doc["robot"] = {"type": FREE_CAMERA, "start": _FlowMap(_pose_dict(robot.start or Pose()))}
+        else:
+            doc["robot"] = {
+                "urdf": robot.urdf,
+                "tip_frame": robot.tip_frame,
+                "home": _Flow(_num(v) for v in robot.home),
+                "hand_eye": _FlowMap(_pose_dict(robot.hand_eye)),
+            }
+    cam = product.camera
+    if "camera" in sections or cam != default.camera:
+        if cam.calibration:
+            doc["camera"] = _FlowMap({"calibration": cam.calibration})
+        else:
+            doc["camera"] = _FlowMap(
+                {"fx": _num(cam.fx), "fy": _num(cam.fy), "cx": _num(cam.cx), "cy": _num(cam.cy),
+                 "width": int(cam.width), "height": int(cam.height)}
+            )
+    servo = product.servo
+    if "servo" in sections or servo != default.servo:
+        doc["servo"] = {
+            "enabled": servo.enabled, "gain": _num(servo.gain), "dt": _num(servo.dt),
+            "max_iterations": int(servo.max_iterations), "tolerance": _num(servo.tolerance),
+            "interaction": servo.interaction, "k_r": _num(servo.k_r), "k_v": _num(servo.k_v),
+            "weight": _num(servo.weight),
+        }
+    if "planner" in sections or product.planner != default.planner:
+        doc["planner"] = {"initial_tool": product.planner.initial_tool}
+    return doc
+
+
+def dump_product_text(product: Product) -> str:
+    return yaml.dump(
+        product_to_dict(product), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100,
+        default_flow_style=False,
+    )
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Write text to path through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent or "."))
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def save_product(product: Product, path) -> None:
+    """Save atomically. Raises ProductError (the file untouched) when it cannot be written."""
+    try:
+        atomic_write_text(path, dump_product_text(product))
+    except OSError as exc:
+        raise ProductError([Problem(f"cannot write the file: {exc.strerror or exc}", "", str(path))]) from None

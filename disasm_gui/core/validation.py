@@ -1,0 +1,320 @@
+"""The semantic rules of SPEC §1 on a Product, every problem with its document path.
+
+``validate_product`` works on any Product (loaded from a file or edited in the GUI) and
+returns a list of ``Problem``; an empty list means the product is valid. Paths use the
+indices of the product's lists, which are the file's indices when the product was loaded
+(``index`` maps them back when some file entries could not be read at all).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+from .model import CLOSURE, CONTACT, FREE_CAMERA, INTERACTION_MODES, UNION_KINDS, Product
+from .problems import Problem
+
+ID_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")
+SECTIONS = (
+    ("tools", "tool"),
+    ("components", "component"),
+    ("fasteners", "fastener"),
+    ("subassemblies", "subassembly"),
+)
+
+
+def bundled_robots() -> dict:
+    """Bundled robot name → URDF path."""
+    from .paths import robots_dir
+
+    d = robots_dir()
+    return {p.stem: p for p in sorted(d.glob("*.urdf"))} if d.is_dir() else {}
+
+
+def resolve_urdf(name: str, base_dir=None):
+    """The URDF file for robot.urdf (a bundled name or a path relative to the product file)."""
+    bundled = bundled_robots()
+    if name in bundled:
+        return bundled[name]
+    p = Path(name)
+    if not p.is_absolute():
+        p = Path(base_dir or ".") / p
+    return p if p.is_file() else None
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def validate_product(product: Product, base_dir=None, index=None, **_ignored) -> list:
+    """Every rule of SPEC §1 that concerns meaning (structure is checked while reading)."""
+    problems = []
+
+    def at(section, i):
+        real = index[section][i] if index and section in index else i
+        return f"{section}[{real}]"
+
+    def add(path, message):
+        problems.append(Problem(message, path))
+
+    # --- ids ------------------------------------------------------------------------------
+    owner = {}  # id -> (section, index)
+    kind_of = {}
+    for section, kind in SECTIONS:
+        for i, item in enumerate(getattr(product, section)):
+            path = f"{at(section, i)}.id"
+            if not item.id:
+                add(path, f"the {kind} id is missing")
+                continue
+            if not ID_PATTERN.match(item.id):
+                add(path, f"id '{item.id}' is not valid: it must start with a letter or _ and hold only letters, digits, _ . -")
+            if item.id in owner:
+                s, j = owner[item.id]
+                add(path, f"id '{item.id}' is already used by {at(s, j)}")
+                continue
+            owner[item.id] = (section, i)
+            kind_of[item.id] = kind
+    tool_ids = [t.id for t in product.tools]
+
+    def check_costs(costs, path):
+        for tool, cost in costs.items():
+            if tool not in tool_ids:
+                add(f"{path}.{tool}", f"unknown tool '{tool}'")
+            elif not _finite(cost) or not cost > 0:
+                add(f"{path}.{tool}", f"cost must be a finite number > 0, not {cost!r}")
+
+    def check_component_ref(ref, path, what):
+        if not ref:
+            add(path, f"{what} is missing")
+            return False
+        k = kind_of.get(ref)
+        if k is None:
+            add(path, f"unknown component '{ref}'")
+            return False
+        if k != "component":
+            add(path, f"'{ref}' is a {k}, not a component")
+            return False
+        return True
+
+    # --- tools ----------------------------------------------------------------------------
+    for i, t in enumerate(product.tools):
+        p = at("tools", i)
+        if not _finite(t.change_cost) or t.change_cost < 0:
+            add(f"{p}.change_cost", f"change_cost must be a finite number >= 0, not {t.change_cost!r}")
+        if not _finite(t.standoff) or t.standoff <= 0:
+            add(f"{p}.standoff", f"standoff must be a finite distance > 0 (m), not {t.standoff!r}")
+        if not _finite(t.yaw):
+            add(f"{p}.yaw", f"yaw must be a finite angle (rad), not {t.yaw!r}")
+
+    # --- poses and features ---------------------------------------------------------------
+    for section, _kind in SECTIONS[1:]:
+        for i, item in enumerate(getattr(product, section)):
+            p = at(section, i)
+            if item.pose is not None:
+                for key in ("xyz", "rpy"):
+                    vec = getattr(item.pose, key)
+                    if len(vec) != 3 or not all(_finite(v) for v in vec):
+                        add(f"{p}.pose.{key}", f"{key} must be three finite numbers")
+            if item.features is not None:
+                if len(item.features) == 0:
+                    add(f"{p}.features", "features must hold at least one point")
+                for j, pt in enumerate(item.features):
+                    if len(pt) != 3 or not all(_finite(v) for v in pt):
+                        add(f"{p}.features[{j}]", "a feature point is three finite numbers [x, y, z]")
+
+    # --- subassemblies: members, uniqueness, cycles, emptiness -----------------------------
+    parent = {}  # member id -> subassembly id
+    parent_path = {}
+    for i, s in enumerate(product.subassemblies):
+        p = at("subassemblies", i)
+        if not s.members:
+            add(f"{p}.members", f"subassembly '{s.id}' is empty: it needs at least one member")
+        for j, m in enumerate(s.members):
+            mp = f"{p}.members[{j}]"
+            if not m:
+                add(mp, "a member id is missing")
+                continue
+            k = kind_of.get(m)
+            if k is None:
+                if m in tool_ids:
+                    add(mp, f"'{m}' is a tool; only components, fasteners and subassemblies can be members")
+                else:
+                    add(mp, f"unknown item '{m}'")
+                continue
+            if m == s.id:
+                add(mp, f"subassembly '{s.id}' lists itself as a member (a cycle in the hierarchy)")
+                continue
+            if m in parent:
+                add(mp, f"'{m}' is already a member of subassembly '{parent[m]}' ({parent_path[m]}); an item belongs to one subassembly")
+                continue
+            parent[m] = s.id
+            parent_path[m] = mp
+    # cycles: follow parents from every subassembly
+    reported = set()
+    for i, s in enumerate(product.subassemblies):
+        seen = [s.id]
+        cur = parent.get(s.id)
+        while cur is not None:
+            if cur == s.id:
+                cycle = frozenset(seen)
+                if cycle not in reported:
+                    reported.add(cycle)
+                    chain = " ⊂ ".join(seen + [s.id])
+                    add(f"{at('subassemblies', i)}.members", f"the hierarchy has a cycle: {chain}")
+                break
+            if cur in seen:
+                break
+            seen.append(cur)
+            cur = parent.get(cur)
+    in_cycle = set().union(*reported) if reported else set()
+
+    def ancestors(item_id):
+        out = []
+        cur = parent.get(item_id)
+        while cur is not None and cur not in out:
+            out.append(cur)
+            cur = parent.get(cur)
+        return out
+
+    # --- fasteners ------------------------------------------------------------------------
+    for i, f in enumerate(product.fasteners):
+        p = at("fasteners", i)
+        check_costs(f.costs, f"{p}.costs")
+        fparent = parent.get(f.id)
+        for j, c in enumerate(f.fastens):
+            if not check_component_ref(c, f"{p}.fastens[{j}]", "a fastened component id"):
+                continue
+            if fparent is not None and fparent not in in_cycle and fparent not in ancestors(c):
+                add(
+                    f"{p}.fastens[{j}]",
+                    f"fastener '{f.id}' is a member of subassembly '{fparent}' but fastens '{c}', "
+                    f"which is not inside '{fparent}'",
+                )
+
+    # --- unions ---------------------------------------------------------------------------
+    seen_unions = {}
+    closure_edges = []  # (a, b, union index) for closures without route
+    for i, u in enumerate(product.unions):
+        p = at("unions", i)
+        if u.kind not in UNION_KINDS:
+            add(f"{p}.kind", f"kind must be 'contact' or 'closure', not {u.kind!r}")
+        if u.route is not None:
+            if u.kind == CONTACT:
+                add(f"{p}.route", "route is only for closures (a contact has no alternatives)")
+            elif not isinstance(u.route, str) or not u.route:
+                add(f"{p}.route", "route must be a non-empty label")
+        check_costs(u.costs, f"{p}.costs")
+        if len(u.between) != 2:
+            add(f"{p}.between", f"a union is between exactly two components, this lists {len(u.between)}")
+            continue
+        ok = [check_component_ref(c, f"{p}.between[{j}]", "a component id") for j, c in enumerate(u.between)]
+        if not all(ok):
+            continue
+        a, b = u.between
+        if a == b:
+            add(f"{p}.between[1]", f"a union on one component ('{a}'): it must join two different components")
+            continue
+        if u.kind not in UNION_KINDS:
+            continue
+        key = (u.kind, a, b) if u.kind == CLOSURE else (u.kind,) + tuple(sorted((a, b)))
+        if key in seen_unions:
+            add(p, f"the {u.kind} between '{a}' and '{b}' repeats unions[{seen_unions[key]}]")
+            continue
+        seen_unions[key] = i if not index else index["unions"][i]
+        if u.kind == CLOSURE and u.route is None:
+            closure_edges.append((a, b, i))
+    for cycle, i in _closure_cycles(closure_edges):
+        add(at("unions", i), "closures without routes form a cycle, so none of them can come out: " + " closes ".join(cycle))
+
+    # --- robot, camera, servo, planner ----------------------------------------------------
+    robot = product.robot
+    if robot.type == FREE_CAMERA:
+        if robot.start is None:
+            add("robot.start", "a free camera needs a start pose {xyz, rpy}")
+    else:
+        if not robot.urdf:
+            add("robot.urdf", "urdf is missing")
+        elif resolve_urdf(robot.urdf, base_dir) is None:
+            names = ", ".join(bundled_robots()) or "none"
+            add("robot.urdf", f"no bundled robot named '{robot.urdf}' (bundled: {names}) and no such file next to the product")
+        if not robot.tip_frame:
+            add("robot.tip_frame", "tip_frame is missing")
+        if not all(_finite(v) for v in robot.home):
+            add("robot.home", "home must be a list of finite joint angles")
+    cam = product.camera
+    for key in ("fx", "fy"):
+        v = getattr(cam, key)
+        if not _finite(v) or v <= 0:
+            add(f"camera.{key}", f"{key} must be a focal length > 0 (pixels), not {v!r}")
+    for key in ("cx", "cy"):
+        if not _finite(getattr(cam, key)):
+            add(f"camera.{key}", f"{key} must be a finite number")
+    for key in ("width", "height"):
+        v = getattr(cam, key)
+        if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
+            add(f"camera.{key}", f"{key} must be a whole number of pixels > 0, not {v!r}")
+    servo = product.servo
+    for key, low, strict in (("gain", 0, True), ("dt", 0, True), ("tolerance", 0, True),
+                             ("k_r", 0, False), ("k_v", 0, False), ("weight", 0, False)):
+        v = getattr(servo, key)
+        bad = not _finite(v) or (v <= low if strict else v < low)
+        if bad:
+            add(f"servo.{key}", f"{key} must be a finite number {'>' if strict else '>='} {low}, not {v!r}")
+    if not isinstance(servo.max_iterations, int) or servo.max_iterations < 0:
+        add("servo.max_iterations", f"max_iterations must be a whole number >= 0, not {servo.max_iterations!r}")
+    if servo.interaction not in INTERACTION_MODES:
+        add("servo.interaction", f"interaction must be one of {', '.join(INTERACTION_MODES)}, not {servo.interaction!r}")
+    it = product.planner.initial_tool
+    if it is not None and it not in tool_ids:
+        add("planner.initial_tool", f"unknown tool '{it}'")
+    return problems
+
+
+def _closure_cycles(edges):
+    """Cycles in the 'closes' graph: yields (list of ids around the cycle, union index of one edge)."""
+    graph = {}
+    for a, b, i in edges:
+        graph.setdefault(a, []).append((b, i))
+    color = {}
+    found = []
+    reported = set()
+
+    for start in list(graph):
+        if color.get(start):
+            continue
+        # iterative DFS keeping the path
+        stack = [(start, iter(graph.get(start, ())))]
+        path = [start]
+        on_path = {start: 0}
+        color[start] = 1
+        edge_idx = []
+        while stack:
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                stack.pop()
+                path.pop()
+                on_path.pop(node, None)
+                color[node] = 2
+                if edge_idx:
+                    edge_idx.pop()
+                continue
+            b, i = nxt
+            if b in on_path:
+                cyc = path[on_path[b]:] + [b]
+                key = frozenset(cyc)
+                if key not in reported:
+                    reported.add(key)
+                    found.append((cyc, i))
+            elif not color.get(b):
+                color[b] = 1
+                on_path[b] = len(path)
+                path.append(b)
+                edge_idx.append(i)
+                stack.append((b, iter(graph.get(b, ()))))
+    return found
+
+
+def is_valid(product: Product, base_dir=None) -> bool:
+    return not validate_product(product, base_dir=base_dir)
