@@ -1,0 +1,52 @@
+# The 15-part external gear pump of the robotic-disassembly literature: four cover screws,
+# the cover and its O-ring, the drive and driven gears on their shafts, the shaft seal,
+# two bushings, a key and the body. The pump stands upright, cover up, on the work table.
+format: disasm-product/1
+name: Gear pump
+tools:
+  - {id: screwdriver, name: Hex screwdriver, change_cost: 3.0, standoff: 0.25}
+  - {id: gripper, name: Parallel gripper, change_cost: 2.0, standoff: 0.3}
+  - {id: suction, name: Suction cup, change_cost: 1.0, standoff: 0.28}
+components:
+  - {id: cover, name: Pump cover, pose: {xyz: [0.49, 0.11, 0.14], rpy: [0, 0, -1.5708]}}
+  - {id: o_ring, name: Cover O-ring, pose: {xyz: [0.47, 0.11, 0.13], rpy: [0, 0, -1.5708]}}
+  - {id: drive_gear, name: Drive gear, pose: {xyz: [0.49, 0.09, 0.11], rpy: [0, 0, -1.5708]}}
+  - {id: driven_gear, name: Driven gear, pose: {xyz: [0.49, 0.13, 0.11], rpy: [0, 0, -1.5708]}}
+  - {id: drive_shaft, name: Drive shaft, pose: {xyz: [0.49, 0.09, 0.12], rpy: [0, 0, -1.5708]}}
+  - {id: driven_shaft, name: Driven shaft, pose: {xyz: [0.49, 0.13, 0.12], rpy: [0, 0, -1.5708]}}
+  - {id: key, name: Shaft key, pose: {xyz: [0.50, 0.09, 0.115], rpy: [0, 0, -1.5708]}}
+  - {id: shaft_seal, name: Shaft seal, pose: {xyz: [0.48, 0.09, 0.10], rpy: [0, 0, -1.5708]}}
+  - {id: bushing1, name: Drive bushing, pose: {xyz: [0.49, 0.09, 0.09], rpy: [0, 0, -1.5708]}}
+  - {id: bushing2, name: Driven bushing, pose: {xyz: [0.49, 0.13, 0.09], rpy: [0, 0, -1.5708]}}
+  - {id: body, name: Pump body}
+fasteners:
+  - {id: screw1, name: Cover screw 1, fastens: [cover, body], costs: {screwdriver: 1.0},
+     pose: {xyz: [0.46, 0.08, 0.14], rpy: [0, 0, -1.5708]}}
+  - {id: screw2, name: Cover screw 2, fastens: [cover, body], costs: {screwdriver: 1.0},
+     pose: {xyz: [0.52, 0.08, 0.14], rpy: [0, 0, -1.5708]}}
+  - {id: screw3, name: Cover screw 3, fastens: [cover, body], costs: {screwdriver: 1.0},
+     pose: {xyz: [0.46, 0.14, 0.14], rpy: [0, 0, -1.5708]}}
+  - {id: screw4, name: Cover screw 4, fastens: [cover, body], costs: {screwdriver: 1.0},
+     pose: {xyz: [0.52, 0.14, 0.14], rpy: [0, 0, -1.5708]}}
+subassemblies:
+  - {id: drive_asm, name: Drive shaft assembly, members: [drive_shaft, drive_gear, key],
+     pose: {xyz: [0.49, 0.09, 0.115], rpy: [0, 0, -1.5708]}}
+unions:
+  - {between: [cover, body], kind: contact, costs: {gripper: 1.0, suction: 0.8}}
+  - {between: [cover, o_ring], kind: closure, costs: {gripper: 0.2, suction: 0.2}}
+  - {between: [cover, drive_gear], kind: closure, costs: {gripper: 0.2}}
+  - {between: [cover, driven_gear], kind: closure, costs: {gripper: 0.2}}
+  - {between: [o_ring, body], kind: contact, costs: {gripper: 0.6}}
+  - {between: [drive_gear, driven_gear], kind: contact, costs: {gripper: 0.5}}
+  - {between: [drive_gear, drive_shaft], kind: contact, costs: {gripper: 0.8}}
+  - {between: [key, drive_gear], kind: contact, costs: {gripper: 0.3}}
+  - {between: [key, drive_shaft], kind: contact, costs: {gripper: 0.3}}
+  - {between: [driven_gear, driven_shaft], kind: contact, costs: {gripper: 0.7}}
+  - {between: [driven_shaft, body], kind: contact, costs: {gripper: 0.9}}
+  - {between: [drive_shaft, body], kind: contact, costs: {gripper: 1.2}}
+  - {between: [shaft_seal, drive_shaft], kind: contact, costs: {gripper: 0.4}}
+  - {between: [shaft_seal, body], kind: contact, costs: {gripper: 0.8, suction: 0.9}}
+  - {between: [drive_shaft, bushing1], kind: closure, costs: {gripper: 0.2}}
+  - {between: [driven_shaft, bushing2], kind: closure, costs: {gripper: 0.2}}
+  - {between: [bushing1, body], kind: contact, costs: {gripper: 0.6, suction: 0.5}}
+  - {between: [bushing2, body], kind: contact, costs: {gripper: 0.6, suction: 0.5}}
