@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -63,8 +64,15 @@ POSE_KEYS = ("xyz", "rpy")
 # --------------------------------------------------------------------------------------------
 # Stage 1: YAML text -> data + line map
 # --------------------------------------------------------------------------------------------
-class _DuplicateKey(Exception):
-    pass
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads YAML 1.2 numbers such as ``1e-3`` (PyYAML wants ``1.0e-3``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
 
 
 def parse_yaml(text, file=None):
@@ -77,7 +85,7 @@ def parse_yaml(text, file=None):
     if "\x00" in text:
         return None, {}, [Problem("not a text file (it contains NUL bytes)", "", file)]
     try:
-        nodes = list(yaml.compose_all(text, Loader=yaml.SafeLoader))
+        nodes = list(yaml.compose_all(text, Loader=_Loader))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -92,7 +100,7 @@ def parse_yaml(text, file=None):
         return None, {}, [Problem("the file holds several YAML documents; a product is one document", "", file, nodes[1].start_mark.line + 1)]
     lines = {}
     problems = []
-    constructor = yaml.SafeLoader("")
+    constructor = _Loader("")
     try:
         data = _node_to_data(nodes[0], "", lines, problems, constructor, file, 0)
     except RecursionError:
@@ -487,7 +495,7 @@ def read_product(text, file=None, base_dir=None):
     """Text → (Product or None, every problem located with file and line). Never raises."""
     try:
         data, lines, problems = parse_yaml(text, file)
-        if data is None:
+        if data is None and problems:
             return None, problems
         product, structural, index = product_from_data(data, file, base_dir)
         problems = problems + structural

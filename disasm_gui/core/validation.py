@@ -136,11 +136,11 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
                 add(mp, "a member id is missing")
                 continue
             k = kind_of.get(m)
+            if k == "tool":
+                add(mp, f"'{m}' is a tool; only components, fasteners and subassemblies can be members")
+                continue
             if k is None:
-                if m in tool_ids:
-                    add(mp, f"'{m}' is a tool; only components, fasteners and subassemblies can be members")
-                else:
-                    add(mp, f"unknown item '{m}'")
+                add(mp, f"unknown item '{m}'")
                 continue
             if m == s.id:
                 add(mp, f"subassembly '{s.id}' lists itself as a member (a cycle in the hierarchy)")
