@@ -138,6 +138,61 @@ def _out_dir(path) -> Path:
 
 
 # --------------------------------------------------------------------------------------------
+# plan
+# --------------------------------------------------------------------------------------------
+def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True):
+    """The servo costs a plan for ``target`` can use: None when the servo is off (--no-servo
+    or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
+    if not enabled or not product.servo.enabled:
+        return None
+    from .core.costs import servo_cost_table
+    from .core.planner import relevant_pairs
+
+    pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
+    return servo_cost_table(product, pairs=pairs)
+
+
+def cmd_plan(args) -> int:
+    from .core.paper_planner import plan_paper
+    from .core.plan import PlanStateError, load_state, plan_to_json, plan_to_text
+    from .core.planner import plan_optimal
+    from .core.rules import PlanningError, UnreachableTarget
+
+    product = load_or_report(args.file)
+    if product is None:
+        return EXIT_USAGE
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
+    try:
+        start = load_state(args.start) if args.start else None
+        servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
+                                 enabled=not args.no_servo)
+        if args.planner == "paper":
+            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
+        else:
+            plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
+                                args.exclude_item, time_limit=args.time_limit)
+    except (PlanningError, PlanStateError) as exc:
+        raise UsageError(str(exc)) from None
+    except UnreachableTarget as exc:
+        print(f"disasm: target {exc.target} is unreachable:", file=sys.stderr)
+        for reason in exc.reasons:
+            print(f"  {reason}", file=sys.stderr)
+        return EXIT_UNREACHABLE
+    if args.json == "-":
+        write_json(plan_to_json(plan), "-")
+    else:
+        print(plan_to_text(plan))
+        if args.json:
+            write_json(plan_to_json(plan), args.json)
+            print(f"wrote {args.json}")
+    if not plan.feasible:
+        for reason in plan.reasons:
+            print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
 # Parser and entry point
 # --------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
@@ -162,6 +217,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write files into DIR instead of printing")
     p.add_argument("--no-servo", action="store_true", help="base costs only in C^t and C_fasteners")
     p.set_defaults(func=cmd_matrices)
+
+    p = sub.add_parser("plan", help="a disassembly plan for one target (SPEC §2)")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--target", required=True, metavar="ID", help="the component or subassembly to get out")
+    p.add_argument("--planner", choices=("optimal", "paper"), default="optimal")
+    p.add_argument("--no-servo", action="store_true", help="servo costs 0 (base costs only)")
+    p.add_argument("--json", metavar="OUT", help="write the plan JSON to OUT, or '-' for stdout")
+    p.add_argument("--time-limit", type=float, default=10.0, metavar="S",
+                   help="optimal planner: return the best plan so far after S seconds (default 10)")
+    p.add_argument("--from", dest="start", metavar="STATE.json",
+                   help="start from this state (extracted, removed, tool) instead of the beginning")
+    p.add_argument("--exclude-tool", action="append", default=[], metavar="ID",
+                   help="do not use this tool (repeatable)")
+    p.add_argument("--exclude-item", action="append", default=[], metavar="ID",
+                   help="never unfasten/remove this fastener, component or subassembly (repeatable)")
+    p.set_defaults(func=cmd_plan)
 
     return parser
 

@@ -118,21 +118,31 @@ class Search:
     # --- heuristic ------------------------------------------------------------------------
     def _setup_heuristic(self):
         r = self.rules
-        chain = [*r.anc[self.target], self.target]
-        self.req_fasteners = 0
-        unions = {}
-        for c in chain:
-            self.req_fasteners |= r.holding[c]
-            for k, _o in r.touching[c]:
-                unions[k] = True
-        self.req_unions = sorted(unions)
-        self.req_union_pos = {k: i for i, k in enumerate(self.req_unions)}
-        dep = 0
-        for k in self.req_unions:
-            for e in r.uend[k]:
-                dep |= (1 << e) | r.anc_mask[e]
-        self.req_union_dep = dep
-        movers = [x for x in self.item_list]
+        self.chain = [*r.anc[self.target], self.target]
+        # closers that must leave b's workpiece before any removal of an item holding b but
+        # not them: unrouted ones, and routed ones when b has a single route label. Each
+        # with the item z that must then be extracted: the child of LCA(a, b) on a's line.
+        self.must_split = []
+        for b in range(len(r.items)):
+            rows = []
+            if b < r.n_components:
+                labels = {route for _a, route, _k in r.closers[b] if route is not None}
+                for a, route, _k in r.closers[b]:
+                    if route is None or len(labels) == 1:
+                        rows.append((a, self._split_item(a, b)))
+            self.must_split.append(tuple(rows))
+        # unions crossing y's border that no item on y's side can separate (no usable
+        # tool): the other side must move, so the child of LCA on its line is extracted.
+        self.stuck = []
+        for y in range(len(r.items)):
+            rows = []
+            for k, o in r.touching[y]:
+                p, q = r.uend[k]
+                mine = q if o == p else p
+                side = [z for z in (y, *r.anc[y]) if not (r.inside[z] >> o & 1)]
+                if not any(r.union_costs(k, z) for z in side if not r.item_excluded[z]):
+                    rows.append((o, self._split_item(o, mine)))
+            self.stuck.append(tuple(rows))
         usable = [t for t in range(len(r.tools)) if r.tool_ok[t]]
         if len(usable) > MAX_HEURISTIC_TOOLS:
             columns = [usable]  # one column: every tool, no change costs counted
@@ -141,51 +151,98 @@ class Search:
             columns = [[usable[i] for i in range(len(usable)) if s >> i & 1]
                        for s in range(1 << len(usable))]
             charge = True
+        self.columns = columns
         n_cols = len(columns)
-
-        def row(lb):  # lb: {tool: cheapest cost}
-            return np.array([min((lb[t] for t in col if t in lb), default=INF) for col in columns])
-
-        self.f_rows = {}
-        for j in bits(self.req_fasteners):
-            lb = {t: b + s for t, (b, s) in r.fcosts[j].items()}
-            self.f_rows[j] = row(lb)
-        self.u_rows = []
-        for k in self.req_unions:
-            p, q = r.uend[k]
-            lb = {}
-            for x in movers:
-                if (r.inside[x] >> p & 1) != (r.inside[x] >> q & 1):
-                    for t, (b, s) in r.union_costs(k, x).items():
-                        if b + s < lb.get(t, INF):
-                            lb[t] = b + s
-            self.u_rows.append(row(lb))
         n_tools = len(r.tools)
         self.change_rows = np.zeros((n_tools + 1, n_cols))
         if charge:
             for m in range(-1, n_tools):
                 self.change_rows[m] = [sum(r.change[t] for t in col if t != m) for col in columns]
         self.zero_row = np.zeros(n_cols)
+        self.f_rows = {}
+        self.u_rows = {}
         self.h_memo = {}
         self.vec_memo = {}
-        self.same_memo = {}
+        self.required_memo = {}
 
-    def _same_workpiece_unions(self, E: int) -> int:
-        key = E & self.req_union_dep
-        got = self.same_memo.get(key)
+    def _split_item(self, a: int, b: int) -> int:
+        r = self.rules
+        a_line = (a, *r.anc[a])
+        b_anc = set(r.anc[b])
+        for i, z in enumerate(a_line[1:], 1):
+            if z in b_anc:
+                return a_line[i - 1]
+        return a_line[-1]
+
+    def _row(self, lb: dict):
+        return np.array([min((lb[t] for t in col if t in lb), default=INF) for col in self.columns])
+
+    def _fastener_row(self, j: int):
+        row = self.f_rows.get(j)
+        if row is None:
+            row = self.f_rows[j] = self._row({t: b + s for t, (b, s) in self.rules.fcosts[j].items()})
+        return row
+
+    def _union_row(self, k: int):
+        row = self.u_rows.get(k)
+        if row is None:
+            r = self.rules
+            p, q = r.uend[k]
+            lb = {}
+            for x in self.item_list:
+                if (r.inside[x] >> p & 1) != (r.inside[x] >> q & 1):
+                    for t, (b, s) in r.union_costs(k, x).items():
+                        if b + s < lb.get(t, INF):
+                            lb[t] = b + s
+            row = self.u_rows[k] = self._row(lb)
+        return row
+
+    def landmarks(self, E: int) -> int:
+        """Items every completion from E must still extract: the target's chain, the
+        ancestors of such items, and the item that must carry a closer away before one
+        of them can be removed."""
+        r = self.rules
+        L = 0
+        todo = list(self.chain)
+        while todo:
+            y = todo.pop()
+            if L >> y & 1 or E >> y & 1:
+                continue
+            L |= 1 << y
+            todo.extend(r.anc[y])
+            w = r.workpiece_above(E, y)
+            ins = r.inside[y]
+            for b in r.inside_list[y]:
+                for a, z in self.must_split[b]:
+                    if not (ins >> a & 1) and r.workpiece(E, a) == w:
+                        todo.append(z)
+            for o, z in self.stuck[y]:
+                if r.workpiece(E, o) == w:
+                    todo.append(z)
+        return L
+
+    def required(self, E: int):
+        """(fasteners, unions) masks of operations every completion from E must still do
+        (fasteners before removing Fr)."""
+        got = self.required_memo.get(E)
         if got is None:
             r = self.rules
-            got = 0
-            for i, k in enumerate(self.req_unions):
-                p, q = r.uend[k]
-                if r.workpiece(E, p) == r.workpiece(E, q):
-                    got |= 1 << i
-            self.same_memo[key] = got
+            fmask = umask = 0
+            L = self.landmarks(E)
+            for y in bits(L):
+                fmask |= r.holding[y]
+                for k, _o in r.touching[y]:
+                    if umask >> k & 1:
+                        continue
+                    p, q = r.uend[k]
+                    if r.workpiece(E, p) == r.workpiece(E, q):
+                        umask |= 1 << k
+            got = self.required_memo[E] = (fmask, umask, L)
         return got
 
     def heuristic(self, E: int, Fr: int, m: int) -> float:
-        fmask = self.req_fasteners & ~Fr
-        umask = self._same_workpiece_unions(E)
+        fmask, umask, _L = self.required(E)
+        fmask &= ~Fr
         key = (fmask, umask, m)
         h = self.h_memo.get(key)
         if h is None:
@@ -194,9 +251,9 @@ class Search:
             if vec is None:
                 vec = self.zero_row.copy()
                 for j in bits(fmask):
-                    vec += self.f_rows[j]
-                for i in bits(umask):
-                    vec += self.u_rows[i]
+                    vec += self._fastener_row(j)
+                for k in bits(umask):
+                    vec += self._union_row(k)
                 self.vec_memo[vkey] = vec
             h = float(np.min(vec + self.change_rows[m]))
             self.h_memo[key] = h
@@ -220,9 +277,38 @@ class Search:
             self.removal_memo[key] = got
         return got
 
+    def forced(self, E: int, Fr: int, m: int):
+        """A step some optimal completion from (E, Fr, m) starts with, or None.
+
+        - A fastener every completion must remove, enabled, whose cheapest tool is the
+          mounted one: doing it now costs no change and nothing later costs more.
+        - An item every completion must extract, enabled, with no union left to separate:
+          it costs nothing, mounts nothing and splits no workpiece that a union or closure
+          still joins.
+        """
+        r = self.rules
+        fmask, _umask, L = self.required(E)
+        if m >= 0:
+            for j in bits(fmask & ~Fr):
+                costs = r.fcosts[j]
+                if m in costs and r.is_free(E, r.fparent[j]):
+                    b, s = costs[m]
+                    if all(b + s <= b2 + s2 for b2, s2 in costs.values()):
+                        return (b + s, E, Fr | (1 << j), m, ("unfasten", j, m))
+        for y in bits(L):
+            if r.item_excluded[y] or r.holding[y] & ~Fr:
+                continue
+            got = self._removal_options(y, E)
+            if got is not None and not got[0]:
+                return (0.0, E | (1 << y), Fr, m, ("remove", y, ()))
+        return None
+
     def successors(self, E: int, Fr: int, m: int):
         """(cost, E', Fr', m', action) for every enabled step in the relevant part."""
         r = self.rules
+        forced = self.forced(E, Fr, m)
+        if forced is not None:
+            return [forced]
         out = []
         change = r.change
         for j in self.fastener_list:

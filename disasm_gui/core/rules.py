@@ -435,23 +435,28 @@ class Rules:
 
 
 def explain_unreachable(rules: Rules, target: int, E: int, Fr: int) -> list:
-    """Reasons, by name, why no plan from (E, Fr) extracts the target; [] when one does."""
+    """Reasons, by name, why no plan from (E, Fr) extracts the target; [] when one does.
+
+    Works on the fixpoint (everything that can ever be done, done): the first item of the
+    target's chain still in place is explained, and, indented below, why the closers that
+    hold it cannot be carried away. Items that wait on each other are named as such.
+    """
     E, Fr = rules.fixpoint(E, Fr)
     if E >> target & 1:
         return []
     chain = list(reversed(rules.anc[target])) + [target]
     first = next(c for c in chain if not (E >> c & 1))
-    reasons = []
-    _explain_item(rules, first, E, Fr, reasons, [], set())
-    if not reasons:
-        reasons.append(f"{rules.describe_item(first)} cannot be removed")
+    out = []
     if first != target:
-        reasons.insert(0, f"{rules.items[target]} lies in {rules.describe_item(first)}, "
-                          f"which cannot be taken out")
-    return reasons
+        out.append(f"{rules.items[target]} lies in {rules.describe_item(first)}, which cannot be taken out")
+    _explain_item(rules, first, E, Fr, out, [], set(), 0)
+    if len(out) == (1 if first != target else 0):
+        out.append(f"{rules.describe_item(first)} cannot be removed")
+    return list(dict.fromkeys(out))
 
 
 def tool_troubles(rules: Rules, costs: dict, item_id: str) -> str:
+    """Why none of the tools in ``costs`` can be used to move ``item_id``."""
     if not costs:
         return "no tool has a cost for it"
     parts = []
@@ -466,61 +471,53 @@ def tool_troubles(rules: Rules, costs: dict, item_id: str) -> str:
     return ", ".join(parts)
 
 
-def _explain_item(rules: Rules, x: int, E: int, Fr: int, out: list, stack: list, seen: set):
+def _explain_item(rules: Rules, x: int, E: int, Fr: int, out: list, stack: list, seen: set, depth: int):
     """Append why item x cannot be removed at the fixpoint (E, Fr). ``stack`` holds
-    (item, why it is needed) of the items whose removal waits on x."""
-    names = [s[0] for s in stack]
+    (item, closure) for the items waiting on x through a closure."""
+    pad = "  " * depth
+    names = [i for i, _ in stack]
     if x in names:
         cycle = stack[names.index(x):]
-        items = ", ".join(rules.items[i] for i, _ in cycle)
+        items = " and ".join(rules.describe_item(i) for i, _ in cycle)
         edges = "; ".join(why for _, why in cycle)
-        out.append(f"{items} block each other: {edges}")
+        out.append(f"{pad}{items} block each other through closures: {edges}")
         return
-    if x in seen or len(stack) > 8:
+    if x in seen or depth > 8:
         return
     seen.add(x)
+    name = rules.items[x]
     if rules.item_excluded[x]:
-        out.append(f"{rules.describe_item(x)} is excluded")
+        out.append(f"{pad}{rules.describe_item(x)} is excluded")
         return
     if not rules.is_free(E, rules.parent[x]):
-        _explain_item(rules, rules.parent[x], E, Fr, out, stack, seen)
+        _explain_item(rules, rules.parent[x], E, Fr, out, stack, seen, depth)
         return
     for j in bits(rules.holding[x] & ~Fr):
         f = rules.product.fasteners[j]
         if rules.fastener_excluded[j]:
-            out.append(f"fastener {f.id} (holding {rules.items[x]}) is excluded")
+            out.append(f"{pad}{name}: fastener {f.id} holding it is excluded")
         elif not rules.is_free(E, rules.fparent[j]):
-            _explain_item(rules, rules.fparent[j], E, Fr, out, stack, seen)
+            _explain_item(rules, rules.fparent[j], E, Fr, out, stack, seen, depth)
         else:
-            out.append(
-                f"no tool can undo fastener {f.id} (holding {rules.items[x]}): "
-                + tool_troubles(rules, f.costs, f.id)
-            )
+            out.append(f"{pad}{name}: no tool can undo fastener {f.id}: " + tool_troubles(rules, f.costs, f.id))
     if rules.holding[x] & ~Fr:
         return
     w = rules.workpiece_above(E, x)
     for a, b, route, _k in rules.closure_blocks(x, E):
         why = f"{rules.items[a]} closes {rules.items[b]}" + (f" (route {route})" if route else "")
-        out.append(
-            f"{rules.describe_item(x)} cannot come out: {why} and {rules.items[a]} is still in "
-            f"{rules.describe_workpiece(w)}"
-        )
+        out.append(f"{pad}{rules.describe_item(x)} cannot come out: {why} and {rules.items[a]} "
+                   f"is still in {rules.describe_workpiece(w)}")
         z = rules.top_container(a, w)
-        _explain_item(rules, z, E, Fr, out, stack + [(x, why)], seen)
+        _explain_item(rules, z, E, Fr, out, stack + [(x, why)], seen, depth + 1)
     if not rules.closure_ok(x, E):
         return
+    troubles = {}
     for k in rules.open_unions(x, E):
-        if rules.union_costs(k, x):
-            continue
-        u = rules.unions[k]
-        out.append(
-            f"no tool can separate {rules.describe_union(k)} when removing {rules.items[x]}: "
-            + tool_troubles(rules, u.costs, rules.items[x])
-        )
-        p, q = rules.uend[k]
-        other = q if rules.inside[x] >> p & 1 else p
-        z = rules.top_container(other, w)
-        _explain_item(rules, z, E, Fr, out, stack + [(x, f"{rules.describe_union(k)} must be separated")], seen)
+        if not rules.union_costs(k, x):
+            text = tool_troubles(rules, rules.unions[k].costs, name)
+            troubles.setdefault(text, []).append(rules.describe_union(k))
+    for text, unions in troubles.items():
+        out.append(f"{pad}{name}: no tool can separate {', '.join(unions)} when removing {name}: {text}")
 
 
 def best_separations(options, mounted: int, change) -> dict:
