@@ -10,8 +10,8 @@ tools:
   - {id: pry_tool, name: Pry tool, change_cost: 2.5, standoff: 0.27, yaw: 0.0}
 components:
   - {id: side_cover, name: Side cover, pose: {xyz: [0.49, 0.11, 0.16], rpy: [0, 0, -1.5708]}}
-  - {id: top_panel, name: Top panel, pose: {xyz: [0.55, 0.06, 0.13], rpy: [0, 0, -1.5708]}}
-  - {id: front_bezel, name: Front bezel, pose: {xyz: [0.43, 0.06, 0.12], rpy: [0, 0, -1.5708]}}
+  - {id: top_panel, name: Top panel, pose: {xyz: [0.52, 0.07, 0.13], rpy: [0, 0, -1.5708]}}
+  - {id: front_bezel, name: Front bezel, pose: {xyz: [0.45, 0.07, 0.12], rpy: [0, 0, -1.5708]}}
   - {id: chassis, name: Chassis}
   - {id: motherboard, name: Motherboard, pose: {xyz: [0.50, 0.12, 0.04], rpy: [0, 0, -1.5708]}}
   - {id: cpu, name: CPU, pose: {xyz: [0.51, 0.10, 0.05], rpy: [0, 0, -1.5708]}}
@@ -22,31 +22,31 @@ components:
   - {id: ram2, name: RAM module 2, pose: {xyz: [0.54, 0.14, 0.07], rpy: [0, 0, -1.5708]}}
   - {id: gpu, name: Graphics card, pose: {xyz: [0.45, 0.12, 0.07], rpy: [0, 0, -1.5708]}}
   - {id: wifi_card, name: Wi-Fi card, pose: {xyz: [0.44, 0.15, 0.06], rpy: [0, 0, -1.5708]}}
-  - {id: psu, name: Power supply, pose: {xyz: [0.55, 0.16, 0.08], rpy: [0, 0, -1.5708]}}
+  - {id: psu, name: Power supply, pose: {xyz: [0.53, 0.16, 0.08], rpy: [0, 0, -1.5708]}}
   - {id: psu_cable, name: PSU cable bundle, pose: {xyz: [0.53, 0.17, 0.10], rpy: [0, 0, -1.5708]}}
   - {id: sata_cable, name: SATA cable, pose: {xyz: [0.47, 0.08, 0.09], rpy: [0, 0, -1.5708]}}
   - {id: optical_drive, name: Optical drive, pose: {xyz: [0.44, 0.07, 0.09], rpy: [0, 0, -1.5708]}}
   - {id: cage, name: Drive cage, pose: {xyz: [0.46, 0.05, 0.06], rpy: [0, 0, -1.5708]}}
   - {id: hdd, name: Hard disk drive, pose: {xyz: [0.47, 0.05, 0.07], rpy: [0, 0, -1.5708]}}
-  - {id: case_fan, name: Case fan, pose: {xyz: [0.55, 0.09, 0.06], rpy: [0, 0, -1.5708]}}
+  - {id: case_fan, name: Case fan, pose: {xyz: [0.535, 0.09, 0.06], rpy: [0, 0, -1.5708]}}
   - {id: io_shield, name: I/O shield, pose: {xyz: [0.52, 0.18, 0.04], rpy: [0, 0, -1.5708]}}
 fasteners:
   - {id: side_screw1, name: Side cover screw 1, fastens: [side_cover, chassis], costs: {screwdriver: 2.0},
-     pose: {xyz: [0.53, 0.16, 0.16], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.515, 0.155, 0.16], rpy: [0, 0, -1.5708]}}
   - {id: side_screw2, name: Side cover screw 2, fastens: [side_cover, chassis], costs: {screwdriver: 2.0},
-     pose: {xyz: [0.53, 0.06, 0.16], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.515, 0.065, 0.16], rpy: [0, 0, -1.5708]}}
   - {id: top_screw1, name: Top panel screw 1, fastens: [top_panel, chassis], costs: {screwdriver: 2.0},
-     pose: {xyz: [0.56, 0.03, 0.13], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.525, 0.05, 0.13], rpy: [0, 0, -1.5708]}}
   - {id: top_screw2, name: Top panel screw 2, fastens: [top_panel, chassis], costs: {screwdriver: 2.0},
-     pose: {xyz: [0.56, 0.09, 0.13], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.525, 0.09, 0.13], rpy: [0, 0, -1.5708]}}
   - {id: mobo_screw1, name: Motherboard screw 1, fastens: [motherboard, chassis], costs: {screwdriver: 1.5},
      pose: {xyz: [0.45, 0.08, 0.04], rpy: [0, 0, -1.5708]}}
   - {id: mobo_screw2, name: Motherboard screw 2, fastens: [motherboard, chassis], costs: {screwdriver: 1.5},
-     pose: {xyz: [0.55, 0.08, 0.04], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.545, 0.08, 0.04], rpy: [0, 0, -1.5708]}}
   - {id: mobo_screw3, name: Motherboard screw 3, fastens: [motherboard, chassis], costs: {screwdriver: 1.5},
      pose: {xyz: [0.45, 0.16, 0.04], rpy: [0, 0, -1.5708]}}
   - {id: mobo_screw4, name: Motherboard screw 4, fastens: [motherboard, chassis], costs: {screwdriver: 1.5},
-     pose: {xyz: [0.55, 0.16, 0.04], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.545, 0.16, 0.04], rpy: [0, 0, -1.5708]}}
   - {id: heatsink_clip1, name: Heatsink clip 1, fastens: [heatsink, motherboard], costs: {pry_tool: 1.0, gripper: 1.8},
      pose: {xyz: [0.49, 0.10, 0.07], rpy: [0, 0, -1.5708]}}
   - {id: heatsink_clip2, name: Heatsink clip 2, fastens: [heatsink, motherboard], costs: {pry_tool: 1.0, gripper: 1.8},
@@ -56,15 +56,15 @@ fasteners:
   - {id: fan_screw2, name: Fan screw 2, fastens: [cpu_fan, heatsink], costs: {screwdriver: 1.0},
      pose: {xyz: [0.52, 0.11, 0.11], rpy: [0, 0, -1.5708]}}
   - {id: gpu_screw, name: Graphics card screw, fastens: [gpu, chassis], costs: {screwdriver: 1.2},
-     pose: {xyz: [0.43, 0.13, 0.07], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.435, 0.13, 0.07], rpy: [0, 0, -1.5708]}}
   - {id: wifi_screw, name: Wi-Fi card screw, fastens: [wifi_card, motherboard], costs: {screwdriver: 1.0},
-     pose: {xyz: [0.43, 0.16, 0.06], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.435, 0.16, 0.06], rpy: [0, 0, -1.5708]}}
   - {id: psu_screw1, name: PSU screw 1, fastens: [psu, chassis], costs: {screwdriver: 1.5},
-     pose: {xyz: [0.56, 0.18, 0.08], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.535, 0.18, 0.08], rpy: [0, 0, -1.5708]}}
   - {id: psu_screw2, name: PSU screw 2, fastens: [psu, chassis], costs: {screwdriver: 1.5},
-     pose: {xyz: [0.56, 0.14, 0.08], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.535, 0.14, 0.08], rpy: [0, 0, -1.5708]}}
   - {id: odd_screw, name: Optical drive screw, fastens: [optical_drive, chassis], costs: {screwdriver: 1.2},
-     pose: {xyz: [0.43, 0.05, 0.09], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.44, 0.05, 0.09], rpy: [0, 0, -1.5708]}}
   - {id: cage_screw1, name: Drive cage screw 1, fastens: [cage, chassis], costs: {screwdriver: 1.5},
      pose: {xyz: [0.45, 0.03, 0.06], rpy: [0, 0, -1.5708]}}
   - {id: cage_screw2, name: Drive cage screw 2, fastens: [cage, chassis], costs: {screwdriver: 1.5},
@@ -74,7 +74,7 @@ fasteners:
   - {id: hdd_screw2, name: HDD screw 2, fastens: [hdd, cage], costs: {screwdriver: 1.2},
      pose: {xyz: [0.48, 0.06, 0.07], rpy: [0, 0, -1.5708]}}
   - {id: fan_case_screw, name: Case fan screw, fastens: [case_fan, chassis], costs: {screwdriver: 1.0},
-     pose: {xyz: [0.56, 0.10, 0.06], rpy: [0, 0, -1.5708]}}
+     pose: {xyz: [0.54, 0.10, 0.06], rpy: [0, 0, -1.5708]}}
 subassemblies:
   - {id: mobo_asm, name: Motherboard assembly, members: [motherboard, cpu, cmos_battery, cooler_asm, heatsink_clip1, heatsink_clip2],
      pose: {xyz: [0.50, 0.12, 0.04], rpy: [0, 0, -1.5708]}}

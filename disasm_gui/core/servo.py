@@ -1,0 +1,779 @@
+"""Image-based visual servoing (SPEC §3): the loop, its quality (ω_r, ω_v, ω) and its cost.
+
+One trajectory moves the camera from its start (the arm at ``robot.home``, or the free
+camera at ``robot.start``) until the item's feature points are seen where they are seen
+from the goal pose ``wMc* = wMx · Tz(standoff) · Rx(π) · Rz(yaw)``.
+
+Per sample k = 0, 1, 2, … (k = control steps applied so far):
+
+1. camera pose (forward kinematics of q, or wMc), points in the camera frame, pixels;
+2. a point with Z <= 0 fails ``behind_camera``; a pixel outside 0 <= u < width,
+   0 <= v < height fails ``left_image``;  (a failing sample is not recorded)
+3. arm: a joint outside its URDF limits fails ``joint_limit``;
+4. ω_r = sqrt(det(J Jᵀ)), ω_v = sqrt(det(LᵀL)) with L at the current features and depths,
+   ω = k_r·ω_r + k_v·ω_v (free camera: ω_r is None, ω = k_v·ω_v); the sample is recorded;
+5. arm: ω_r < 1e-9 fails ``singular``;
+6. every feature within ``tolerance`` pixels of its goal: converged, iterations = k;
+7. k == max_iterations fails ``max_iterations``;
+8. v = −λ L⁺ (s − s*) (normalized coordinates, L per ``interaction``); arm:
+   q ← q + J_c(q)⁺ v · dt; free camera: wMc ← wMc · exp6(v · dt).
+
+C_r = min ω over the recorded samples; servo(X, t) = weight / C_r, infinite on failure.
+
+``simulate`` runs many trajectories at once: the projections, interaction matrices and
+pseudo-inverses of all running trajectories are computed together with numpy; Pinocchio
+is called once per trajectory and step. A pseudo-inverse is taken through the normal
+equations (one refinement step) when the matrix is well conditioned, which gives
+np.linalg.pinv's result to rounding, and through np.linalg.pinv otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import pinocchio as pin
+
+from . import camera as cam
+from .model import FREE_CAMERA, INTERACTION_MODES, Camera, Product, ServoSettings
+from .progress import TaskState
+from .robot import RobotError, RobotModel, load_robot
+
+FORMAT = "disasm-servo/1"
+SINGULAR_THRESHOLD = 1e-9
+
+# failure code -> human description (the message adds the details of the case)
+FAILURES = {
+    "behind_camera": "a feature point went behind the camera",
+    "left_image": "a feature left the image",
+    "joint_limit": "a joint left its limits",
+    "singular": "the arm reached a singularity (ω_r < 1e-9)",
+    "max_iterations": "no convergence within max_iterations control steps",
+    "goal_not_visible": "the goal features are not all in the image",
+    "no_start": "the free camera has no start pose",
+}
+
+# A matrix whose det(A)/prod(diag(A)) (A = LᵀL or J Jᵀ, scale invariant, <= 1) is below this
+# goes through np.linalg.pinv instead of the normal equations.
+_CONDITION_RATIO = 1e-13
+
+
+class ServoInputError(Exception):
+    """Bad input for a servo run (unknown item or tool, no pose, unusable robot or camera)."""
+
+
+# --------------------------------------------------------------------------------------
+# geometry
+
+
+def goal_pose(item_pose: np.ndarray, standoff: float, yaw: float) -> np.ndarray:
+    """wMc* = wMx · Tz(standoff) · Rx(π) · Rz(yaw)."""
+    tz = np.eye(4)
+    tz[2, 3] = standoff
+    rx = np.diag([1.0, -1.0, -1.0, 1.0])  # Rx(π), written exactly
+    c, s = math.cos(yaw), math.sin(yaw)
+    rz = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    return np.asarray(item_pose, dtype=float) @ tz @ rx @ rz
+
+
+def interaction_matrix(x, y, Z) -> np.ndarray:
+    """The point-feature interaction matrix (SPEC §3), stacked: (…, 2N, 6) for x, y, Z (…, N).
+
+    Row pair of point i:  [-1/Z  0  x/Z  xy  -(1+x²)  y ;  0  -1/Z  y/Z  1+y²  -xy  -x],
+    columns vx, vy, vz, wx, wy, wz (camera frame).
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    Z = np.asarray(Z, dtype=float)
+    iz = 1.0 / Z
+    zero = np.zeros_like(x)
+    row_x = np.stack([-iz, zero, x * iz, x * y, -(1.0 + x * x), y], axis=-1)
+    row_y = np.stack([zero, -iz, y * iz, 1.0 + y * y, -x * y, -x], axis=-1)
+    L = np.stack([row_x, row_y], axis=-2)  # (…, N, 2, 6)
+    return L.reshape(L.shape[:-3] + (2 * L.shape[-3], 6))
+
+
+# On the hot path the interaction matrix is a linear map of the monomials of each point:
+# with a = [x, y, 1, 1/Z] and w = [x, y, 1], m = w ⊗ a =
+#   [xx, xy, x, x/Z,  yx, yy, y, y/Z,  x, y, 1, 1/Z]
+# and the point's two rows (flattened, 12 values) are m @ _A_BASIS.
+def _a_basis() -> np.ndarray:
+    B = np.zeros((12, 12))
+    # row x: [-1/Z, 0, x/Z, xy, -(1+x²), y]
+    B[11, 0] = -1.0
+    B[3, 2] = 1.0
+    B[1, 3] = 1.0
+    B[10, 4] = -1.0
+    B[0, 4] = -1.0
+    B[9, 5] = 1.0
+    # row y: [0, -1/Z, y/Z, 1+y², -xy, -x]
+    B[11, 7] = -1.0
+    B[7, 8] = 1.0
+    B[10, 9] = 1.0
+    B[5, 9] = 1.0
+    B[1, 10] = -1.0
+    B[8, 11] = -1.0
+    return B
+
+
+_A_BASIS = _a_basis()
+
+
+def _fast_interaction(xy: np.ndarray, Z: np.ndarray) -> np.ndarray:
+    """interaction_matrix for xy (b, N, 2), Z (b, N), computed as on the hot path."""
+    b, n = Z.shape
+    a = np.concatenate((xy, np.ones((b, n, 1)), 1.0 / Z[..., None]), -1)
+    return np.matmul((a[..., :3, None] * a[..., None, :]).reshape(b, n, 12), _A_BASIS).reshape(b, 2 * n, 6)
+
+
+def se3_exp(v: np.ndarray) -> np.ndarray:
+    """SE(3) exponential of a twist [v; ω] (6,) -> 4×4 (Pinocchio's exp6)."""
+    return pin.exp6(np.asarray(v, dtype=float)).homogeneous
+
+
+# --------------------------------------------------------------------------------------
+# problem and result
+
+
+@dataclass
+class ServoTask:
+    """Everything one trajectory depends on, resolved."""
+
+    item: str
+    tool: str
+    points_w: np.ndarray  # (N, 3) feature points in the world frame
+    goal: np.ndarray  # 4×4 wMc*
+    camera: Camera
+    settings: ServoSettings
+    robot: Optional[RobotModel] = None  # None: free-flying camera
+    start: Optional[np.ndarray] = None  # arm: q0 (n,); free camera: wMc0 4×4; None: no start
+
+
+@dataclass
+class Trajectory:
+    item: str
+    tool: str
+    converged: bool
+    failure: Optional[str]  # a FAILURES code, or None
+    failure_message: str
+    iterations: int  # control steps applied
+    c_r: Optional[float]  # min ω over the samples (None without samples)
+    omega: np.ndarray  # (samples,)
+    omega_r: Optional[np.ndarray]  # (samples,), None for the free camera
+    omega_v: np.ndarray  # (samples,)
+    features_px: np.ndarray  # (samples, N, 2)
+    desired_px: np.ndarray  # (N, 2)
+    q: Optional[np.ndarray]  # (samples, n), None for the free camera
+    camera_velocity: np.ndarray  # (steps, 6): vx vy vz wx wy wz, camera frame
+    camera_poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))  # (samples, 4, 4)
+    free_camera: bool = False
+
+    @property
+    def samples(self) -> int:
+        return int(self.omega.shape[0])
+
+
+def servo_cost(traj: Optional[Trajectory], settings: ServoSettings) -> float:
+    """servo(X, t) for a computed trajectory: weight / C_r, or inf when it failed."""
+    if not settings.enabled:
+        return 0.0
+    if traj is None or not traj.converged or traj.c_r is None or not traj.c_r > 0:
+        return math.inf
+    return float(settings.weight) / traj.c_r
+
+
+def product_dir(product: Product) -> Optional[Path]:
+    """The folder relative paths of the product (URDF, calibration) are taken from."""
+    return Path(product.source).resolve().parent if product.source else None
+
+
+def resolve_robot(product: Product) -> Optional[RobotModel]:
+    """The product's arm loaded with Pinocchio, or None for a free camera."""
+    if product.robot.type == FREE_CAMERA:
+        return None
+    try:
+        return load_robot(product.robot, product_dir(product))
+    except RobotError as exc:
+        raise ServoInputError(str(exc))
+
+
+def resolve_camera(product: Product) -> Camera:
+    """The product's camera, checked (a calibration file was read into it when loading)."""
+    camera = product.camera
+    problems = cam.check_camera(camera)
+    if problems:
+        raise ServoInputError("; ".join(problems))
+    return camera
+
+
+def check_settings(settings: ServoSettings) -> None:
+    if settings.interaction not in INTERACTION_MODES:
+        raise ServoInputError(
+            f"servo.interaction: '{settings.interaction}' is not one of {', '.join(INTERACTION_MODES)}"
+        )
+    for name in ("gain", "dt", "tolerance", "k_r", "k_v", "weight"):
+        value = getattr(settings, name)
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ServoInputError(f"servo.{name} must be a finite number")
+    if not isinstance(settings.max_iterations, int) or settings.max_iterations < 0:
+        raise ServoInputError("servo.max_iterations must be an integer >= 0")
+
+
+def make_task(
+    product: Product,
+    item_id: str,
+    tool_id: str,
+    robot: Optional[RobotModel] = None,
+    camera: Optional[Camera] = None,
+) -> ServoTask:
+    """The servo problem of moving item_id with tool_id (robot and camera resolved if not given)."""
+    item = None
+    for group in (product.components, product.fasteners, product.subassemblies):
+        for it in group:
+            if it.id == item_id:
+                item = it
+    if item is None:
+        raise ServoInputError(f"unknown item '{item_id}' (not a component, fastener or subassembly)")
+    tool = next((t for t in product.tools if t.id == tool_id), None)
+    if tool is None:
+        raise ServoInputError(f"unknown tool '{tool_id}'")
+    if item.pose is None:
+        raise ServoInputError(f"item '{item_id}' has no pose; a servo trajectory needs one")
+    check_settings(product.servo)
+    if camera is None:
+        camera = resolve_camera(product)
+    if robot is None and product.robot.type != FREE_CAMERA:
+        robot = resolve_robot(product)
+    wMx = item.pose.matrix()
+    points = item.feature_points()
+    if points.shape[0] == 0:
+        raise ServoInputError(f"item '{item_id}' has no feature points")
+    points_w = points @ wMx[:3, :3].T + wMx[:3, 3]
+    goal = goal_pose(wMx, float(tool.standoff), float(tool.yaw))
+    if robot is not None:
+        start = np.array(robot.home, dtype=float)
+    elif product.robot.start is not None:
+        start = product.robot.start.matrix()
+    else:
+        start = None
+    return ServoTask(
+        item=item_id,
+        tool=tool_id,
+        points_w=points_w,
+        goal=goal,
+        camera=camera,
+        settings=product.servo,
+        robot=robot,
+        start=start,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# the loop
+
+
+def run_servo(task: ServoTask, state: Optional[TaskState] = None) -> Optional[Trajectory]:
+    """One trajectory (None only when cancelled)."""
+    return simulate([task], state)[0]
+
+
+def simulate(tasks: list, state: Optional[TaskState] = None) -> list:
+    """Run every task; trajectories are stepped together, group by group.
+
+    Tasks sharing the robot, camera, settings and number of feature points form a group
+    that is vectorised. Returns one Trajectory per task, in order; when ``state`` is
+    cancelled the unfinished ones are None.
+    """
+    results = [None] * len(tasks)
+    groups = {}
+    for i, task in enumerate(tasks):
+        groups.setdefault(_group_key(task), []).append(i)
+    done = [0]
+    total = max(len(tasks), 1)
+    for members in groups.values():
+        if state is not None and state.cancelled:
+            break
+        out = _run_group([tasks[i] for i in members], state, done, total)
+        for i, traj in zip(members, out):
+            results[i] = traj
+    return results
+
+
+def _group_key(task: ServoTask) -> tuple:
+    c = task.camera
+    s = task.settings
+    return (
+        id(task.robot) if task.robot is not None else None,
+        task.points_w.shape[0],
+        (c.fx, c.fy, c.cx, c.cy, c.width, c.height),
+        (s.gain, s.dt, s.max_iterations, s.tolerance, s.interaction, s.k_r, s.k_v),
+    )
+
+
+def _apply_pinv_fallback(A: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """np.linalg.pinv(A) @ rhs for a stack A (b, m, n), rhs (b, m)."""
+    return np.matmul(np.linalg.pinv(A), rhs[..., None])[..., 0]
+
+
+def _well_conditioned(G: np.ndarray, dets: np.ndarray) -> np.ndarray:
+    """Which Gram matrices G (k, b, 6, 6) the normal equations may use: det(G)/prod(diag(G)).
+
+    The ratio is in [0, 1] and scale invariant (it is the determinant of G scaled to a unit
+    diagonal), so it measures closeness to rank deficiency, not the size of the entries.
+    NaN (0/0) and negative determinants compare False.
+    """
+    return dets / G.diagonal(axis1=-2, axis2=-1).prod(-1) >= _CONDITION_RATIO
+
+
+def _inverse(G: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Inverses of the stacked matrices G (k, b, 6, 6), in one call.
+
+    ``ok`` (k, b) flags the matrices usable this way; the others are replaced by the identity
+    before inverting (callers use np.linalg.pinv for them). ``ok`` is cleared in place if
+    LAPACK still finds a singular matrix.
+    """
+    if ok.all():
+        try:
+            return np.linalg.inv(G)
+        except np.linalg.LinAlgError:  # exactly singular despite the ratio test
+            ok[:] = False
+    safe = G.copy()
+    safe[~ok] = np.eye(6)
+    try:
+        return np.linalg.inv(safe)
+    except np.linalg.LinAlgError:
+        ok[:] = False
+        return np.broadcast_to(np.eye(6), G.shape).copy()
+
+
+def _least_squares(L, Lt, e, Minv, ok, all_ok) -> np.ndarray:
+    """L⁺ e (b, 6) from (LᵀL)⁻¹: x = (LᵀL)⁻¹Lᵀ e plus one refinement step; pinv where not ok."""
+    Lp = np.matmul(Minv, Lt)
+    e = e[..., None]
+    x = np.matmul(Lp, e)
+    x += np.matmul(Lp, e - np.matmul(L, x))
+    x = x[..., 0]
+    if not all_ok and not ok.all():
+        bad = ~ok
+        x[bad] = _apply_pinv_fallback(L[bad], e[bad][..., 0])
+    return x
+
+
+def _inverse_poses(T: np.ndarray) -> np.ndarray:
+    """Inverses of rigid transforms T (…, 4, 4)."""
+    out = np.zeros_like(T)
+    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -np.matmul(Rt, T[..., :3, 3, None])[..., 0]
+    out[..., 3, 3] = 1.0
+    return out
+
+
+class _Running:
+    """The state of the trajectories still running, one row each (kept together)."""
+
+    FIELDS = ("idx", "P", "s_star", "uv_star", "L_star", "L_star_pinv", "q", "C")
+
+    def __init__(self, **values):
+        for name in self.FIELDS:
+            setattr(self, name, values.get(name))
+
+    def keep(self, mask) -> None:
+        for name in self.FIELDS:
+            value = getattr(self, name)
+            if value is not None:
+                setattr(self, name, value[mask])
+
+
+def _run_group(tasks: list, state, done: list, total: int) -> list:
+    """Step the trajectories of one group (same robot, camera, settings, point count) together."""
+    B = len(tasks)
+    first = tasks[0]
+    camera = first.camera
+    settings = first.settings
+    robot = first.robot
+    arm = robot is not None
+    N = first.points_w.shape[0]
+    lam = float(settings.gain)
+    dt = float(settings.dt)
+    tol2 = float(settings.tolerance) ** 2
+    max_it = int(settings.max_iterations)
+    mode = settings.interaction
+    W, H = float(camera.width), float(camera.height)
+    KT = camera.matrix().T  # [x, y, 1] @ Kᵀ = [u, v, 1]
+    f2 = np.array([camera.fx, camera.fy])
+
+    results = [None] * B
+    P = np.stack([t.points_w for t in tasks])  # (B, N, 3)
+    goals = np.stack([t.goal for t in tasks])
+    pc_star = cam.to_camera_frame(goals, P)
+    Z_star = pc_star[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy_star = pc_star[..., :2] / Z_star[..., None]
+    uv_star = xy_star * f2 + (camera.cx, camera.cy)
+
+    # trajectories that cannot start
+    live = np.ones(B, dtype=bool)
+    for i, t in enumerate(tasks):
+        problem = _start_problem(t, Z_star[i], uv_star[i], camera)
+        if problem is not None:
+            live[i] = False
+            results[i] = _empty_trajectory(t, problem[0], problem[1], uv_star[i], arm)
+            done[0] += 1
+    idx = np.flatnonzero(live)
+    b = len(idx)
+    L_star = _fast_interaction(xy_star[idx], Z_star[idx]) if mode != "current" else None
+    run = _Running(
+        idx=idx,
+        P=np.concatenate((P[idx], np.ones((b, N, 1))), -1),  # homogeneous world points
+        s_star=xy_star[idx],
+        L_star=L_star,
+        L_star_pinv=np.linalg.pinv(L_star) if mode == "desired" else None,
+    )
+    if arm:
+        run.q = np.stack([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, -1)
+        model, data, fid, jid = robot.model, robot.data, robot.camera_frame_id, robot.joint_id
+        cMj = _inverse_poses(robot.jMc)
+        oMi = data.oMi
+        n = robot.n
+        square = n == 6
+        lower, upper = robot.lower, robot.upper
+        frame_jacobian = pin.getFrameJacobian
+        joint_jacobians = pin.computeJointJacobians
+        LOCAL = pin.LOCAL
+    else:  # the free camera is tracked as cMw (world to camera)
+        starts = np.stack([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, 4, 4)
+        run.C = _inverse_poses(starts)
+
+    # The image in normalized coordinates: 0 <= u < W  <=>  lo_x <= x < hi_x (same for v, y).
+    # a = [x, y, 1, 1/Z] passes lo4 <= a < hi4 exactly when every point is in front of the
+    # camera and inside the image (the slow path then redoes the check in pixels).
+    lo4 = np.array([-camera.cx / camera.fx, -camera.cy / camera.fy, 0.0, 0.0])
+    hi4 = np.array([(W - camera.cx) / camera.fx, (H - camera.cy) / camera.fy, 2.0, np.inf])
+
+    # records, one entry per step: the trajectories sampled (and then stepped) at that step
+    rec_idx, rec_a, rec_wr, rec_wv, rec_q, rec_C = [], [], [], [], [], []
+    vel_idx, vel = [], []
+    ends = {}  # task index -> (failure code or None, message, iterations)
+
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        k = 0
+        while b:
+            if state is not None:
+                if state.cancelled:
+                    break
+                if k % 16 == 0:
+                    state.progress(done[0] / total, f"servo step {k}, {b} running")
+            # 1. camera pose (cMw) and features a = [x, y, 1, 1/Z]
+            if arm:
+                q = run.q
+                J = np.empty((b, 6, n))
+                jMw = np.empty((b, 4, 4))
+                for j in range(b):
+                    joint_jacobians(model, data, q[j])
+                    J[j] = frame_jacobian(model, data, fid, LOCAL)
+                    jMw[j] = oMi[jid].inverse().homogeneous
+                C = np.matmul(cMj, jMw)
+            else:
+                C = run.C
+            pc = np.matmul(run.P, C.transpose(0, 2, 1))  # [X, Y, Z, 1] in the camera frame
+            a = pc / pc[..., 2:3]
+            # 2-3. failures before the sample (the whole batch is checked first)
+            if not ((a - lo4).min() >= 0 and (a - hi4).max() < 0) or (
+                arm and ((q < lower) | (q > upper)).any()
+            ):
+                uv = a[..., :2] * f2 + (camera.cx, camera.cy)
+                bad = _pre_sample_failures(k, pc[..., 2], uv, W, H, q if arm else None, robot, camera, run.idx, ends)
+                if bad.any():
+                    keep = ~bad
+                    run.keep(keep)
+                    C, a = C[keep], a[keep]
+                    if arm:
+                        q, J = run.q, J[keep]
+                    done[0] += int(bad.sum())
+                    b = len(run.idx)
+                    if b == 0:
+                        break
+            # 4. quality (ω_r, ω_v), recorded
+            L = np.matmul((a[..., :3, None] * a[..., None, :]).reshape(b, N, 12), _A_BASIS).reshape(b, 2 * N, 6)
+            Lt = L.transpose(0, 2, 1)
+            # G[0] = LᵀL; arm: G[1] = J (6 joints) or J Jᵀ (redundant arm).
+            # Their determinants, and later their inverses, in one numpy call each.
+            G = np.empty((2, b, 6, 6)) if arm else np.empty((1, b, 6, 6))
+            np.matmul(Lt, L, out=G[0])
+            if arm:
+                if square:
+                    G[1] = J
+                else:
+                    Jt = J.transpose(0, 2, 1)
+                    np.matmul(J, Jt, out=G[1])
+            dets = np.linalg.det(G)
+            omega_v = np.sqrt(np.maximum(dets[0], 0.0))
+            rec_idx.append(run.idx)
+            rec_a.append(a)
+            rec_wv.append(omega_v)
+            rec_C.append(C)
+            if arm:
+                # ω_r = sqrt(det(J Jᵀ)) = |det J| for a square J
+                omega_r = np.abs(dets[1]) if square else np.sqrt(np.maximum(dets[1], 0.0))
+                rec_wr.append(omega_r)
+                rec_q.append(q)
+            # 5-7. stop rules
+            e = a[..., :2] - run.s_star  # (b, N, 2) normalized feature error
+            d = e * f2  # in pixels
+            err = (d * d).sum(-1).max(1)  # worst squared pixel error per trajectory
+            if k >= max_it or err.min() <= tol2 or (arm and omega_r.min() < SINGULAR_THRESHOLD):
+                stop = np.ones(b, dtype=bool) if k >= max_it else err <= tol2
+                if arm:
+                    stop |= omega_r < SINGULAR_THRESHOLD
+                for j in np.flatnonzero(stop):
+                    if arm and omega_r[j] < SINGULAR_THRESHOLD:
+                        ends[run.idx[j]] = ("singular", f"ω_r = {omega_r[j]:.3g} < 1e-9 at step {k}", k)
+                    elif err[j] <= tol2:
+                        ends[run.idx[j]] = (None, "", k)
+                    else:
+                        ends[run.idx[j]] = ("max_iterations", f"not converged after {k} control steps", k)
+                keep = ~stop
+                run.keep(keep)
+                e, L, Lt, G, dets, C = e[keep], L[keep], Lt[keep], G[:, keep], dets[:, keep], C[keep]
+                if arm:
+                    q, J = run.q, J[keep]
+                    if not square:
+                        Jt = Jt[keep]
+                done[0] += int(stop.sum())
+                b = len(run.idx)
+                if b == 0:
+                    break
+            # 8. control: v = -λ L⁺ e, then the arm or the camera moves
+            e = e.reshape(b, 2 * N)
+            if mode == "mean":
+                L = 0.5 * (L + run.L_star)
+                Lt = L.transpose(0, 2, 1)
+                np.matmul(Lt, L, out=G[0])
+                dets[0] = np.linalg.det(G[0])  # ω_v was taken from the current L above
+            ok = _well_conditioned(G, dets)
+            if arm and square:
+                ok[1] = True  # J⁻¹ = J⁺ for an invertible J; an exactly singular one -> pinv
+            Ginv = _inverse(G, ok)
+            all_ok = ok.all()
+            if mode == "desired":
+                x = np.matmul(run.L_star_pinv, e[..., None])[..., 0]
+            else:
+                x = _least_squares(L, Lt, e, Ginv[0], ok[0], all_ok)
+            v = -lam * x
+            vel_idx.append(run.idx)
+            vel.append(v)
+            if arm:
+                # q̇ = J⁺ v: J⁻¹ v, or Jᵀ (J Jᵀ)⁻¹ v for a redundant arm
+                Jp = Ginv[1] if square else np.matmul(Jt, Ginv[1])
+                qdot = np.matmul(Jp, v[..., None])[..., 0]
+                if not all_ok and not ok[1].all():
+                    bad_j = ~ok[1]
+                    qdot[bad_j] = _apply_pinv_fallback(J[bad_j], v[bad_j])
+                run.q = q + qdot * dt
+            else:
+                # wMc ← wMc · exp(v dt)  <=>  cMw ← exp(-v dt) · cMw
+                run.C = np.stack([pin.exp6(-dt * v[j]).homogeneous @ C[j] for j in range(b)])
+            k += 1
+
+    if state is not None:
+        state.progress(done[0] / total, "servo")
+    records = (rec_idx, rec_a, rec_wr, rec_wv, rec_q, rec_C, vel_idx, vel)
+    return _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, records)
+
+
+def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):
+    """(code, message) when a trajectory cannot start, else None."""
+    if np.any(Z_star <= 0):
+        j = int(np.argmax(Z_star <= 0))
+        return "goal_not_visible", f"feature {j} is behind the camera at the goal pose"
+    inside = cam.in_image(camera, uv_star)
+    if not np.all(inside):
+        j = int(np.argmin(inside))
+        u, v = uv_star[j]
+        return (
+            "goal_not_visible",
+            f"feature {j} at ({u:.1f}, {v:.1f}) px is outside the {camera.width}×{camera.height} "
+            f"image at the goal pose",
+        )
+    if task.start is None:
+        return "no_start", FAILURES["no_start"]
+    return None
+
+
+def _pre_sample_failures(k, Z, uv, W, H, q, robot, camera, idx, ends) -> np.ndarray:
+    """Flag (and describe in ``ends``) the trajectories failing before their sample k."""
+    behind = (Z <= 0).any(1)
+    off = (uv[..., 0] < 0) | (uv[..., 0] >= W) | (uv[..., 1] < 0) | (uv[..., 1] >= H) | ~np.isfinite(uv).all(-1)
+    outside = off.any(1)
+    if q is not None:
+        joints = (q < robot.lower) | (q > robot.upper)
+        limits = joints.any(1)
+    else:
+        limits = np.zeros(len(idx), dtype=bool)
+    bad = behind | outside | limits
+    for j in np.flatnonzero(bad):
+        if behind[j]:
+            p = int(np.argmax(Z[j] <= 0))
+            ends[idx[j]] = ("behind_camera", f"feature {p} at Z = {Z[j, p]:.4g} m at step {k}", k)
+        elif outside[j]:
+            p = int(np.argmax(off[j]))
+            ends[idx[j]] = (
+                "left_image",
+                f"feature {p} at ({uv[j, p, 0]:.1f}, {uv[j, p, 1]:.1f}) px is outside the "
+                f"{camera.width}×{camera.height} image at step {k}",
+                k,
+            )
+        else:
+            a = int(np.argmax(joints[j]))
+            ends[idx[j]] = (
+                "joint_limit",
+                f"joint {robot.joint_names[a]} at {q[j, a]:.4f} rad is outside "
+                f"[{robot.lower[a]:.4f}, {robot.upper[a]:.4f}] at step {k}",
+                k,
+            )
+    return bad
+
+
+def _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, records) -> list:
+    """Per-trajectory results from the per-step records."""
+    rec_idx, rec_a, rec_wr, rec_wv, rec_q, rec_C, vel_idx, vel = records
+    arm = robot is not None
+    k_r, k_v = float(settings.k_r), float(settings.k_v)
+    B = len(tasks)
+    have_s = bool(rec_idx)
+    have_v = bool(vel_idx)
+    if have_s:
+        order, counts = _ordering(rec_idx, B)
+        a_all = np.concatenate(rec_a)[order]
+        uv_all = a_all[..., :2] * (camera.fx, camera.fy) + (camera.cx, camera.cy)
+        wv_all = np.concatenate(rec_wv)[order]
+        T_all = _inverse_poses(np.concatenate(rec_C)[order])
+        wr_all = np.concatenate(rec_wr)[order] if arm else None
+        q_all = np.concatenate(rec_q)[order] if arm else None
+        cut = np.concatenate(([0], np.cumsum(counts)))
+    if have_v:
+        order_v, counts_v = _ordering(vel_idx, B)
+        v_all = np.concatenate(vel)[order_v]
+        cut_v = np.concatenate(([0], np.cumsum(counts_v)))
+    for i, task in enumerate(tasks):
+        if results[i] is not None or i not in ends:
+            continue  # could not start, or cancelled
+        code, msg, iterations = ends[i]
+        s = slice(cut[i], cut[i + 1]) if have_s else slice(0, 0)
+        wv = wv_all[s] if have_s else np.zeros(0)
+        wr = (wr_all[s] if have_s else np.zeros(0)) if arm else None
+        omega = k_r * wr + k_v * wv if arm else k_v * wv
+        results[i] = Trajectory(
+            item=task.item,
+            tool=task.tool,
+            converged=code is None,
+            failure=code,
+            failure_message=f"{FAILURES[code]}: {msg}" if code else "",
+            iterations=int(iterations),
+            c_r=float(omega.min()) if omega.size else None,
+            omega=omega,
+            omega_r=wr,
+            omega_v=wv,
+            features_px=uv_all[s] if have_s else np.zeros((0, N, 2)),
+            desired_px=uv_star[i],
+            q=(q_all[s] if have_s else np.zeros((0, robot.n))) if arm else None,
+            camera_velocity=v_all[cut_v[i] : cut_v[i + 1]] if have_v else np.zeros((0, 6)),
+            camera_poses=T_all[s] if have_s else np.zeros((0, 4, 4)),
+            free_camera=not arm,
+        )
+    return results
+
+
+def _ordering(rec_idx: list, B: int):
+    allidx = np.concatenate(rec_idx)
+    order = np.argsort(allidx, kind="stable")
+    counts = np.bincount(allidx, minlength=B)
+    return order, counts
+
+
+def _empty_trajectory(task: ServoTask, code: str, msg: str, desired_px, arm: bool) -> Trajectory:
+    N = task.points_w.shape[0]
+    return Trajectory(
+        item=task.item,
+        tool=task.tool,
+        converged=False,
+        failure=code,
+        failure_message=f"{FAILURES[code]}: {msg}" if msg != FAILURES[code] else msg,
+        iterations=0,
+        c_r=None,
+        omega=np.zeros(0),
+        omega_r=np.zeros(0) if arm else None,
+        omega_v=np.zeros(0),
+        features_px=np.zeros((0, N, 2)),
+        desired_px=np.asarray(desired_px, dtype=float),
+        q=np.zeros((0, task.robot.n)) if arm else None,
+        camera_velocity=np.zeros((0, 6)),
+        camera_poses=np.zeros((0, 4, 4)),
+        free_camera=not arm,
+    )
+
+
+def relabel(traj: Trajectory, item: str, tool: str) -> Trajectory:
+    """The same trajectory under another item/tool name (cache hits)."""
+    return replace(traj, item=item, tool=tool)
+
+
+# --------------------------------------------------------------------------------------
+# JSON
+
+
+def _num(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def trajectory_to_json(traj: Trajectory, cost: Optional[float] = None) -> dict:
+    """The ``disasm-servo/1`` document of SPEC §5."""
+    doc = {
+        "format": FORMAT,
+        "item": traj.item,
+        "tool": traj.tool,
+        "converged": bool(traj.converged),
+        "failure": traj.failure,
+        "failure_message": traj.failure_message or None,
+        "iterations": int(traj.iterations),
+        "c_r": _num(traj.c_r),
+        "servo_cost": _num(cost) if cost is not None else None,
+        "omega": [float(w) for w in traj.omega],
+        "omega_r": None if traj.omega_r is None else [float(w) for w in traj.omega_r],
+        "omega_v": [float(w) for w in traj.omega_v],
+        "features_px": np.asarray(traj.features_px, dtype=float).tolist(),
+        "desired_px": np.asarray(traj.desired_px, dtype=float).tolist(),
+        "camera_velocity": np.asarray(traj.camera_velocity, dtype=float).tolist(),
+    }
+    if traj.q is not None:
+        doc["q"] = np.asarray(traj.q, dtype=float).tolist()
+    return doc
+
+
+def summary_text(traj: Trajectory, cost: Optional[float] = None) -> str:
+    """A short human summary of one trajectory."""
+    head = f"servo {traj.item} with {traj.tool}: "
+    if traj.converged:
+        head += f"converged in {traj.iterations} steps"
+    else:
+        head += f"FAILED ({traj.failure}) after {traj.iterations} steps — {traj.failure_message}"
+    lines = [head]
+    if traj.c_r is not None:
+        lines.append(f"  C_r = min ω = {traj.c_r:.6g}")
+    if traj.samples:
+        lines.append(
+            f"  ω_v: {traj.omega_v.min():.4g} .. {traj.omega_v.max():.4g}"
+            + (f", ω_r: {traj.omega_r.min():.4g} .. {traj.omega_r.max():.4g}" if traj.omega_r is not None else "")
+        )
+        err = np.sqrt(((traj.features_px[-1] - traj.desired_px) ** 2).sum(-1)).max()
+        lines.append(f"  final feature error {err:.3f} px over {traj.features_px.shape[1]} points")
+    if cost is not None:
+        lines.append(f"  servo cost {cost:.6g}" if math.isfinite(cost) else "  servo cost inf (tool unusable)")
+    return "\n".join(lines)
