@@ -193,6 +193,52 @@ def cmd_plan(args) -> int:
 
 
 # --------------------------------------------------------------------------------------------
+# servo, costs
+# --------------------------------------------------------------------------------------------
+def cmd_servo(args) -> int:
+    from .core import servo as sv
+
+    product = load_or_report(args.file)
+    if product is None:
+        return EXIT_USAGE
+    try:
+        task = sv.make_task(product, args.item, args.tool)
+    except sv.ServoInputError as exc:
+        raise UsageError(str(exc)) from None
+    traj = sv.run_servo(task)
+    cost = sv.servo_cost(traj, product.servo)
+    if args.json == "-":
+        write_json(sv.trajectory_to_json(traj, cost), "-")
+    else:
+        print(sv.summary_text(traj, cost))
+        if args.json:
+            write_json(sv.trajectory_to_json(traj, cost), args.json)
+            print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+def cmd_costs(args) -> int:
+    from .core import costs
+    from .core.servo import ServoInputError
+
+    product = load_or_report(args.file)
+    if product is None:
+        return EXIT_USAGE
+    try:
+        run = costs.run_all(product)
+    except ServoInputError as exc:
+        raise UsageError(str(exc)) from None
+    if args.json == "-":
+        write_json(costs.costs_to_json(run), "-")
+    else:
+        print(costs.costs_text(run))
+        if args.json:
+            write_json(costs.costs_to_json(run), args.json)
+            print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
 # Parser and entry point
 # --------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
@@ -233,6 +279,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--exclude-item", action="append", default=[], metavar="ID",
                    help="never unfasten/remove this fastener, component or subassembly (repeatable)")
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("servo", help="one visual-servoing trajectory and its cost (SPEC §3)")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--item", required=True, metavar="ID", help="the component, fastener or subassembly to reach")
+    p.add_argument("--tool", required=True, metavar="ID", help="the tool (its standoff and yaw shape the goal)")
+    p.add_argument("--json", metavar="OUT", help="write the trajectory JSON to OUT, or '-' for stdout")
+    p.set_defaults(func=cmd_servo)
+
+    p = sub.add_parser("costs", help="every servo trajectory of the product, batched")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--json", metavar="OUT", help="write the costs JSON to OUT, or '-' for stdout")
+    p.set_defaults(func=cmd_costs)
 
     return parser
 
