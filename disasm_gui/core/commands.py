@@ -933,6 +933,12 @@ class CommandStack:
         self.clean_index = self.index
         self._clean_event(was_clean)
 
+    def reset_clean(self) -> None:
+        """Leave the clean state for good (a recovered document: never saved as it is)."""
+        was_clean = self.is_clean()
+        self.clean_index = -1
+        self._clean_event(was_clean)
+
     def clear(self) -> None:
         self.commands = []
         self.index = 0

@@ -57,6 +57,10 @@ class Document:
         self.stack.set_clean()
         self._emit(Change("saved"))
 
+    def mark_modified(self) -> None:
+        """Say the product differs from its file (a recovered autosave, say)."""
+        self.stack.reset_clean()
+
     @property
     def modified(self) -> bool:
         return not self.stack.is_clean()

@@ -1,0 +1,105 @@
+"""``disasm-gui [FILE] [--screenshot OUT.png]``: the desktop app's entry point."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from .. import __version__
+
+APP_NAME = "disasm-gui"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="disasm-gui", description="Robotic disassembly planning: the desktop app.")
+    parser.add_argument("file", nargs="?", help="a product file (default: the bundled products/desktop_pc.yaml)")
+    parser.add_argument("--screenshot", metavar="OUT.png",
+                        help="lay the window out offscreen, write it as a PNG and exit")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    return parser
+
+
+def recovery_dir() -> Path:
+    from PySide6.QtCore import QStandardPaths
+
+    base = QStandardPaths.writableLocation(QStandardPaths.AppDataLocation)
+    return Path(base or Path.home() / ".disasm-gui") / "recovery"
+
+
+def offer_recovery(window, store) -> bool:
+    """Offer autosaves left by a crash; True when one was opened."""
+    from ..core.document import Document
+    from ..core.problems import ProductError
+    from ..core.productfile import product_from_text
+
+    for rec in store.pending():
+        answer = window.prompter.ask_recover(rec)
+        if answer == "discard":
+            store.discard(rec)
+            continue
+        if answer != "recover":
+            continue
+        try:
+            product = product_from_text(rec.text(), source=rec.original)
+        except (ProductError, OSError) as exc:
+            problems = getattr(exc, "problems", [])
+            window.prompter.problems("Cannot recover", "The autosave cannot be read:", problems)
+            continue
+        doc = Document(product, rec.original)
+        doc.mark_modified()
+        window.open_document(doc)
+        store.discard(rec)
+        window.autosave()
+        return True
+    return False
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.screenshot:
+        os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from PySide6.QtCore import QSettings
+    from PySide6.QtWidgets import QApplication
+
+    from ..core.paths import default_product
+    from ..core.problems import ProductError
+    from ..core.productfile import load_product
+    from .icons import icon
+    from .mainwindow import MainWindow
+    from .recovery import RecoveryStore
+
+    app = QApplication.instance() or QApplication([sys.argv[0]])
+    app.setOrganizationName(APP_NAME)
+    app.setApplicationName(APP_NAME)
+    app.setApplicationVersion(__version__)
+    app.setWindowIcon(icon("app"))
+    path = args.file or str(default_product())
+
+    if args.screenshot:
+        try:
+            load_product(path)
+        except ProductError as exc:
+            for p in exc.problems:
+                print(p, file=sys.stderr)
+            return 2
+        window = MainWindow(settings=None, recovery=None)
+        window.open_path(path, ask=False)
+        ok = window.screenshot(args.screenshot)
+        window.close()
+        if not ok:
+            print(f"disasm-gui: cannot write {args.screenshot}", file=sys.stderr)
+            return 2
+        print(args.screenshot)
+        return 0
+
+    window = MainWindow(settings=QSettings(), recovery=RecoveryStore(recovery_dir()))
+    window.show()
+    if not offer_recovery(window, window.recovery):
+        window.open_path(path, ask=False)
+    return app.exec()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

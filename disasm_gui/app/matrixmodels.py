@@ -1,0 +1,265 @@
+"""Every SPEC §2 matrix as a QAbstractTableModel reading the document's numpy arrays.
+
+``data()`` indexes the cached ``Matrices`` arrays directly; nothing is copied per cell.
+After an edit that keeps the row and column labels (a cell, a cost, a move between
+subassemblies) the model only announces ``dataChanged`` for the table; when labels change
+length (an item added or deleted) it resets. Editing a cell pushes the core command
+``commands.cell_command``; input the core refuses is reported via the editor and not stored.
+"""
+
+from __future__ import annotations
+
+import math
+
+from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt
+from PySide6.QtGui import QBrush, QColor
+
+from ..core.commands import (
+    BINARY_MATRICES, MATRIX_SHAPES, CommandRefused, cell_command, find_union, matrix_labels,
+)
+from ..core.model import CLOSURE, CONTACT
+from .qtcompat import emit
+
+TITLES = {
+    "U_closure": "U closure",
+    "U_contact": "U contact",
+    "U": "U",
+    "F": "F",
+    "A": "A",
+    "A_fasteners": "A fasteners",
+    "A_assemblies": "A assemblies",
+    "C": "C^t",
+    "C_fasteners": "C fasteners",
+}
+MATRIX_NAMES = tuple(TITLES)
+DESCRIPTIONS = {
+    "U_closure": "U_closure[i, j] = 1: c_i closes c_j",
+    "U_contact": "U_contact[i, j] = 1: c_i and c_j touch (symmetric)",
+    "U": "U = U_closure + U_contact (derived, read-only)",
+    "F": "F[i, j] = 1: c_i is fastened by f_j",
+    "A": "A[i, j] = 1: c_i is a direct member of m_j",
+    "A_fasteners": "A_fasteners[i, j] = 1: f_i is a direct member of m_j",
+    "A_assemblies": "A_assemblies[i, j] = 1: m_i is a direct member of m_j",
+    "C": "C^t[j, k]: cost of the union c_j–c_k with tool t when c_j moves (base + servo; blank: impossible)",
+    "C_fasteners": "C_fasteners[i, t]: cost of removing f_i with tool t (base + servo; blank: impossible)",
+}
+
+ON = QBrush(QColor("#bcd3f2"))
+DIAGONAL = QBrush(QColor("#e4e4e4"))
+READ_ONLY = QBrush(QColor("#f2f2f2"))
+SERVO = QBrush(QColor("#f7dcb4"))
+COST = QBrush(QColor("#dcebd2"))
+
+
+def format_number(x: float) -> str:
+    if math.isinf(x):
+        return "∞"
+    return f"{x:.4g}"
+
+
+class MatrixModel(QAbstractTableModel):
+    """One matrix of the document (for C: the matrix of ``tool``, chosen with set_tool)."""
+
+    def __init__(self, editor, name: str, tool=None, parent=None):
+        super().__init__(parent)
+        if name not in MATRIX_SHAPES:
+            raise ValueError(f"no matrix {name!r}")
+        self.editor = editor
+        self.name = name
+        self.binary = name in BINARY_MATRICES or name == "U"
+        self.tool = tool
+        self._rows, self._cols = self._labels()
+        if name == "C" and self.tool is None and self.editor.product.tools:
+            self.tool = self.editor.product.tools[0].id
+        editor.changed.connect(self._on_change)
+        editor.documentReplaced.connect(self._on_replaced)
+
+    # --- labels and arrays -----------------------------------------------------------------
+    def _labels(self):
+        rk, ck = MATRIX_SHAPES[self.name]
+        p = self.editor.product
+        return matrix_labels(p, rk), matrix_labels(p, ck)
+
+    def _array(self):
+        mx = self.editor.document.matrices()
+        if self.name == "C":
+            return mx.C.get(self.tool)
+        return getattr(mx, self.name)
+
+    def row_ids(self) -> list:
+        return list(self._rows)
+
+    def column_ids(self) -> list:
+        return list(self._cols)
+
+    def set_tool(self, tool) -> None:
+        """Show C of another tool (same shape: only the data changes)."""
+        if self.name != "C" or tool == self.tool:
+            return
+        self.tool = tool
+        self._announce_all()
+
+    def _announce_all(self):
+        if self._rows and self._cols:
+            emit(self.dataChanged, self.index(0, 0), self.index(len(self._rows) - 1, len(self._cols) - 1))
+
+    def _on_replaced(self, _doc):
+        self.beginResetModel()
+        self._rows, self._cols = self._labels()
+        if self.name == "C":
+            tools = self.editor.product.tool_ids()
+            self.tool = tools[0] if tools else None
+        self.endResetModel()
+
+    def _on_change(self, change):
+        if change.kind not in ("edit", "servo"):
+            return
+        rows, cols = self._labels()
+        if self.name == "C" and self.tool not in self.editor.product.tool_ids():
+            renamed = change.renamed.get(self.tool)
+            tools = self.editor.product.tool_ids()
+            self.tool = renamed if renamed in tools else (tools[0] if tools else None)
+        if len(rows) != len(self._rows) or len(cols) != len(self._cols):
+            self.beginResetModel()
+            self._rows, self._cols = rows, cols
+            self.endResetModel()
+            return
+        if rows != self._rows:
+            self._rows = rows
+            if rows:
+                emit(self.headerDataChanged, Qt.Vertical, 0, len(rows) - 1)
+        if cols != self._cols:
+            self._cols = cols
+            if cols:
+                emit(self.headerDataChanged, Qt.Horizontal, 0, len(cols) - 1)
+        self._announce_all()
+
+    # --- QAbstractTableModel ------------------------------------------------------------------
+    def rowCount(self, parent=QModelIndex()):
+        return 0 if parent.isValid() else len(self._rows)
+
+    def columnCount(self, parent=QModelIndex()):
+        if parent.isValid() or (self.name == "C" and self.tool is None):
+            return 0
+        return len(self._cols)
+
+    def headerData(self, section, orientation, role=Qt.DisplayRole):
+        labels = self._cols if orientation == Qt.Horizontal else self._rows
+        if not 0 <= section < len(labels):
+            return None
+        if role == Qt.DisplayRole:
+            return labels[section]
+        if role == Qt.ToolTipRole:
+            item = self.editor.product.item(labels[section])
+            return f"{labels[section]}: {item.name}" if item is not None else labels[section]
+        return None
+
+    def _square_diagonal(self, r, c) -> bool:
+        return r == c and self.name in ("U_closure", "U_contact", "U", "A_assemblies", "C")
+
+    def data(self, index, role=Qt.DisplayRole):
+        if not index.isValid():
+            return None
+        r, c = index.row(), index.column()
+        if role == Qt.TextAlignmentRole:
+            return int(Qt.AlignCenter)
+        if role not in (Qt.DisplayRole, Qt.EditRole, Qt.ToolTipRole, Qt.BackgroundRole):
+            return None
+        arr = self._array()
+        if arr is None or r >= arr.shape[0] or c >= arr.shape[1]:
+            return None
+        v = float(arr[r, c])
+        if role == Qt.DisplayRole:
+            if self.binary:
+                return "1" if v else ""
+            return format_number(v) if v else ""
+        if role == Qt.EditRole:
+            if self.binary:
+                return int(v)
+            base = self.base_cost(r, c)
+            return "" if base is None else format_number(base)
+        if role == Qt.BackgroundRole:
+            if self._square_diagonal(r, c):
+                return DIAGONAL
+            if self.binary:
+                return ON if v else (READ_ONLY if self.name == "U" else None)
+            if v and v > self._base_array()[r, c]:
+                return SERVO
+            return COST if v else None
+        return self.tooltip(r, c, v)
+
+    def base_cost(self, r, c):
+        """The base cost (from the product) behind a C / C_fasteners cell, or None."""
+        p = self.editor.product
+        if self.name == "C_fasteners":
+            return p.fastener(self._rows[r]).costs.get(self._cols[c])
+        if self.name == "C":
+            a, b = self._rows[r], self._cols[c]
+            total = [u.costs[self.tool] for u in p.unions
+                     if set(u.between) == {a, b} and a != b and self.tool in u.costs]
+            return sum(total) if total else None
+        return None
+
+    def _base_array(self):
+        mx = self.editor.document.matrices()
+        return mx.C_base.get(self.tool) if self.name == "C" else mx.C_fasteners_base
+
+    def servo_part(self, r, c) -> float:
+        """The servo cost included in a C / C_fasteners cell (0 when none)."""
+        if self.binary:
+            return 0.0
+        v = float(self._array()[r, c])
+        return v - float(self._base_array()[r, c]) if v else 0.0
+
+    def tooltip(self, r, c, v) -> str:
+        a, b = self._rows[r], self._cols[c]
+        p = self.editor.product
+        if self.name == "U_closure":
+            return f"{a} closes {b}" if v else f"{a} does not close {b}"
+        if self.name == "U_contact":
+            return f"{a} and {b} touch" if v else f"{a} and {b} do not touch"
+        if self.name == "U":
+            kinds = [k for k, x, y in ((CLOSURE, a, b), (CONTACT, a, b)) if find_union(p, x, y, k)]
+            return f"{a} – {b}: {' + '.join(kinds) if kinds else 'no union'} (derived, read-only)"
+        if self.name == "F":
+            return f"{a} is fastened by {b}" if v else f"{b} does not fasten {a}"
+        if self.name in ("A", "A_fasteners", "A_assemblies"):
+            return f"{a} is a member of {b}" if v else f"{a} is not a member of {b}"
+        tool = self.tool if self.name == "C" else b
+        what = f"{a}–{b} with {tool} (moving {a})" if self.name == "C" else f"{a} with {tool}"
+        base = self.base_cost(r, c)
+        if base is None:
+            return f"{what}: impossible"
+        servo = self.servo_part(r, c)
+        if not v:
+            return f"{what}: impossible (the servo trajectory fails; base {format_number(base)})"
+        if servo:
+            return f"{what}: base {format_number(base)} + servo {format_number(servo)} = {format_number(v)}"
+        return f"{what}: {format_number(v)}"
+
+    def flags(self, index):
+        if not index.isValid():
+            return Qt.NoItemFlags
+        f = Qt.ItemIsSelectable | Qt.ItemIsEnabled
+        if self.name == "U" or self._square_diagonal(index.row(), index.column()):
+            return f
+        return f | Qt.ItemIsEditable
+
+    def setData(self, index, value, role=Qt.EditRole):
+        if role != Qt.EditRole or not index.isValid():
+            return False
+        try:
+            command = cell_command(self.editor.product, self.name, index.row(), index.column(), value, self.tool)
+        except CommandRefused as exc:
+            self.editor.refuse(exc.message)
+            return False
+        return self.editor.push(command)
+
+    def toggle(self, index) -> bool:
+        """Flip a 0/1 cell (double click, space)."""
+        if not self.binary or not (self.flags(index) & Qt.ItemIsEditable):
+            return False
+        return self.setData(index, 0 if index.data(Qt.EditRole) else 1)
+
+    def describe(self) -> str:
+        return DESCRIPTIONS[self.name]
