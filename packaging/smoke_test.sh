@@ -6,8 +6,9 @@
 # The programs run from outside the source tree with a bare environment (no virtual
 # environment, no PYTHONPATH, HOME in build/smoke/), so they can only use what the bundle
 # holds. Checks:
-#   1. `disasm --version` and `disasm-gui --version` print the version of pyproject.toml;
-#   2. `disasm plan` on a bundled product (products/minimal.yaml, servo costs on, so the
+#   1. `disasm --version` and `disasm-gui --version` print the version of pyproject.toml,
+#      and the bundle holds the package metadata that version comes from;
+#   2. `disasm plan` on a bundled product (products/desktop_pc.yaml, servo costs on, so the
 #      frozen Pinocchio loads the bundled UR5) writes a disasm-plan/1 plan as valid JSON;
 #   3. `disasm-gui --screenshot` (offscreen, default product) writes a PNG that is not blank.
 # Prints each check's duration; exits 1 at the first failure. The outputs stay in build/smoke/.
@@ -43,12 +44,15 @@ out=$(frozen "$bundle/disasm" --version) || fail "disasm --version exited $?"
 [ "$out" = "disasm $version" ] || fail "disasm --version printed '$out', expected 'disasm $version'"
 out=$(frozen "$bundle/disasm-gui" --version) || fail "disasm-gui --version exited $?"
 [ "$out" = "disasm-gui $version" ] || fail "disasm-gui --version printed '$out', expected 'disasm-gui $version'"
-echo "smoke: ok   --version of both programs: $version ($(took))"
+# ... read from the package metadata in the bundle, not from a fallback in the code.
+grep -qx "Version: $version" "$bundle"/_internal/disasm_gui-*.dist-info/METADATA 2>/dev/null \
+    || fail "the bundle holds no disasm_gui-*.dist-info/METADATA with 'Version: $version'"
+echo "smoke: ok   --version of both programs: $version, from the bundled metadata ($(took))"
 
 # 2. disasm plan ----------------------------------------------------------------------------
 t0=$EPOCHREALTIME
 status=0
-frozen "$bundle/disasm" plan "$products/minimal.yaml" --target board --json - \
+frozen "$bundle/disasm" plan "$products/desktop_pc.yaml" --target ram1 --json - \
     >"$work/plan.json" 2>"$work/plan.err" || status=$?
 [ "$status" -eq 0 ] || fail "disasm plan exited $status: $(head -c 2000 "$work/plan.err")"
 python3 - "$work/plan.json" <<'EOF' || fail "disasm plan did not write a valid plan (build/smoke/plan.json)"
@@ -58,15 +62,15 @@ with open(sys.argv[1], encoding="utf-8") as fh:
 problems = []
 if plan.get("format") != "disasm-plan/1":
     problems.append(f"format is {plan.get('format')!r}")
-if plan.get("target") != "board":
+if plan.get("target") != "ram1":
     problems.append(f"target is {plan.get('target')!r}")
-if not plan.get("steps") or (plan.get("removal_order") or [None])[-1] != "board":
+if not plan.get("steps") or (plan.get("removal_order") or [None])[-1] != "ram1":
     problems.append("the steps do not end with the target extracted")
 for p in problems:
     print(f"plan.json: {p}", file=sys.stderr)
 sys.exit(1 if problems else 0)
 EOF
-echo "smoke: ok   disasm plan minimal.yaml --target board: valid JSON, $(wc -c <"$work/plan.json") bytes ($(took))"
+echo "smoke: ok   disasm plan desktop_pc.yaml --target ram1: valid JSON, $(wc -c <"$work/plan.json") bytes ($(took))"
 
 # 3. disasm-gui --screenshot ------------------------------------------------------------------
 t0=$EPOCHREALTIME
