@@ -434,7 +434,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
         L_star_pinv=np.linalg.pinv(L_star) if mode == "desired" else None,
     )
     if arm:
-        run.q = np.stack([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, -1)
+        run.q = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, robot.n)
         model, data, fid, jid = robot.model, robot.data, robot.camera_frame_id, robot.joint_id
         cMj = _inverse_poses(robot.jMc)
         oMi = data.oMi
@@ -445,7 +445,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
         joint_jacobians = pin.computeJointJacobians
         LOCAL = pin.LOCAL
     else:  # the free camera is tracked as cMw (world to camera)
-        starts = np.stack([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, 4, 4)
+        starts = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, 4, 4)
         run.C = _inverse_poses(starts)
 
     # The image in normalized coordinates: 0 <= u < W  <=>  lo_x <= x < hi_x (same for v, y).
