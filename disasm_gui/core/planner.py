@@ -405,26 +405,24 @@ class Search:
                 actions = self.path(key, parents)
                 self._offer((g, actions))
                 return g, actions, True, g
-            self.expanded += 1
+            stop = self.max_expansions is not None and self.expanded >= self.max_expansions
             if self.expanded % 256 == 0:
-                stop = time.monotonic() > self.deadline or (task is not None and task.cancelled)
-                if self.max_expansions is not None and self.expanded >= self.max_expansions:
-                    stop = True
-                if stop:
-                    heap.append((f, ng, _s, E, Fr, m))
-                    bound = min(x[0] for x in heap)
-                    if self.incumbent is None:
-                        if task is not None and task.cancelled:
-                            raise Cancelled()
-                        self._offer(self.dive(E, Fr, m, g, self.path(key, parents)))
-                    if self.incumbent is None:
-                        raise Cancelled()
-                    return self.incumbent[0], self.incumbent[1], False, min(bound, self.incumbent[0])
-                if task is not None and self.expanded % 1024 == 0:
+                stop = stop or time.monotonic() > self.deadline or (task is not None and task.cancelled)
+                if task is not None and self.expanded % 1024 == 0 and self.expanded:
                     inc = self.incumbent[0] if self.incumbent else INF
-                    frac = lower / inc if inc < INF and inc > 0 else 0.0
+                    frac = lower / inc if 0 < inc < INF else 0.0
                     task.progress(min(0.99, frac),
                                   f"{self.expanded} states; bound {lower:.3f}, best {inc:.3f}")
+            if stop:
+                # f is the smallest f-value still open: no plan costs less
+                if self.incumbent is None:
+                    if task is not None and task.cancelled:
+                        raise Cancelled()
+                    self._offer(self.dive(E, Fr, m, g, self.path(key, parents)))
+                if self.incumbent is None:
+                    raise Cancelled()
+                return self.incumbent[0], self.incumbent[1], False, min(f, self.incumbent[0])
+            self.expanded += 1
             if self.expanded % DIVE_EVERY == 0:
                 self._offer(self.dive(E, Fr, m, g, self.path(key, parents)))
             inc = self.incumbent[0] if self.incumbent is not None else INF

@@ -1,0 +1,392 @@
+"""The optimal planner against an independent brute force, on hundreds of random products.
+
+Every plan is re-executed by the independent replay checker (tests/brute_force.py) and
+validated against resources/schemas/plan.schema.json.
+"""
+
+import json
+import math
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+from brute_force import World, brute_force_cost, replay
+from disasm_gui.core.generate import generate_product, random_servo_table
+from disasm_gui.core.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
+from disasm_gui.core.plan import (
+    PlanState,
+    PlanStateError,
+    load_state,
+    plan_from_json,
+    plan_to_json,
+    save_state,
+    state_after,
+)
+from disasm_gui.core.planner import Search, plan_optimal, relevant
+from disasm_gui.core.progress import TaskState
+from disasm_gui.core.rules import PlanningError, Rules, UnreachableTarget
+from disasm_gui.core.validation import validate_product
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = json.loads((ROOT / "resources" / "schemas" / "plan.schema.json").read_text())
+jsonschema.Draft202012Validator.check_schema(SCHEMA)
+PLAN_SCHEMA = jsonschema.Draft202012Validator(SCHEMA)
+
+
+def close(a, b):
+    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9)
+
+
+def small_product(seed, lo=2, hi=6):
+    rng = random.Random(seed)
+    return generate_product(
+        rng.randint(lo, hi), seed,
+        n_tools=rng.randint(1, 3),
+        n_subassemblies=rng.randint(0, 3),
+        n_fasteners=rng.randint(0, 4),
+        closure_share=rng.choice([0.2, 0.4, 0.6]),
+        route_share=rng.choice([0.0, 0.5, 0.8]),
+    )
+
+
+def targets(product):
+    return product.component_ids() + product.subassembly_ids()
+
+
+def check_against_brute_force(product, target, servo, start=None, ex_tools=(), ex_items=()):
+    """Plan, replay, schema, and compare with the brute-force optimum. Returns the plan."""
+    bf_start = None if start is None else (start.extracted, start.removed, start.tool)
+    want = brute_force_cost(product, target, servo, bf_start, ex_tools, ex_items)
+    try:
+        plan = plan_optimal(product, target, servo, start, ex_tools, ex_items)
+    except UnreachableTarget as exc:
+        assert want is None, f"{target}: planner says unreachable ({exc.reasons}), brute force {want}"
+        assert exc.reasons and all(isinstance(r, str) and r for r in exc.reasons)
+        return None
+    assert want is not None, f"{target}: brute force finds no plan, planner {plan.total_cost}"
+    doc = plan_to_json(plan)
+    PLAN_SCHEMA.validate(doc)
+    got = replay(product, doc, servo, bf_start, ex_tools, ex_items)
+    assert close(got["total_cost"], plan.total_cost)
+    assert plan.optimal
+    assert close(plan.total_cost, want), f"{target}: planner {plan.total_cost}, brute force {want}"
+    return plan
+
+
+@pytest.mark.parametrize("seed", range(300))
+def test_optimal_equals_brute_force_small(seed):
+    product = small_product(seed)
+    servo = random_servo_table(product, seed, inf_share=0.08)
+    for target in targets(product):
+        check_against_brute_force(product, target, servo)
+
+
+@pytest.mark.parametrize("seed", range(1000, 1080))
+def test_optimal_equals_brute_force_nested(seed):
+    rng = random.Random(seed)
+    product = generate_product(rng.randint(6, 8), seed, n_tools=rng.randint(2, 3),
+                               n_subassemblies=rng.randint(2, 3), n_fasteners=rng.randint(2, 4),
+                               max_depth=3, closure_share=0.4, route_share=0.5)
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    for target in rng.sample(targets(product), 3):
+        check_against_brute_force(product, target, servo)
+
+
+def random_start(product, rng, steps):
+    """A reachable state: random enabled steps, judged by the independent World."""
+    w = World(product)
+    extracted, removed = set(), set()
+    for _ in range(steps):
+        moves = [("f", f) for f in w.fasteners if w.can_unfasten(f, extracted, removed)
+                 and w.tool_costs(w.fasteners[f].costs, f)]
+        for x in w.removables:
+            if w.can_remove(x, extracted, removed) and all(
+                    w.tool_costs(u.costs, x) for u in w.open_unions(x, extracted)):
+                moves.append(("x", x))
+        if not moves:
+            break
+        kind, item = rng.choice(moves)
+        (removed if kind == "f" else extracted).add(item)
+    tool = rng.choice([None] + product.tool_ids())
+    return PlanState(frozenset(extracted), frozenset(removed), tool)
+
+
+@pytest.mark.parametrize("seed", range(2000, 2150))
+def test_start_states_and_exclusions_equal_brute_force(seed):
+    rng = random.Random(seed)
+    product = small_product(seed, 3, 7)
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    start = random_start(product, rng, rng.randint(0, 4))
+    ex_tools = rng.sample(product.tool_ids(), 1) if rng.random() < 0.3 else []
+    pool = product.component_ids() + product.fastener_ids() + product.subassembly_ids()
+    ex_items = rng.sample(pool, rng.randint(0, 2))
+    for target in targets(product):
+        check_against_brute_force(product, target, servo, start, ex_tools, ex_items)
+
+
+@pytest.mark.parametrize("seed", range(3000, 3060))
+def test_replanning_from_the_middle_gives_the_rest(seed):
+    rng = random.Random(seed)
+    product = small_product(seed, 4, 8)
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    for target in rng.sample(targets(product), 2):
+        try:
+            plan = plan_optimal(product, target, servo)
+        except UnreachableTarget:
+            continue
+        steps = plan.steps
+        # the states a plan passes through: after each unfasten and each extract
+        cuts = [i + 1 for i, s in enumerate(steps) if s.action in ("unfasten", "extract")]
+        for cut in cuts:
+            state = state_after(plan.start, steps[:cut])
+            rest = math.fsum([s.cost for s in steps[cut:]] + [s.tool_change_cost for s in steps[cut:]])
+            again = plan_optimal(product, target, servo, start=state)
+            assert again.optimal
+            assert close(again.total_cost, rest), (target, cut, again.total_cost, rest)
+            replay(product, plan_to_json(again), servo, (state.extracted, state.removed, state.tool))
+
+
+def neighbour_product():
+    """x is wedged against q; moving x is expensive for the servo, moving q is cheap."""
+    return Product(
+        name="neighbour",
+        tools=[Tool("g", change_cost=1.0)],
+        components=[Component("x"), Component("q"), Component("base")],
+        unions=[
+            Union(("x", "q"), "contact", {"g": 2.0}),
+            Union(("x", "base"), "contact", {"g": 1.0}),
+            Union(("q", "base"), "contact", {"g": 0.5}),
+        ],
+    )
+
+
+def test_removing_a_neighbour_first_when_cheaper():
+    product = neighbour_product()
+    servo = {("x", "g"): 3.0, ("q", "g"): 0.1, ("base", "g"): 5.0}
+    # x directly: (2 + 3) + (1 + 3) + change 1 = 10
+    # q first: (2 + 0.1) + (0.5 + 0.1) + change 1, then x: (1 + 3) = 7.7
+    # base first: (1 + 5) + (0.5 + 5) + change 1, then x: (2 + 3) = 17.5
+    plan = plan_optimal(product, "x", servo)
+    assert plan.optimal and plan.removal_order == ["q", "x"]
+    assert close(plan.total_cost, 7.7) and close(plan.tool_change_cost, 1.0)
+    assert close(plan.servo_cost, 0.1 + 0.1 + 3.0)
+    servo[("q", "g")] = 2.0  # now q first costs (2+2)+(0.5+2)+1+(1+3) = 11.5 > 10
+    plan = plan_optimal(product, "x", servo)
+    assert plan.removal_order == ["x"] and close(plan.total_cost, 10.0)
+
+
+def test_tool_changes_and_the_tool_left_mounted():
+    """Two screws (screwdriver) then a union that either tool can separate."""
+    product = Product(
+        name="tools",
+        tools=[Tool("sd", change_cost=3.0), Tool("gr", change_cost=2.0)],
+        components=[Component("lid"), Component("box")],
+        fasteners=[Fastener("s1", fastens=["lid", "box"], costs={"sd": 1.0}),
+                   Fastener("s2", fastens=["lid", "box"], costs={"sd": 1.0})],
+        unions=[Union(("lid", "box"), "contact", {"gr": 0.5, "sd": 2.0})],
+        planner=PlannerSettings(initial_tool="gr"),
+    )
+    # from gr: change to sd (3) + 1 + 1, then sd 2.0 (no change) = 7 < gr 0.5 + change 2 = 7.5
+    plan = plan_optimal(product, "lid")
+    assert close(plan.total_cost, 7.0)
+    assert [s.tool for s in plan.steps] == ["sd", "sd", "sd", None]
+    assert [s.tool_change_cost for s in plan.steps] == [3.0, 0.0, 0.0, 0.0]
+    start = PlanState(frozenset(), frozenset({"s1", "s2"}), "gr")
+    again = plan_optimal(product, "lid", start=start)
+    assert close(again.total_cost, 0.5) and again.steps[0].tool == "gr"
+
+
+def test_excluded_component_still_moves_inside_its_subassembly():
+    product = Product(
+        name="moves",
+        tools=[Tool("g")],
+        components=[Component("a"), Component("b"), Component("base")],
+        subassemblies=[Subassembly("m", members=["a", "b"])],
+        unions=[Union(("a", "base"), "contact", {"g": 1.0}), Union(("a", "b"), "contact", {"g": 2.0})],
+    )
+    servo = {("base", "g"): 1.0}  # so that taking the base away first costs more
+    # m (a–base 1.0), then b out of m (a–b 2.0): a never moves on its own
+    plan = plan_optimal(product, "b", servo, exclude_items=["a"])
+    assert plan.removal_order == ["m", "b"] and close(plan.total_cost, 3.0)
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "a", exclude_items=["a"])
+    assert "component a is excluded" in info.value.reasons
+
+
+def test_unreachable_names_the_blocker():
+    product = neighbour_product()
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "x", exclude_tools=["g"])
+    text = "\n".join(info.value.reasons)
+    assert "tool g is excluded" in text and "contact x–q" in text
+    with pytest.raises(PlanningError, match="target 'nope'"):
+        plan_optimal(product, "nope")
+
+
+def test_target_already_out_gives_an_empty_plan():
+    plan = plan_optimal(neighbour_product(), "x",
+                        start=PlanState(frozenset({"x"}), frozenset(), "g"))
+    assert plan.steps == [] and plan.total_cost == 0 and plan.optimal
+
+
+@pytest.mark.parametrize("seed", range(4000, 4080))
+def test_heuristic_is_admissible_and_relevance_keeps_the_chain(seed):
+    product = small_product(seed, 3, 7)
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    rules = Rules(product, servo)
+    for target in targets(product):
+        t = rules.target_index(target)
+        items, _f = relevant(rules, t)
+        assert all(items >> a & 1 for a in (t, *rules.anc[t]))
+        want = brute_force_cost(product, target, servo)
+        if want is None:
+            continue
+        search = Search(rules, t, (0, 0, rules.state_bits(None)[2]), 10.0)
+        assert search.heuristic(0, 0, rules.state_bits(None)[2]) <= want + 1e-9
+
+
+def hard_product():
+    """A product where the search needs several expansions (tool changes, routes)."""
+    for seed in range(5000, 5400):
+        product = small_product(seed, 6, 8)
+        servo = random_servo_table(product, seed, inf_share=0.0)
+        for target in targets(product):
+            try:
+                plan = plan_optimal(product, target, servo)
+            except UnreachableTarget:
+                continue
+            if plan.states_expanded >= 20:
+                return product, servo, target, plan
+    raise AssertionError("no product needed 20 expansions")
+
+
+def test_anytime_result_with_a_bound_and_cancellation():
+    product, servo, target, full = hard_product()
+    want = brute_force_cost(product, target, servo)
+    assert close(full.total_cost, want)
+    cut = plan_optimal(product, target, servo, max_expansions=1)
+    assert not cut.optimal and cut.states_expanded == 1
+    assert cut.lower_bound is not None and cut.lower_bound <= want + 1e-9 <= cut.total_cost + 2e-9
+    doc = plan_to_json(cut)
+    PLAN_SCHEMA.validate(doc)
+    assert doc["lower_bound"] == cut.lower_bound
+    replay(product, doc, servo)
+    task = TaskState()
+    task.cancel()
+    cancelled = plan_optimal(product, target, servo, state=task)
+    assert not cancelled.optimal and cancelled.total_cost >= want - 1e-9
+    replay(product, plan_to_json(cancelled), servo)
+
+
+def test_progress_and_partial_results_reach_the_task_state():
+    product, servo, target, full = hard_product()
+    seen, partial = [], []
+    task = TaskState(on_progress=lambda f, m: seen.append((f, m)), on_partial=partial.append)
+    plan = plan_optimal(product, target, servo, state=task)
+    assert seen[-1] == (1.0, "done")
+    assert partial and partial[-1].total_cost >= plan.total_cost - 1e-9
+    assert close(plan.total_cost, full.total_cost)
+
+
+def test_plan_json_round_trip_and_state_files(tmp_path):
+    product, servo, target, plan = hard_product()
+    doc = plan_to_json(plan)
+    again = plan_to_json(plan_from_json(json.loads(json.dumps(doc))))
+    assert again == doc
+    state = state_after(plan.start, plan.steps[:2])
+    path = tmp_path / "state.json"
+    save_state(state, path)
+    assert load_state(path) == state
+    path.write_text('{"extracted": ["a"], "removed": 3}')
+    with pytest.raises(PlanStateError, match="removed must be a list"):
+        load_state(path)
+    path.write_text("{not json")
+    with pytest.raises(PlanStateError, match="not valid JSON"):
+        load_state(path)
+    with pytest.raises(PlanStateError, match="cannot read"):
+        load_state(tmp_path / "missing.json")
+
+
+@pytest.mark.parametrize("n", [1, 2, 5, 20, 50, 200])
+def test_generated_products_are_valid_and_repeatable(n):
+    for seed in range(10):
+        product = generate_product(n, seed)
+        assert validate_product(product) == []
+        assert len(product.components) == n
+        assert generate_product(n, seed) == product
+    assert generate_product(n, 1) != generate_product(n, 2) or n == 1
+
+
+# --- the bundled desktop PC and the command line ------------------------------------------
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "disasm_gui.cli", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_desktop_pc_every_component_proven_optimal():
+    from disasm_gui.core.costs import servo_cost_table
+    from disasm_gui.core.productfile import load_product
+
+    product = load_product(ROOT / "products" / "desktop_pc.yaml")
+    servo = servo_cost_table(product)
+    for target in product.component_ids():
+        try:
+            plan = plan_optimal(product, target, servo)
+        except UnreachableTarget as exc:  # e.g. a servo trajectory that fails
+            assert exc.reasons
+            continue
+        assert plan.optimal, target
+        doc = plan_to_json(plan)
+        PLAN_SCHEMA.validate(doc)
+        replay(product, doc, servo)
+        base = plan_optimal(product, target)  # no servo: base costs only
+        assert base.optimal and base.servo_cost == 0.0
+        replay(product, plan_to_json(base), {})
+
+
+def test_cli_plan_json_and_table(tmp_path):
+    out = run_cli("plan", "products/desktop_pc.yaml", "--target", "ram1", "--json", "-", "--no-servo")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    PLAN_SCHEMA.validate(doc)
+    assert doc["optimal"] and doc["target"] == "ram1" and doc["servo"] is False
+    from disasm_gui.core.productfile import load_product
+
+    product = load_product(ROOT / "products" / "desktop_pc.yaml")
+    assert close(replay(product, doc, {})["total_cost"], doc["total_cost"])
+    table = run_cli("plan", "products/desktop_pc.yaml", "--target", "ram1", "--no-servo",
+                    "--planner", "paper")
+    assert table.returncode == 0 and "paper plan for ram1" in table.stdout and "total cost" in table.stdout
+    # replanning from the state after the first removal, with a tool excluded
+    state = tmp_path / "state.json"
+    save_state(state_after(plan_from_json(doc).start, plan_from_json(doc).steps[:3]), state)
+    again = run_cli("plan", "products/desktop_pc.yaml", "--target", "ram1", "--no-servo",
+                    "--from", str(state), "--exclude-tool", "suction", "--json", str(tmp_path / "p.json"))
+    assert again.returncode == 0, again.stderr
+    rest = json.loads((tmp_path / "p.json").read_text())
+    PLAN_SCHEMA.validate(rest)
+    st = load_state(state)
+    replay(product, rest, {}, (st.extracted, st.removed, st.tool), ["suction"])
+    assert rest["excluded_tools"] == ["suction"]
+
+
+def test_cli_plan_unreachable_and_bad_input(tmp_path):
+    out = run_cli("plan", "products/desktop_pc.yaml", "--target", "cpu", "--no-servo",
+                  "--exclude-item", "mobo_screw2", "--json", str(tmp_path / "x.json"))
+    assert out.returncode == 3
+    assert "unreachable" in out.stderr and "mobo_screw2" in out.stderr
+    assert "Traceback" not in out.stderr and not (tmp_path / "x.json").exists()
+    for args, words in [
+        (("--target", "nope"), "nope"),
+        (("--target", "cpu", "--exclude-tool", "hammer"), "hammer"),
+        (("--target", "cpu", "--from", str(tmp_path / "missing.json")), "cannot read"),
+        (("--target", "cpu", "--time-limit", "0"), "time-limit"),
+    ]:
+        bad = run_cli("plan", "products/desktop_pc.yaml", "--no-servo", *args)
+        assert bad.returncode == 2 and words in bad.stderr and "Traceback" not in bad.stderr
