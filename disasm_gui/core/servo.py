@@ -56,9 +56,28 @@ FAILURES = {
     "no_start": "the free camera has no start pose",
 }
 
-# A matrix whose det(A)/prod(diag(A)) (A = LᵀL or J Jᵀ, scale invariant, <= 1) is below this
-# goes through np.linalg.pinv instead of the normal equations.
-_CONDITION_RATIO = 1e-13
+# The hot path calls numpy's batched LAPACK gufuncs directly: np.linalg.det/inv add checks and
+# an error-state switch per call that cost more than the 6×6 factorisations themselves. The
+# loop makes its own checks (the conditioning test below, finite values), so nothing is lost.
+try:
+    from numpy.linalg import _umath_linalg
+
+    def _det(a):
+        return _umath_linalg.det(a, signature="d->d")
+
+    def _inv(a):
+        return _umath_linalg.inv(a, signature="d->d")
+
+except (ImportError, AttributeError):  # another numpy layout: the public functions
+    _det, _inv = np.linalg.det, np.linalg.inv
+
+# Pseudo-inverses through the normal equations, G = LᵀL (or J Jᵀ) inverted, then one step of
+# iterative refinement, match np.linalg.pinv to rounding (~1e-13 relative on the bundled
+# products; without the refinement step it would be cond(L)²·eps ≈ 1e-10). They are used when
+# tr(G)·tr(G⁻¹) <= _CONDITION_LIMIT: for a symmetric positive definite G this product bounds
+# its condition number from above (λmax <= tr G, 1/λmin <= tr G⁻¹) and is at most 36 times
+# it. Other matrices (rank deficient, or nearly) go through np.linalg.pinv.
+_CONDITION_LIMIT = 1e12
 
 
 class ServoInputError(Exception):
@@ -318,47 +337,23 @@ def _apply_pinv_fallback(A: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return np.matmul(np.linalg.pinv(A), rhs[..., None])[..., 0]
 
 
-def _well_conditioned(G: np.ndarray, dets: np.ndarray) -> np.ndarray:
-    """Which Gram matrices G (k, b, 6, 6) the normal equations may use: det(G)/prod(diag(G)).
-
-    The ratio is in [0, 1] and scale invariant (it is the determinant of G scaled to a unit
-    diagonal), so it measures closeness to rank deficiency, not the size of the entries.
-    NaN (0/0) and negative determinants compare False.
-    """
-    return dets / G.diagonal(axis1=-2, axis2=-1).prod(-1) >= _CONDITION_RATIO
-
-
-def _inverse(G: np.ndarray, ok: np.ndarray) -> np.ndarray:
-    """Inverses of the stacked matrices G (k, b, 6, 6), in one call.
-
-    ``ok`` (k, b) flags the matrices usable this way; the others are replaced by the identity
-    before inverting (callers use np.linalg.pinv for them). ``ok`` is cleared in place if
-    LAPACK still finds a singular matrix.
-    """
-    if ok.all():
-        try:
-            return np.linalg.inv(G)
-        except np.linalg.LinAlgError:  # exactly singular despite the ratio test
-            ok[:] = False
-    safe = G.copy()
-    safe[~ok] = np.eye(6)
-    try:
-        return np.linalg.inv(safe)
-    except np.linalg.LinAlgError:
-        ok[:] = False
-        return np.broadcast_to(np.eye(6), G.shape).copy()
+def _well_conditioned(G: np.ndarray, Ginv: np.ndarray) -> np.ndarray:
+    """(k, b) flags: the Gram matrices G (k, b, 6, 6) whose inverses Ginv the normal equations
+    may use (see _CONDITION_LIMIT). A singular G has a NaN or huge inverse and is not flagged."""
+    p = G.trace(axis1=-2, axis2=-1) * Ginv.trace(axis1=-2, axis2=-1)
+    return (p > 0) & (p <= _CONDITION_LIMIT)
 
 
 def _least_squares(L, Lt, e, Minv, ok, all_ok) -> np.ndarray:
-    """L⁺ e (b, 6) from (LᵀL)⁻¹: x = (LᵀL)⁻¹Lᵀ e plus one refinement step; pinv where not ok."""
+    """L⁺ e (b, 6) for tall L (b, 2N, 6): (LᵀL)⁻¹ Lᵀ e refined once, or np.linalg.pinv where not ok."""
     Lp = np.matmul(Minv, Lt)
-    e = e[..., None]
-    x = np.matmul(Lp, e)
-    x += np.matmul(Lp, e - np.matmul(L, x))
+    e1 = e[..., None]
+    x = np.matmul(Lp, e1)
+    x += np.matmul(Lp, e1 - np.matmul(L, x))
     x = x[..., 0]
     if not all_ok and not ok.all():
         bad = ~ok
-        x[bad] = _apply_pinv_fallback(L[bad], e[bad][..., 0])
+        x[bad] = _apply_pinv_fallback(L[bad], e[bad])
     return x
 
 
@@ -405,6 +400,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
     W, H = float(camera.width), float(camera.height)
     KT = camera.matrix().T  # [x, y, 1] @ Kᵀ = [u, v, 1]
     f2 = np.array([camera.fx, camera.fy])
+    f2sq = f2 * f2
 
     results = [None] * B
     P = np.stack([t.points_w for t in tasks])  # (B, N, 3)
@@ -449,10 +445,11 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
         run.C = _inverse_poses(starts)
 
     # The image in normalized coordinates: 0 <= u < W  <=>  lo_x <= x < hi_x (same for v, y).
-    # a = [x, y, 1, 1/Z] passes lo4 <= a < hi4 exactly when every point is in front of the
-    # camera and inside the image (the slow path then redoes the check in pixels).
+    # a = [x, y, 1, 1/Z] is unchanged by clipping to [lo4, hi4] (hi4 just below the bounds)
+    # when every point is in front of the camera and inside the image; otherwise the slow
+    # path redoes the checks in pixels and names the failure.
     lo4 = np.array([-camera.cx / camera.fx, -camera.cy / camera.fy, 0.0, 0.0])
-    hi4 = np.array([(W - camera.cx) / camera.fx, (H - camera.cy) / camera.fy, 2.0, np.inf])
+    hi4 = np.nextafter(np.array([(W - camera.cx) / camera.fx, (H - camera.cy) / camera.fy, 2.0, np.inf]), -np.inf)
 
     # records, one entry per step: the trajectories sampled (and then stepped) at that step
     rec_idx, rec_a, rec_wr, rec_wv, rec_q, rec_C = [], [], [], [], [], []
@@ -482,7 +479,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
             pc = np.matmul(run.P, C.transpose(0, 2, 1))  # [X, Y, Z, 1] in the camera frame
             a = pc / pc[..., 2:3]
             # 2-3. failures before the sample (the whole batch is checked first)
-            if not ((a - lo4).min() >= 0 and (a - hi4).max() < 0) or (
+            if not (np.minimum(np.maximum(a, lo4), hi4) == a).all() or (
                 arm and ((q < lower) | (q > upper)).any()
             ):
                 uv = a[..., :2] * f2 + (camera.cx, camera.cy)
@@ -510,7 +507,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                 else:
                     Jt = J.transpose(0, 2, 1)
                     np.matmul(J, Jt, out=G[1])
-            dets = np.linalg.det(G)
+            dets = _det(G)
             omega_v = np.sqrt(np.maximum(dets[0], 0.0))
             rec_idx.append(run.idx)
             rec_a.append(a)
@@ -523,8 +520,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                 rec_q.append(q)
             # 5-7. stop rules
             e = a[..., :2] - run.s_star  # (b, N, 2) normalized feature error
-            d = e * f2  # in pixels
-            err = (d * d).sum(-1).max(1)  # worst squared pixel error per trajectory
+            err = np.matmul(e * e, f2sq).max(1)  # worst squared pixel error per trajectory
             if k >= max_it or err.min() <= tol2 or (arm and omega_r.min() < SINGULAR_THRESHOLD):
                 stop = np.ones(b, dtype=bool) if k >= max_it else err <= tol2
                 if arm:
@@ -549,15 +545,14 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                     break
             # 8. control: v = -λ L⁺ e, then the arm or the camera moves
             e = e.reshape(b, 2 * N)
-            if mode == "mean":
+            if mode == "mean":  # (ω_v was taken from the current L above)
                 L = 0.5 * (L + run.L_star)
                 Lt = L.transpose(0, 2, 1)
                 np.matmul(Lt, L, out=G[0])
-                dets[0] = np.linalg.det(G[0])  # ω_v was taken from the current L above
-            ok = _well_conditioned(G, dets)
+            Ginv = _inv(G)  # NaN or huge for a singular matrix: caught by the test below
+            ok = _well_conditioned(G, Ginv)
             if arm and square:
-                ok[1] = True  # J⁻¹ = J⁺ for an invertible J; an exactly singular one -> pinv
-            Ginv = _inverse(G, ok)
+                ok[1] = True  # J⁻¹ = J⁺: J is invertible here (ω_r = |det J| >= 1e-9)
             all_ok = ok.all()
             if mode == "desired":
                 x = np.matmul(run.L_star_pinv, e[..., None])[..., 0]
@@ -567,9 +562,13 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
             vel_idx.append(run.idx)
             vel.append(v)
             if arm:
-                # q̇ = J⁺ v: J⁻¹ v, or Jᵀ (J Jᵀ)⁻¹ v for a redundant arm
-                Jp = Ginv[1] if square else np.matmul(Jt, Ginv[1])
-                qdot = np.matmul(Jp, v[..., None])[..., 0]
+                # q̇ = J⁺ v: J⁻¹ v, or Jᵀ (J Jᵀ)⁻¹ v refined once for a redundant arm
+                if square:
+                    qdot = np.matmul(Ginv[1], v[..., None])[..., 0]
+                else:
+                    y = np.matmul(Ginv[1], v[..., None])
+                    y += np.matmul(Ginv[1], v[..., None] - np.matmul(G[1], y))
+                    qdot = np.matmul(Jt, y)[..., 0]
                 if not all_ok and not ok[1].all():
                     bad_j = ~ok[1]
                     qdot[bad_j] = _apply_pinv_fallback(J[bad_j], v[bad_j])

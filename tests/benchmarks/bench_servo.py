@@ -1,0 +1,141 @@
+"""Servo speed goals (issue 4), run on demand:
+
+    python tests/benchmarks/bench_servo.py [--repeat N]
+
+1. one trajectory (UR5, desktop_pc items) through ``servo.run_servo``: goal >= 20,000 steps/s;
+2. ``disasm costs products/desktop_pc.yaml`` (``costs.run_all``, no cache): goal >= 100,000
+   steps/s aggregate;
+3. the same single trajectories with a straightforward per-step numpy loop (np.linalg.pinv
+   each step, np.linalg.det for ω_r and ω_v), checked to give the same trajectory, and the
+   ratio of the two.
+
+BLAS is limited to one thread; timings are the median of the repeats (best in brackets).
+"""
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from disasm_gui.core import costs  # noqa: E402
+from disasm_gui.core import servo as sv  # noqa: E402
+from disasm_gui.core.productfile import load_product  # noqa: E402
+
+PAIRS = [("odd_screw", "screwdriver"), ("ram1", "gripper"), ("psu", "gripper"), ("side_cover", "suction")]
+
+
+def naive_servo(task):
+    """The control law of SPEC §3 written plainly, one numpy call after another.
+
+    Returns (iterations, converged, final q, ω list) for the arm.
+    """
+    s, c, r = task.settings, task.camera, task.robot
+    K = c.matrix()
+    goal_c = np.linalg.inv(task.goal)
+    pg = (goal_c[:3, :3] @ task.points_w.T).T + goal_c[:3, 3]
+    s_star = (pg[:, :2] / pg[:, 2:3]).reshape(-1)
+    uv_star = (pg[:, :2] / pg[:, 2:3]) * (c.fx, c.fy) + (c.cx, c.cy)
+    q = np.array(task.start, dtype=float)
+    omegas = []
+    k = 0
+    while True:
+        pin.computeJointJacobians(r.model, r.data, q)
+        pin.updateFramePlacements(r.model, r.data)
+        wMc = r.data.oMf[r.camera_frame_id].homogeneous
+        J = pin.getFrameJacobian(r.model, r.data, r.camera_frame_id, pin.LOCAL)
+        cMw = np.linalg.inv(wMc)
+        pc = (cMw[:3, :3] @ task.points_w.T).T + cMw[:3, 3]
+        Z = pc[:, 2]
+        if np.any(Z <= 0):
+            return k, False, q, omegas
+        x, y = pc[:, 0] / Z, pc[:, 1] / Z
+        uv = np.column_stack([x, y]) @ K[:2, :2].T + K[:2, 2]
+        if np.any(uv < 0) or np.any(uv[:, 0] >= c.width) or np.any(uv[:, 1] >= c.height):
+            return k, False, q, omegas
+        if np.any(q < r.lower) or np.any(q > r.upper):
+            return k, False, q, omegas
+        L = sv.interaction_matrix(x, y, Z)
+        w_r = np.sqrt(max(np.linalg.det(J @ J.T), 0.0))
+        w_v = np.sqrt(max(np.linalg.det(L.T @ L), 0.0))
+        omegas.append(s.k_r * w_r + s.k_v * w_v)
+        if w_r < 1e-9:
+            return k, False, q, omegas
+        if np.all(np.linalg.norm(uv - uv_star, axis=1) <= s.tolerance):
+            return k, True, q, omegas
+        if k >= s.max_iterations:
+            return k, False, q, omegas
+        e = np.column_stack([x, y]).reshape(-1) - s_star
+        v = -s.gain * np.linalg.pinv(L) @ e
+        q = q + np.linalg.pinv(J) @ v * s.dt
+        k += 1
+
+
+def timed(fn, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return out, statistics.median(times), min(times)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7)
+    args = ap.parse_args(argv)
+    product = load_product(ROOT / "products" / "desktop_pc.yaml")
+    robot = sv.resolve_robot(product)
+    tasks = [sv.make_task(product, i, t, robot=robot) for i, t in PAIRS]
+    for task in tasks:  # warm up
+        sv.run_servo(task)
+        naive_servo(task)
+
+    print("single trajectory (UR5, products/desktop_pc.yaml), run_servo vs a per-step numpy loop")
+    fast_total = naive_total = steps_total = 0.0
+    for (item, tool), task in zip(PAIRS, tasks):
+        traj, t_fast, b_fast = timed(lambda: sv.run_servo(task), args.repeat)
+        (k, conv, q, omegas), t_naive, b_naive = timed(lambda: naive_servo(task), args.repeat)
+        assert k == traj.iterations and conv == traj.converged, (item, tool)
+        assert np.allclose(q, traj.q[-1], atol=1e-9) and np.isclose(min(omegas), traj.c_r, rtol=1e-9)
+        n = traj.iterations
+        fast_total += t_fast
+        naive_total += t_naive
+        steps_total += n
+        print(f"  {item:>11} {tool:<11} {n:4d} steps: {n / t_fast:9,.0f} steps/s [{n / b_fast:,.0f}]"
+              f"   naive {n / t_naive:8,.0f} steps/s   ratio {t_naive / t_fast:4.1f}x")
+    single = steps_total / fast_total
+    naive = steps_total / naive_total
+    print(f"  all four: {single:,.0f} steps/s (goal 20,000), naive {naive:,.0f} steps/s, ratio {single / naive:.1f}x")
+
+    long_product = product.copy()
+    long_product.servo.tolerance = 1e-9  # runs to max_iterations: the steady-state step rate
+    long_task = sv.make_task(long_product, "ram1", "gripper", robot=robot)
+    traj, t_long, b_long = timed(lambda: sv.run_servo(long_task), args.repeat)
+    print(f"  {traj.iterations} steps of one trajectory: {traj.iterations / t_long:,.0f} steps/s "
+          f"[{traj.iterations / b_long:,.0f}]")
+
+    run, t_all, b_all = timed(lambda: costs.run_all(product), args.repeat)
+    assert all(t.converged for t in run.trajectories)
+    print(f"disasm costs products/desktop_pc.yaml: {len(run.trajectories)} trajectories, {run.total_steps} steps, "
+          f"{t_all * 1e3:.0f} ms: {run.total_steps / t_all:,.0f} steps/s aggregate "
+          f"[{run.total_steps / b_all:,.0f}] (goal 100,000); {run.total_steps / t_all / naive:.1f}x the naive loop")
+    ok = single >= 20000 and run.total_steps / t_all >= 100000
+    print("goals met" if ok else "GOALS NOT MET")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
