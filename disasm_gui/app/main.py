@@ -75,11 +75,10 @@ def main(argv=None) -> int:
     app.setApplicationName(APP_NAME)
     app.setApplicationVersion(__version__)
     app.setWindowIcon(icon("app"))
-    path = args.file or str(default_product())
-
     if args.screenshot:
+        path = args.file or str(default_product())
         try:
-            load_product(path)
+            load_product(path)  # problems go to stderr, one a line, like `disasm validate`
         except ProductError as exc:
             for p in exc.problems:
                 print(p, file=sys.stderr)
@@ -94,11 +93,21 @@ def main(argv=None) -> int:
         print(args.screenshot)
         return 0
 
-    window = MainWindow(settings=QSettings(), recovery=RecoveryStore(recovery_dir()))
-    window.show()
-    if not offer_recovery(window, window.recovery):
-        window.open_path(path, ask=False)
+    window = open_window(args.file, settings=QSettings(), recovery=RecoveryStore(recovery_dir()))  # noqa: F841 (kept alive)
     return app.exec()
+
+
+def open_window(path=None, settings=None, recovery=None, prompter=None):
+    """A shown main window on path (default: the bundled desktop PC), after offering any
+    autosave a crash left behind."""
+    from ..core.paths import default_product
+    from .mainwindow import MainWindow
+
+    window = MainWindow(settings=settings, recovery=recovery, prompter=prompter)
+    window.show()
+    if recovery is None or not offer_recovery(window, recovery):
+        window.open_path(path or str(default_product()), ask=False)
+    return window
 
 
 if __name__ == "__main__":

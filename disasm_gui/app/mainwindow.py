@@ -454,6 +454,7 @@ class MainWindow(QMainWindow):
         if change.kind != "edit":
             return
         self._update_status()
+        self._update_title()
         if change.structural:
             self._fill_tool_combo()
             for key in change.ids:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt
+from PySide6.QtCore import QAbstractTableModel, QModelIndex
 from PySide6.QtGui import QBrush, QColor
 
 from ..core.commands import (
@@ -19,6 +19,10 @@ from ..core.commands import (
 )
 from ..core.model import CLOSURE, CONTACT
 from .qtcompat import emit
+from .roles import (
+    ALIGN_CENTER, ALIGNMENT, BACKGROUND, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL,
+    TOOLTIP, VERTICAL,
+)
 
 TITLES = {
     "U_closure": "U closure",
@@ -51,6 +55,9 @@ SERVO = QBrush(QColor("#f7dcb4"))
 COST = QBrush(QColor("#dcebd2"))
 
 
+_ROLES = frozenset((DISPLAY, EDIT, TOOLTIP, ALIGNMENT, BACKGROUND))
+
+
 def format_number(x: float) -> str:
     if math.isinf(x):
         return "∞"
@@ -67,6 +74,8 @@ class MatrixModel(QAbstractTableModel):
         self.editor = editor
         self.name = name
         self.binary = name in BINARY_MATRICES or name == "U"
+        self.square = name in ("U_closure", "U_contact", "U", "A_assemblies", "C")
+        self._cache = None  # (array, base array) from the document's matrices
         self.tool = tool
         self._rows, self._cols = self._labels()
         if name == "C" and self.tool is None and self.editor.product.tools:
@@ -80,12 +89,6 @@ class MatrixModel(QAbstractTableModel):
         p = self.editor.product
         return matrix_labels(p, rk), matrix_labels(p, ck)
 
-    def _array(self):
-        mx = self.editor.document.matrices()
-        if self.name == "C":
-            return mx.C.get(self.tool)
-        return getattr(mx, self.name)
-
     def row_ids(self) -> list:
         return list(self._rows)
 
@@ -97,6 +100,7 @@ class MatrixModel(QAbstractTableModel):
         if self.name != "C" or tool == self.tool:
             return
         self.tool = tool
+        self._cache = None
         self._announce_all()
 
     def _announce_all(self):
@@ -105,6 +109,7 @@ class MatrixModel(QAbstractTableModel):
 
     def _on_replaced(self, _doc):
         self.beginResetModel()
+        self._cache = None
         self._rows, self._cols = self._labels()
         if self.name == "C":
             tools = self.editor.product.tool_ids()
@@ -114,6 +119,7 @@ class MatrixModel(QAbstractTableModel):
     def _on_change(self, change):
         if change.kind not in ("edit", "servo"):
             return
+        self._cache = None
         rows, cols = self._labels()
         if self.name == "C" and self.tool not in self.editor.product.tool_ids():
             renamed = change.renamed.get(self.tool)
@@ -127,11 +133,11 @@ class MatrixModel(QAbstractTableModel):
         if rows != self._rows:
             self._rows = rows
             if rows:
-                emit(self.headerDataChanged, Qt.Vertical, 0, len(rows) - 1)
+                emit(self.headerDataChanged, VERTICAL, 0, len(rows) - 1)
         if cols != self._cols:
             self._cols = cols
             if cols:
-                emit(self.headerDataChanged, Qt.Horizontal, 0, len(cols) - 1)
+                emit(self.headerDataChanged, HORIZONTAL, 0, len(cols) - 1)
         self._announce_all()
 
     # --- QAbstractTableModel ------------------------------------------------------------------
@@ -143,49 +149,59 @@ class MatrixModel(QAbstractTableModel):
             return 0
         return len(self._cols)
 
-    def headerData(self, section, orientation, role=Qt.DisplayRole):
-        labels = self._cols if orientation == Qt.Horizontal else self._rows
+    def headerData(self, section, orientation, role=DISPLAY):
+        if role != DISPLAY and role != TOOLTIP:
+            return None
+        labels = self._cols if orientation == HORIZONTAL else self._rows
         if not 0 <= section < len(labels):
             return None
-        if role == Qt.DisplayRole:
+        if role == DISPLAY:
             return labels[section]
-        if role == Qt.ToolTipRole:
-            item = self.editor.product.item(labels[section])
-            return f"{labels[section]}: {item.name}" if item is not None else labels[section]
-        return None
+        item = self.editor.product.item(labels[section])
+        return f"{labels[section]}: {item.name}" if item is not None else labels[section]
 
     def _square_diagonal(self, r, c) -> bool:
-        return r == c and self.name in ("U_closure", "U_contact", "U", "A_assemblies", "C")
+        return r == c and self.square
 
-    def data(self, index, role=Qt.DisplayRole):
-        if not index.isValid():
+    def _arrays(self):
+        """(values, base values or None) of this matrix, from the document's cache."""
+        if self._cache is None:
+            mx = self.editor.document.matrices()
+            if self.name == "C":
+                self._cache = (mx.C.get(self.tool), mx.C_base.get(self.tool))
+            elif self.name == "C_fasteners":
+                self._cache = (mx.C_fasteners, mx.C_fasteners_base)
+            else:
+                self._cache = (getattr(mx, self.name), None)
+        return self._cache
+
+    def data(self, index, role=DISPLAY):
+        if role not in _ROLES or not index.isValid():
             return None
+        if role == ALIGNMENT:
+            return ALIGN_CENTER
         r, c = index.row(), index.column()
-        if role == Qt.TextAlignmentRole:
-            return int(Qt.AlignCenter)
-        if role not in (Qt.DisplayRole, Qt.EditRole, Qt.ToolTipRole, Qt.BackgroundRole):
-            return None
-        arr = self._array()
+        arr, base = self._arrays()
         if arr is None or r >= arr.shape[0] or c >= arr.shape[1]:
             return None
         v = float(arr[r, c])
-        if role == Qt.DisplayRole:
+        if role == DISPLAY:
             if self.binary:
                 return "1" if v else ""
             return format_number(v) if v else ""
-        if role == Qt.EditRole:
-            if self.binary:
-                return int(v)
-            base = self.base_cost(r, c)
-            return "" if base is None else format_number(base)
-        if role == Qt.BackgroundRole:
-            if self._square_diagonal(r, c):
+        if role == BACKGROUND:
+            if r == c and self.square:
                 return DIAGONAL
             if self.binary:
                 return ON if v else (READ_ONLY if self.name == "U" else None)
-            if v and v > self._base_array()[r, c]:
+            if v and v > base[r, c]:
                 return SERVO
             return COST if v else None
+        if role == EDIT:
+            if self.binary:
+                return int(v)
+            cost = self.base_cost(r, c)
+            return "" if cost is None else format_number(cost)
         return self.tooltip(r, c, v)
 
     def base_cost(self, r, c):
@@ -200,16 +216,13 @@ class MatrixModel(QAbstractTableModel):
             return sum(total) if total else None
         return None
 
-    def _base_array(self):
-        mx = self.editor.document.matrices()
-        return mx.C_base.get(self.tool) if self.name == "C" else mx.C_fasteners_base
-
     def servo_part(self, r, c) -> float:
         """The servo cost included in a C / C_fasteners cell (0 when none)."""
-        if self.binary:
+        arr, base = self._arrays()
+        if base is None:
             return 0.0
-        v = float(self._array()[r, c])
-        return v - float(self._base_array()[r, c]) if v else 0.0
+        v = float(arr[r, c])
+        return v - float(base[r, c]) if v else 0.0
 
     def tooltip(self, r, c, v) -> str:
         a, b = self._rows[r], self._cols[c]
@@ -239,14 +252,13 @@ class MatrixModel(QAbstractTableModel):
 
     def flags(self, index):
         if not index.isValid():
-            return Qt.NoItemFlags
-        f = Qt.ItemIsSelectable | Qt.ItemIsEnabled
-        if self.name == "U" or self._square_diagonal(index.row(), index.column()):
-            return f
-        return f | Qt.ItemIsEditable
+            return NO_FLAGS
+        if self.name == "U" or (self.square and index.row() == index.column()):
+            return READ_ONLY_CELL
+        return EDITABLE_CELL
 
-    def setData(self, index, value, role=Qt.EditRole):
-        if role != Qt.EditRole or not index.isValid():
+    def setData(self, index, value, role=EDIT):
+        if role != EDIT or not index.isValid():
             return False
         try:
             command = cell_command(self.editor.product, self.name, index.row(), index.column(), value, self.tool)
@@ -257,9 +269,9 @@ class MatrixModel(QAbstractTableModel):
 
     def toggle(self, index) -> bool:
         """Flip a 0/1 cell (double click, space)."""
-        if not self.binary or not (self.flags(index) & Qt.ItemIsEditable):
+        if not self.binary or not (self.flags(index) & EDITABLE):
             return False
-        return self.setData(index, 0 if index.data(Qt.EditRole) else 1)
+        return self.setData(index, 0 if index.data(EDIT) else 1)
 
     def describe(self) -> str:
         return DESCRIPTIONS[self.name]

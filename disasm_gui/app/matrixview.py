@@ -8,6 +8,8 @@ from PySide6.QtGui import QPainter
 from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QStyle, QStyleOptionHeader, QTableView
 
 from .delegates import CellDelegate
+from .qtcompat import disconnect
+from .roles import DISPLAY, HORIZONTAL
 
 CELL = 30  # px, width of a column and height of a row
 
@@ -17,22 +19,39 @@ class VerticalTextHeader(QHeaderView):
 
     def __init__(self, parent=None):
         super().__init__(Qt.Horizontal, parent)
+        self._height = None
         self.setDefaultSectionSize(CELL)
         self.setMinimumSectionSize(16)
         self.setSectionResizeMode(QHeaderView.Fixed)
         self.setSectionsClickable(True)
         self.setHighlightSections(True)
 
-    def sizeHint(self):
-        model = self.model()
-        fm = self.fontMetrics()
-        longest = 40
+    def setModel(self, model):
+        old = self.model()
+        if old is not None:
+            for sig in (old.modelReset, old.headerDataChanged, old.columnsInserted, old.columnsRemoved):
+                disconnect(sig, self._forget_height)
+        super().setModel(model)
+        self._height = None
         if model is not None:
-            n = model.columnCount()
-            for c in range(min(n, 400)):
-                text = model.headerData(c, Qt.Horizontal, Qt.DisplayRole) or ""
-                longest = max(longest, fm.horizontalAdvance(str(text)))
-        return QSize(super().sizeHint().width(), min(longest + 14, 160))
+            for sig in (model.modelReset, model.headerDataChanged, model.columnsInserted, model.columnsRemoved):
+                sig.connect(self._forget_height)
+
+    def _forget_height(self, *_):
+        self._height = None
+        self.updateGeometry()
+
+    def sizeHint(self):
+        """Tall enough for the longest label (at most 160 px); computed once per label change."""
+        if getattr(self, "_height", None) is None:
+            model = self.model()
+            fm = self.fontMetrics()
+            longest = 40
+            if model is not None:
+                for c in range(min(model.columnCount(), 400)):
+                    longest = max(longest, fm.horizontalAdvance(str(model.headerData(c, HORIZONTAL, DISPLAY) or "")))
+            self._height = min(longest + 14, 160)
+        return QSize(super().sizeHint().width(), self._height)
 
     def paintSection(self, painter: QPainter, rect: QRect, section: int):
         if not rect.isValid():
@@ -47,7 +66,7 @@ class VerticalTextHeader(QHeaderView):
             opt.state |= QStyle.State_On
         painter.save()
         self.style().drawControl(QStyle.CE_Header, opt, painter, self)
-        text = str(self.model().headerData(section, Qt.Horizontal, Qt.DisplayRole) or "")
+        text = str(self.model().headerData(section, HORIZONTAL, DISPLAY) or "")
         painter.translate(rect.left(), rect.bottom())
         painter.rotate(-90)
         box = QRect(6, 0, rect.height() - 10, rect.width())

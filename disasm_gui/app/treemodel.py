@@ -20,13 +20,20 @@ from ..core.commands import Macro, MoveItem, RenameId, SetName
 from ..core.hierarchy import build_hierarchy
 from .icons import icon
 from .qtcompat import emit
+from .roles import (
+    DECORATION, DISPLAY, DRAG, DROP, EDIT, EDITABLE, EDITABLE_CELL, FONT, HORIZONTAL, READ_ONLY_CELL, TOOLTIP,
+    USER,
+)
 
 PRODUCT = ("product",)  # keys of the two section nodes (tuples, so never equal to an id)
 TOOLS = ("tools",)
 MIME = "application/x-disasm-item-ids"
-ItemIdRole = Qt.UserRole + 1  # the item id (None for the product node and the Tools section)
-KindRole = Qt.UserRole + 2  # "product", "tools", "component", "fastener", "subassembly", "tool"
+ItemIdRole = ITEM_ID = USER + 1  # the item id (None for the product node and the Tools section)
+KindRole = KIND = USER + 2  # "product", "tools", "component", "fastener", "subassembly", "tool"
 COLUMNS = ("Item", "Name")
+_ROLES = frozenset((DISPLAY, EDIT, DECORATION, FONT, TOOLTIP, ITEM_ID, KIND))
+_PRODUCT_FLAGS = {True: READ_ONLY_CELL | DROP | EDITABLE, False: READ_ONLY_CELL | DROP}
+_ITEM_FLAGS = EDITABLE_CELL | DRAG | DROP
 
 
 class _Node:
@@ -237,68 +244,67 @@ class ProductTreeModel(QAbstractItemModel):
     def columnCount(self, parent=QModelIndex()):
         return len(COLUMNS)
 
-    def headerData(self, section, orientation, role=Qt.DisplayRole):
-        if orientation == Qt.Horizontal and role == Qt.DisplayRole and 0 <= section < len(COLUMNS):
+    def headerData(self, section, orientation, role=DISPLAY):
+        if orientation == HORIZONTAL and role == DISPLAY and 0 <= section < len(COLUMNS):
             return COLUMNS[section]
         return None
 
-    def data(self, index, role=Qt.DisplayRole):
-        if not index.isValid():
+    def data(self, index, role=DISPLAY):
+        if role not in _ROLES or not index.isValid():
             return None
         node = index.internalPointer()
         col = index.column()
-        if role == ItemIdRole:
+        if role == ITEM_ID:
             return node.key if isinstance(node.key, str) else None
-        if role == KindRole:
+        if role == KIND:
             return node.kind
         product = self.editor.product
-        if node.kind == "product":
-            if role in (Qt.DisplayRole, Qt.EditRole):
+        kind = node.kind
+        if kind == "product":
+            if role == DISPLAY or role == EDIT:
                 return product.name if col == 0 else ""
-            if role == Qt.DecorationRole and col == 0:
-                return self._icons["product"]
-            if role == Qt.FontRole:
+            if role == DECORATION:
+                return self._icons["product"] if col == 0 else None
+            if role == FONT:
                 return self._bold
-            if role == Qt.ToolTipRole:
+            if role == TOOLTIP:
                 return (f"{product.name}: {len(product.components)} components, {len(product.fasteners)} fasteners, "
                         f"{len(product.subassemblies)} subassemblies")
             return None
-        if node.kind == "tools":
-            if role == Qt.DisplayRole:
+        if kind == "tools":
+            if role == DISPLAY:
                 return "Tools" if col == 0 else f"{len(product.tools)} tools"
-            if role == Qt.DecorationRole and col == 0:
-                return self._icons["tools"]
-            if role == Qt.FontRole:
+            if role == DECORATION:
+                return self._icons["tools"] if col == 0 else None
+            if role == FONT:
                 return self._bold
             return None
         entry = self._items.get(node.key)
         if entry is None:  # between an edit and the signal that removes the node
             return None
         kind, item = entry
-        if role in (Qt.DisplayRole, Qt.EditRole):
+        if role == DISPLAY or role == EDIT:
             return item.id if col == 0 else item.name
-        if role == Qt.DecorationRole and col == 0:
-            return self._icons[kind]
-        if role == Qt.ToolTipRole:
+        if role == DECORATION:
+            return self._icons[kind] if col == 0 else None
+        if role == TOOLTIP:
             return f"{kind} {item.id}: {item.name}"
         return None
 
     def flags(self, index):
         if not index.isValid():
-            return Qt.ItemIsDropEnabled
-        node = index.internalPointer()
-        f = Qt.ItemIsSelectable | Qt.ItemIsEnabled
-        if node.kind == "product":
-            return f | Qt.ItemIsDropEnabled | (Qt.ItemIsEditable if index.column() == 0 else Qt.NoItemFlags)
-        if node.kind == "tools":
-            return f
-        f |= Qt.ItemIsEditable
-        if node.kind != "tool":
-            f |= Qt.ItemIsDragEnabled | Qt.ItemIsDropEnabled
-        return f
+            return DROP
+        kind = index.internalPointer().kind
+        if kind == "product":
+            return _PRODUCT_FLAGS[index.column() == 0]
+        if kind == "tools":
+            return READ_ONLY_CELL
+        if kind == "tool":
+            return EDITABLE_CELL
+        return _ITEM_FLAGS
 
-    def setData(self, index, value, role=Qt.EditRole):
-        if role != Qt.EditRole or not index.isValid():
+    def setData(self, index, value, role=EDIT):
+        if role != EDIT or not index.isValid():
             return False
         node = index.internalPointer()
         text = "" if value is None else str(value)
