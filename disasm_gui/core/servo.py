@@ -338,10 +338,12 @@ def _apply_pinv_fallback(A: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 
 def _well_conditioned(G: np.ndarray, Ginv: np.ndarray) -> np.ndarray:
-    """(k, b) flags: the Gram matrices G (k, b, 6, 6) whose inverses Ginv the normal equations
-    may use (see _CONDITION_LIMIT). A singular G has a NaN or huge inverse and is not flagged."""
-    p = G.trace(axis1=-2, axis2=-1) * Ginv.trace(axis1=-2, axis2=-1)
-    return (p > 0) & (p <= _CONDITION_LIMIT)
+    """(k, b) flags: the Gram matrices G (k, b, 6, 6) whose inverses Ginv (first k of them) the
+    normal equations may use, see _CONDITION_LIMIT. The inverse of a singular G is NaN or huge
+    (of either sign), so such a G is never flagged."""
+    k = G.shape[0]
+    p = G.trace(axis1=-2, axis2=-1) * Ginv[:k].trace(axis1=-2, axis2=-1)
+    return np.abs(p) <= _CONDITION_LIMIT
 
 
 def _least_squares(L, Lt, e, Minv, ok, all_ok) -> np.ndarray:
@@ -444,6 +446,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
         starts = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, 4, 4)
         run.C = _inverse_poses(starts)
 
+    gram_count = 2 if (arm and not square) else 1  # G[0] = LᵀL, and J Jᵀ for a redundant arm
     # The image in normalized coordinates: 0 <= u < W  <=>  lo_x <= x < hi_x (same for v, y).
     # a = [x, y, 1, 1/Z] is unchanged by clipping to [lo4, hi4] (hi4 just below the bounds)
     # when every point is in front of the camera and inside the image; otherwise the slow
@@ -550,9 +553,9 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                 Lt = L.transpose(0, 2, 1)
                 np.matmul(Lt, L, out=G[0])
             Ginv = _inv(G)  # NaN or huge for a singular matrix: caught by the test below
-            ok = _well_conditioned(G, Ginv)
-            if arm and square:
-                ok[1] = True  # J⁻¹ = J⁺: J is invertible here (ω_r = |det J| >= 1e-9)
+            # the Gram matrices (LᵀL, J Jᵀ) the normal equations may use; a square J is
+            # invertible here (ω_r = |det J| >= 1e-9) and J⁻¹ = J⁺
+            ok = _well_conditioned(G[:1] if gram_count == 1 else G, Ginv)
             all_ok = ok.all()
             if mode == "desired":
                 x = np.matmul(run.L_star_pinv, e[..., None])[..., 0]
@@ -569,7 +572,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                     y = np.matmul(Ginv[1], v[..., None])
                     y += np.matmul(Ginv[1], v[..., None] - np.matmul(G[1], y))
                     qdot = np.matmul(Jt, y)[..., 0]
-                if not all_ok and not ok[1].all():
+                if not square and not all_ok and not ok[1].all():
                     bad_j = ~ok[1]
                     qdot[bad_j] = _apply_pinv_fallback(J[bad_j], v[bad_j])
                 run.q = q + qdot * dt
