@@ -392,3 +392,23 @@ def test_progress_and_cancellation(pc):
     cancelled = TaskState()
     cancelled.cancel()
     assert sv.simulate(tasks, cancelled) == [None, None, None]
+
+
+def test_free_camera_product(pc):
+    """robot: {type: free_camera, start}: the camera starts where the UR5 home would put it."""
+    from disasm_gui.core import costs
+    from disasm_gui.core.model import FREE_CAMERA
+
+    T = sv.resolve_robot(pc).camera_pose(pc.robot.home)
+    roll, pitch, yaw = math.atan2(T[2, 1], T[2, 2]), -math.asin(T[2, 0]), math.atan2(T[1, 0], T[0, 0])
+    product = pc.copy()
+    product.robot = Robot(type=FREE_CAMERA, start=Pose(tuple(T[:3, 3]), (roll, pitch, yaw)))
+    task = sv.make_task(product, "ram1", "gripper")
+    assert task.robot is None
+    np.testing.assert_allclose(task.start, T, atol=1e-12)
+    traj = sv.run_servo(task)
+    assert traj.converged and traj.q is None and traj.omega_r is None
+    np.testing.assert_allclose(traj.omega, product.servo.k_v * traj.omega_v)
+    _check_steps_against_pinv(task, traj)
+    table = costs.servo_cost_table(product, pairs=[("ram1", "gripper")])
+    assert table[("ram1", "gripper")] == pytest.approx(product.servo.weight / traj.c_r)

@@ -19,6 +19,8 @@ Per sample k = 0, 1, 2, … (k = control steps applied so far):
    q ← q + J_c(q)⁺ v · dt; free camera: wMc ← wMc · exp6(v · dt).
 
 C_r = min ω over the recorded samples; servo(X, t) = weight / C_r, infinite on failure.
+A trajectory that cannot start fails with no sample: ``goal_not_visible`` (a goal feature
+behind the goal camera or outside the image) or ``no_start`` (a free camera without start).
 
 ``simulate`` runs many trajectories at once: the projections, interaction matrices and
 pseudo-inverses of all running trajectories are computed together with numpy; Pinocchio
@@ -146,11 +148,6 @@ def _fast_interaction(xy: np.ndarray, Z: np.ndarray) -> np.ndarray:
     b, n = Z.shape
     a = np.concatenate((xy, np.ones((b, n, 1)), 1.0 / Z[..., None]), -1)
     return np.matmul((a[..., :3, None] * a[..., None, :]).reshape(b, n, 12), _A_BASIS).reshape(b, 2 * n, 6)
-
-
-def se3_exp(v: np.ndarray) -> np.ndarray:
-    """SE(3) exponential of a twist [v; ω] (6,) -> 4×4 (Pinocchio's exp6)."""
-    return pin.exp6(np.asarray(v, dtype=float)).homogeneous
 
 
 # --------------------------------------------------------------------------------------
@@ -372,7 +369,7 @@ def _inverse_poses(T: np.ndarray) -> np.ndarray:
 class _Running:
     """The state of the trajectories still running, one row each (kept together)."""
 
-    FIELDS = ("idx", "P", "s_star", "uv_star", "L_star", "L_star_pinv", "q", "C")
+    FIELDS = ("idx", "P", "s_star", "L_star", "L_star_pinv", "q", "C")
 
     def __init__(self, **values):
         for name in self.FIELDS:
@@ -400,7 +397,6 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
     max_it = int(settings.max_iterations)
     mode = settings.interaction
     W, H = float(camera.width), float(camera.height)
-    KT = camera.matrix().T  # [x, y, 1] @ Kᵀ = [u, v, 1]
     f2 = np.array([camera.fx, camera.fy])
     f2sq = f2 * f2
 

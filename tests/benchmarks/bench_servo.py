@@ -9,7 +9,9 @@
    each step, np.linalg.det for ω_r and ω_v), checked to give the same trajectory, and the
    ratio of the two.
 
-BLAS is limited to one thread; timings are the median of the repeats (best in brackets).
+BLAS is limited to one thread; rates are from the median wall-clock time of the repeats
+(best in brackets) and, last, from the median process CPU time, which other programs on a
+busy machine disturb less.
 """
 
 import os
@@ -83,13 +85,15 @@ def naive_servo(task):
 
 
 def timed(fn, repeat):
-    times = []
+    """(result, median wall s, best wall s, median cpu s)."""
+    walls, cpus = [], []
     out = None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = fn()
-        times.append(time.perf_counter() - t0)
-    return out, statistics.median(times), min(times)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return out, statistics.median(walls), min(walls), statistics.median(cpus)
 
 
 def main(argv=None) -> int:
@@ -104,34 +108,38 @@ def main(argv=None) -> int:
         naive_servo(task)
 
     print("single trajectory (UR5, products/desktop_pc.yaml), run_servo vs a per-step numpy loop")
-    fast_total = naive_total = steps_total = 0.0
+    fast_total = naive_total = steps_total = fast_cpu = naive_cpu = 0.0
     for (item, tool), task in zip(PAIRS, tasks):
-        traj, t_fast, b_fast = timed(lambda: sv.run_servo(task), args.repeat)
-        (k, conv, q, omegas), t_naive, b_naive = timed(lambda: naive_servo(task), args.repeat)
+        traj, t_fast, b_fast, c_fast = timed(lambda: sv.run_servo(task), args.repeat)
+        (k, conv, q, omegas), t_naive, b_naive, c_naive = timed(lambda: naive_servo(task), args.repeat)
         assert k == traj.iterations and conv == traj.converged, (item, tool)
         assert np.allclose(q, traj.q[-1], atol=1e-9) and np.isclose(min(omegas), traj.c_r, rtol=1e-9)
         n = traj.iterations
         fast_total += t_fast
         naive_total += t_naive
+        fast_cpu += c_fast
+        naive_cpu += c_naive
         steps_total += n
-        print(f"  {item:>11} {tool:<11} {n:4d} steps: {n / t_fast:9,.0f} steps/s [{n / b_fast:,.0f}]"
+        print(f"  {item:>11} {tool:<11} {n:4d} steps: {n / t_fast:9,.0f} steps/s [{n / b_fast:,.0f}] cpu {n / c_fast:,.0f}"
               f"   naive {n / t_naive:8,.0f} steps/s   ratio {t_naive / t_fast:4.1f}x")
     single = steps_total / fast_total
     naive = steps_total / naive_total
-    print(f"  all four: {single:,.0f} steps/s (goal 20,000), naive {naive:,.0f} steps/s, ratio {single / naive:.1f}x")
+    print(f"  all four: {single:,.0f} steps/s (goal 20,000), cpu {steps_total / fast_cpu:,.0f}; "
+          f"naive {naive:,.0f} steps/s, cpu {steps_total / naive_cpu:,.0f}; ratio {single / naive:.1f}x")
 
     long_product = product.copy()
     long_product.servo.tolerance = 1e-9  # runs to max_iterations: the steady-state step rate
     long_task = sv.make_task(long_product, "ram1", "gripper", robot=robot)
-    traj, t_long, b_long = timed(lambda: sv.run_servo(long_task), args.repeat)
+    traj, t_long, b_long, c_long = timed(lambda: sv.run_servo(long_task), args.repeat)
     print(f"  {traj.iterations} steps of one trajectory: {traj.iterations / t_long:,.0f} steps/s "
-          f"[{traj.iterations / b_long:,.0f}]")
+          f"[{traj.iterations / b_long:,.0f}] cpu {traj.iterations / c_long:,.0f}")
 
-    run, t_all, b_all = timed(lambda: costs.run_all(product), args.repeat)
+    run, t_all, b_all, c_all = timed(lambda: costs.run_all(product), args.repeat)
     assert all(t.converged for t in run.trajectories)
     print(f"disasm costs products/desktop_pc.yaml: {len(run.trajectories)} trajectories, {run.total_steps} steps, "
           f"{t_all * 1e3:.0f} ms: {run.total_steps / t_all:,.0f} steps/s aggregate "
-          f"[{run.total_steps / b_all:,.0f}] (goal 100,000); {run.total_steps / t_all / naive:.1f}x the naive loop")
+          f"[{run.total_steps / b_all:,.0f}] cpu {run.total_steps / c_all:,.0f} (goal 100,000); "
+          f"{run.total_steps / t_all / naive:.1f}x the naive loop")
     ok = single >= 20000 and run.total_steps / t_all >= 100000
     print("goals met" if ok else "GOALS NOT MET")
     return 0 if ok else 1
