@@ -54,7 +54,11 @@ def resolve_urdf(name: str, base_dir=None) -> Path:
 
 @dataclass
 class RobotModel:
-    """A loaded arm: the Pinocchio model with its camera frame, limits and home."""
+    """A loaded arm: the Pinocchio model with its camera frame, limits and home.
+
+    The methods below use the one ``data`` and are for one thread at a time; the servo loop
+    makes its own Pinocchio data, so a model can be shared by computations in several threads.
+    """
 
     name: str
     urdf_path: str

@@ -429,7 +429,8 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
     )
     if arm:
         run.q = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, robot.n)
-        model, data, fid, jid = robot.model, robot.data, robot.camera_frame_id, robot.joint_id
+        model, fid, jid = robot.model, robot.camera_frame_id, robot.joint_id
+        data = model.createData()  # our own: a cached robot may serve several threads
         cMj = _inverse_poses(robot.jMc)
         oMi = data.oMi
         n = robot.n
