@@ -13,9 +13,11 @@
 #   3. `disasm-gui --screenshot` (offscreen, default product) writes a PNG that is not blank.
 # Prints each check's duration; exits 1 at the first failure. The outputs stay in build/smoke/.
 set -euo pipefail
+if [ -n "${1:-}" ]; then
+    bundle=$(cd "$1" 2>/dev/null && pwd) || { echo "smoke: FAIL: no folder $1" >&2; exit 1; }
+fi
 cd "$(dirname "$0")/.."
-
-bundle=$(cd "${1:-dist/disasm-gui}" && pwd)
+bundle=${bundle:-$(pwd)/dist/disasm-gui}
 [ -x "$bundle/disasm" ] && [ -x "$bundle/disasm-gui" ] || {
     echo "smoke: FAIL: no disasm and disasm-gui programs in $bundle (run packaging/build.sh)" >&2
     exit 1
