@@ -12,7 +12,7 @@ components:
   - {id: side_cover, name: Side cover, pose: {xyz: [0.49, 0.11, 0.16], rpy: [0, 0, -1.5708]}}
   - {id: top_panel, name: Top panel, pose: {xyz: [0.52, 0.07, 0.13], rpy: [0, 0, -1.5708]}}
   - {id: front_bezel, name: Front bezel, pose: {xyz: [0.45, 0.07, 0.12], rpy: [0, 0, -1.5708]}}
-  - {id: chassis, name: Chassis}
+  - {id: chassis, name: Chassis, pose: {xyz: [0.50, 0.11, 0.0], rpy: [0, 0, -1.5708]}}
   - {id: motherboard, name: Motherboard, pose: {xyz: [0.50, 0.12, 0.04], rpy: [0, 0, -1.5708]}}
   - {id: cpu, name: CPU, pose: {xyz: [0.51, 0.10, 0.05], rpy: [0, 0, -1.5708]}}
   - {id: heatsink, name: CPU heatsink, pose: {xyz: [0.51, 0.10, 0.08], rpy: [0, 0, -1.5708]}}
@@ -123,5 +123,5 @@ robot: {urdf: ur5, tip_frame: tool0, home: [0.0, -1.5708, 1.5708, -1.5708, -1.57
         hand_eye: {xyz: [0, 0, 0.05], rpy: [0, 0, 0]}}
 camera: {fx: 800, fy: 800, cx: 320, cy: 240, width: 640, height: 480}
 servo: {enabled: true, gain: 1.0, dt: 0.04, max_iterations: 1000, tolerance: 0.5,
-        interaction: current, k_r: 0.5, k_v: 0.5, weight: 1.0}
+        interaction: current, k_r: 0.5, k_v: 0.5, weight: 0.05}
 planner: {initial_tool: null}
