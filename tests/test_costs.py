@@ -231,13 +231,13 @@ def test_cli_servo_failure_is_exit_0_with_converged_false(tmp_path):
     assert doc["converged"] is False and doc["failure"] == "max_iterations" and doc["servo_cost"] is None
 
 
-@pytest.mark.parametrize("args, message", [
-    (("--item", "nope", "--tool", "gripper"), "unknown item 'nope'"),
-    (("--item", "hdd", "--tool", "hammer"), "unknown tool 'hammer'"),
-    (("--item", "chassis", "--tool", "gripper"), "no pose"),
+@pytest.mark.parametrize("product, args, message", [
+    (PC, ("--item", "nope", "--tool", "gripper"), "unknown item 'nope'"),
+    (PC, ("--item", "hdd", "--tool", "hammer"), "unknown tool 'hammer'"),
+    (PUMP, ("--item", "body", "--tool", "gripper"), "no pose"),
 ])
-def test_cli_servo_bad_usage_exit_2(args, message):
-    out = disasm("servo", PC, *args)
+def test_cli_servo_bad_usage_exit_2(product, args, message):
+    out = disasm("servo", product, *args)
     assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr
 
 

@@ -39,7 +39,8 @@ def test_minimal_has_what_the_file_says():
     assert p.tool("screwdriver").standoff == 0.25
     assert p.tool("gripper").standoff == 0.3  # default
     assert p.component("chassis").name == "Chassis"
-    assert p.component("cover").pose == Pose((0.45, -0.10, 0.20), (0.0, 0.0, 0.0))
+    assert p.component("cover").pose == Pose((0.49, 0.11, 0.12), (0.0, 0.0, -1.5708))
+    assert p.servo.weight == 0.05 and p.servo.gain == 1.0
     assert p.unions[1].kind == "closure" and p.unions[1].between == ("cover", "board")
     assert p.fastener("s1").costs == {"screwdriver": 2.0}
 

@@ -349,8 +349,10 @@ def test_make_task_input_errors(pc):
         sv.make_task(pc, "nope", "gripper")
     with pytest.raises(sv.ServoInputError, match="unknown tool 'hammer'"):
         sv.make_task(pc, "ram1", "hammer")
+    no_pose = pc.copy()
+    no_pose.component("chassis").pose = None
     with pytest.raises(sv.ServoInputError, match="'chassis' has no pose"):
-        sv.make_task(pc, "chassis", "gripper")
+        sv.make_task(no_pose, "chassis", "gripper")
     bad = pc.copy()
     bad.servo = replace(bad.servo, interaction="both")
     with pytest.raises(sv.ServoInputError, match="servo.interaction"):
