@@ -1,0 +1,345 @@
+"""The plan view: plans in the background match the core planners, cancel, replan, export, live."""
+
+import json
+import math
+
+import jsonschema
+import numpy as np
+import pytest
+
+from disasm_gui.app import planview as pv
+from disasm_gui.app.planview import PlanView, failure_prefix
+from disasm_gui.app.servopanel import ServoPanel
+from disasm_gui.app.undo import Editor
+from disasm_gui.core import servo as core_servo
+from disasm_gui.core.commands import SetFastenerCost, SetPose
+from disasm_gui.core.costs import servo_cost_table
+from disasm_gui.core.document import Document
+from disasm_gui.core.generate import generate_product
+from disasm_gui.core.model import Pose
+from disasm_gui.core.paper_planner import plan_paper
+from disasm_gui.core.paths import products_dir, schemas_dir
+from disasm_gui.core.plan import PlanState, plan_to_json, state_after
+from disasm_gui.core.planner import plan_optimal, relevant_pairs
+from disasm_gui.core.productfile import load_product
+from disasm_gui.core.rules import UnreachableTarget
+
+DESKTOP = products_dir() / "desktop_pc.yaml"
+
+
+@pytest.fixture
+def make_view(qtbot):
+    made = []
+
+    def make(document=None):
+        editor = Editor(document if document is not None else Document.open(DESKTOP))
+        panel = ServoPanel()
+        view = PlanView(editor, panel)
+        qtbot.addWidget(view)
+        qtbot.addWidget(panel)
+        view.resize(1200, 800)
+        view.show()
+        made.append(view)
+        return view
+
+    yield make
+    for view in made:
+        view.shutdown()
+        assert view.worker.running() == [] and view.servo_panel.worker.running() == []
+        assert not view.debounce.isActive() and not view.servo_panel.timer.isActive()
+
+
+def plan_and_wait(qtbot, view, target, timeout=30000):
+    with qtbot.waitSignal(view.planned, timeout=timeout):
+        task = view.run(target)
+    assert task.outcome == "finished", task.error
+    return view.results
+
+
+def core_plans(product, target):
+    """The two plans as the core makes them (servo table with its own, fresh computation)."""
+    table = servo_cost_table(product, relevant_pairs(product, target))
+    return table, plan_optimal(product, target, servo=table), plan_paper(product, target, servo=table)
+
+
+def same_steps(a, b):
+    assert [(s.action, s.item, s.tool, s.union, s.kind) for s in a] == [(s.action, s.item, s.tool, s.union, s.kind)
+                                                                          for s in b]
+    for x, y in zip(a, b):
+        assert math.isclose(x.cost, y.cost, rel_tol=1e-12) and math.isclose(x.tool_change_cost, y.tool_change_cost)
+
+
+def test_a_plan_runs_in_the_background_and_matches_the_core_planners(qtbot, make_view):
+    view = make_view()
+    res = plan_and_wait(qtbot, view, "ram1")
+    product = load_product(DESKTOP)
+    table, optimal, paper = core_plans(product, "ram1")
+    assert res.servo_used and res.servo_table == pytest.approx(table)
+    same_steps(view.plan("optimal").steps, optimal.steps)
+    same_steps(view.plan("paper").steps, paper.steps)
+    assert view.plan("optimal").optimal and not view.plan("paper").feasible
+    # the tables list every step with the running total of steps + tool changes
+    model = view.panes["optimal"].model
+    assert model.rowCount() == len(optimal.steps)
+    running = np.cumsum([s.cost + s.tool_change_cost for s in optimal.steps])
+    assert [model.index(r, 8).data() for r in range(model.rowCount())] == [f"{x:.2f}" for x in running]
+    assert model.index(2, 2).data() == optimal.steps[2].item
+    assert f"total {optimal.total_cost:.3f}" in view.panes["optimal"].totals.text()
+    assert "NOT FEASIBLE" in view.panes["paper"].totals.text()
+    d = paper.total_cost - optimal.total_cost
+    assert f"{d:+.3f}" in view.difference.text()
+    # the removal order is what the tree and the graph are given
+    assert {k: v[0] for k, v in view.highlight().items() if v[0]} == {"top_panel": 1, "ram1": 2}
+    assert view.graph.order == {"top_panel": 1, "ram1": 2}
+
+
+def test_servo_costs_can_be_left_out(qtbot, make_view):
+    view = make_view()
+    view.servo_check.setChecked(False)
+    plan_and_wait(qtbot, view, "ram1")
+    product = load_product(DESKTOP)
+    same_steps(view.plan("optimal").steps, plan_optimal(product, "ram1").steps)
+    assert view.plan("optimal").servo_cost == 0.0
+
+
+def test_an_unreachable_target_names_what_blocks_it(qtbot, make_view):
+    doc = Document.open(DESKTOP)
+    for f in doc.product.fasteners:  # no screw can be undone: the shell stays shut
+        if f.id.startswith(("side_screw", "top_screw")):
+            f.costs = {}
+    view = make_view(doc)
+    plan_and_wait(qtbot, view, "ram1")
+    with pytest.raises(UnreachableTarget) as core:
+        plan_optimal(doc.product, "ram1")
+    assert view.plan("optimal") is None
+    msg = view.results.errors["optimal"]
+    assert all(r in msg for r in core.value.reasons)
+    assert "cannot be extracted" in view.panes["optimal"].totals.text()
+
+
+def test_cancel_stops_a_long_plan(qtbot, make_view):
+    product = generate_product(100, 0)  # its target c60 takes the optimal search many seconds
+    view = make_view(Document(product))
+    view.servo_check.setChecked(False)
+    view.time_limit.setValue(600.0)
+    view.set_planners(("optimal",))
+    task = view.run("c60")
+    qtbot.waitUntil(lambda: task.state.partial is not None and task.state.fraction > 0, timeout=20000)
+    assert view.busy() and view.cancel_button.isEnabled()
+    view.cancel_button.click()
+    qtbot.waitUntil(lambda: not view.busy(), timeout=5000)  # the search checks every 256 states
+    assert task.outcome == "cancelled" and not task.thread_running()
+    assert task.elapsed_s < 60
+    plan = view.plan("optimal")  # the best plan found before the cancel, not proven optimal
+    assert plan is not None and not plan.optimal and plan.removal_order[-1] == "c60"
+    assert plan.lower_bound is not None and plan.lower_bound <= plan.total_cost + 1e-9
+    assert "Cancelled" in view.status.text()
+    assert not view.cancel_button.isEnabled()
+
+
+def test_failure_prefix_keeps_whole_operations():
+    product = load_product(DESKTOP)
+    plan = plan_optimal(product, "ram1")
+    # 1-2 unfasten the top screws, 3-6 remove the top panel (3 separations, extract), 7-9 the RAM
+    assert [s.action for s in plan.steps] == ["unfasten"] * 2 + ["separate"] * 3 + ["extract"] + \
+        ["separate"] * 2 + ["extract"]
+    assert [failure_prefix(plan, i) for i in range(9)] == [0, 1, 2, 2, 2, 2, 6, 6, 6]
+
+
+def test_a_seized_screw_replans_the_rest_as_the_core_says(qtbot, make_view):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    before = view.plan("optimal")
+    screw = before.steps[0].item
+    assert screw.startswith("top_screw")  # the top route: a screw of the top panel first
+    view.select_step("optimal", 0)
+    assert view.act_fail_item.isEnabled()
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        view.mark_failed("item")
+    after = view.plan("optimal")
+    # the core: from the state before step 1 (nothing done), without that screw
+    product = load_product(DESKTOP)
+    table, _o, _p = core_plans(product, "ram1")
+    expected = plan_optimal(product, "ram1", servo=table, start=PlanState(), exclude_items=(screw,))
+    same_steps(after.steps, expected.steps)
+    assert after.removal_order == ["side_cover", "ram1"] != before.removal_order
+    assert after.excluded_items == (screw,)
+    # shown: the failed step and the old rest struck through, then the new rest
+    statuses = [r[0] for r in view.panes["optimal"].model.rows]
+    assert statuses == ["failed"] + ["dropped"] * (len(before.steps) - 1) + ["new"] * len(expected.steps)
+    assert screw in view.replan_label.text() and "seized" in view.replan_label.text()
+    assert view.graph.order == {"side_cover": 1, "ram1": 2}
+    # and it can be undone
+    view.undo_replan()
+    same_steps(view.plan("optimal").steps, before.steps)
+
+
+def test_a_broken_tool_mid_removal_replans_from_before_the_removal(qtbot, make_view):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    before = view.plan("optimal")
+    view.select_step("optimal", 3)  # separate top_panel -> ram1 with the gripper
+    task = view.mark_failed("tool")
+    view.worker.wait(30)
+    # the core: from the state after steps 1-2, without the gripper, the RAM cannot come out
+    product = load_product(DESKTOP)
+    table, _o, _p = core_plans(product, "ram1")
+    start = state_after(before.start, before.steps[:2])
+    assert start == PlanState(frozenset(), frozenset({"top_screw1", "top_screw2"}), "screwdriver")
+    with pytest.raises(UnreachableTarget) as core:
+        plan_optimal(product, "ram1", servo=table, start=start, exclude_tools=("gripper",))
+    assert task.outcome == "failed" and isinstance(task.error, UnreachableTarget)
+    assert task.error.reasons == core.value.reasons
+    assert "cannot be extracted any more" in view.status.text()
+    same_steps(view.plan("optimal").steps, before.steps)  # nothing replaced
+
+
+def test_a_second_failure_replans_from_the_new_plan(qtbot, make_view):
+    view = make_view()
+    view.servo_check.setChecked(False)
+    plan_and_wait(qtbot, view, "hdd")
+    base = view.plan("optimal")
+    i = next(k for k, st in enumerate(base.steps) if st.tool == "suction")  # separate hdd -- cage
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        view.mark_failed("tool", index=i)  # the suction cup broke
+    first = view.plan("optimal")
+    j = next(k for k, st in enumerate(first.steps) if k >= i and st.item == "cage")
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        view.mark_failed("item", index=j)  # and the cage is seized
+    second = view.plan("optimal")
+    product = load_product(DESKTOP)
+    kept = first.steps[:failure_prefix(first, j)]
+    expected = plan_optimal(product, "hdd", start=state_after(PlanState(), kept),
+                            exclude_tools=("suction",), exclude_items=("cage",))
+    same_steps(second.steps, list(kept) + list(expected.steps))
+    assert second.excluded_tools == ("suction",) and second.excluded_items == ("cage",)
+    assert "suction broke" in view.replan_label.text() and "cage is seized" in view.replan_label.text()
+    view.undo_replan()
+    same_steps(view.plan("optimal").steps, first.steps)
+
+
+def test_selecting_a_step_loads_its_trajectory(qtbot, make_view):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    selected = []
+    view.itemSelected.connect(selected.append)
+    view.select_step("optimal", 2)  # separate top_panel with the gripper
+    qtbot.waitUntil(lambda: view.servo_panel.traj is not None, timeout=10000)
+    traj = view.servo_panel.traj
+    assert (traj.item, traj.tool) == ("top_panel", "gripper") and selected == ["top_panel"]
+    direct = core_servo.run_servo(core_servo.make_task(load_product(DESKTOP), "top_panel", "gripper"))
+    np.testing.assert_allclose(traj.features_px, direct.features_px)
+    assert view.graph.selected == "top_panel"
+    # an extract step plays the move with the tool its separations left mounted
+    view.select_step("optimal", 5)
+    qtbot.waitUntil(lambda: view.worker.task("trajectory").outcome is not None, timeout=10000)
+    assert (view.servo_panel.traj.item, view.servo_panel.traj.tool) == ("top_panel", "gripper")
+    # playback advances
+    view.servo_panel.set_speed(8.0)
+    view.servo_panel.play()
+    qtbot.waitUntil(lambda: view.servo_panel.k > 5, timeout=5000)
+    view.servo_panel.pause()
+
+
+def test_the_exported_plan_passes_the_schema(qtbot, make_view, tmp_path):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    schema = json.loads((schemas_dir() / "plan.schema.json").read_text())
+    for planner in ("optimal", "paper"):
+        path = tmp_path / f"{planner}.json"
+        view.ask_path = lambda *_a, p=path: str(p)
+        view.set_active(planner)
+        assert view.export_dialog() == str(path)
+        doc = json.loads(path.read_text())
+        jsonschema.validate(doc, schema)
+        assert doc == json.loads(json.dumps(plan_to_json(view.plan(planner))))
+        assert doc["planner"] == planner and doc["removal_order"] == view.plan(planner).removal_order
+        assert math.isclose(doc["total_cost"], doc["operations_cost"] + doc["tool_change_cost"])
+    assert doc["feasible"] is False and "closure" in doc["reason"]
+
+
+def test_export_refuses_a_plan_the_schema_rejects(qtbot, make_view, tmp_path):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    view.plan("optimal").steps[0].tool = "no such tool!"  # not an id: the schema says no
+    path = tmp_path / "bad.json"
+    view.ask_path = lambda *_a: str(path)
+    assert view.export_dialog() is None
+    assert not path.exists()
+    assert "steps[0].tool" in view.messages[-1]
+
+
+def test_a_cost_edit_replans_without_recomputing_trajectories(qtbot, make_view, monkeypatch):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    assert view.plan("optimal").removal_order == ["top_panel", "ram1"]
+    simulated = []
+    real = core_servo.simulate
+    monkeypatch.setattr(core_servo, "simulate", lambda tasks, state=None: simulated.extend(
+        (t.item, t.tool) for t in tasks) or real(tasks, state))
+    cached = len(view.cache)
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        view.editor.push(SetFastenerCost("top_screw1", "screwdriver", 80.0))  # debounced replan
+    assert simulated == [] and len(view.cache) == cached
+    product = view.editor.product.copy()
+    table, optimal, _p = core_plans(product, "ram1")
+    same_steps(view.plan("optimal").steps, optimal.steps)
+    assert view.plan("optimal").removal_order == ["side_cover", "ram1"]  # the top route is dear now
+
+
+def test_a_pose_edit_recomputes_only_that_items_trajectories(qtbot, make_view, monkeypatch):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    simulated = []
+    real = core_servo.simulate
+    monkeypatch.setattr(core_servo, "simulate", lambda tasks, state=None: simulated.extend(
+        (t.item, t.tool) for t in tasks) or real(tasks, state))
+    pose = view.editor.product.item("top_panel").pose
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        view.editor.push(SetPose("top_panel", Pose((pose.xyz[0] + 0.01, pose.xyz[1], pose.xyz[2]), pose.rpy)))
+    pairs = [pair for pair in relevant_pairs(view.editor.product, "ram1") if pair[0] == "top_panel"]
+    assert sorted(simulated) == sorted(pairs) and pairs
+    table, optimal, _p = core_plans(view.editor.product.copy(), "ram1")
+    same_steps(view.plan("optimal").steps, optimal.steps)
+
+
+def test_edits_in_a_burst_replan_once(qtbot, make_view):
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    planned = []
+    view.planned.connect(lambda: planned.append(1))
+    for value in (5.0, 6.0, 7.0):
+        view.editor.push(SetFastenerCost("top_screw1", "screwdriver", value))
+    assert view.debounce.isActive() and not view.busy()  # nothing started yet
+    qtbot.waitUntil(lambda: bool(planned), timeout=10000)
+    view.worker.wait(10)
+    assert len(planned) == 1
+    assert view.editor.product.item("top_screw1").costs["screwdriver"] == 7.0
+    _table, optimal, _p = core_plans(view.editor.product.copy(), "ram1")  # the plan of the last edit
+    same_steps(view.plan("optimal").steps, optimal.steps)
+
+
+def test_the_target_comes_from_the_selection(qtbot, make_view):
+    view = make_view()
+    view.set_selection("top_screw1")  # a fastener is no target
+    assert not view.from_selection.isEnabled()
+    assert not view.use_selection()
+    view.set_selection("drive_cage_asm")
+    assert view.use_selection() and view.target_combo.currentData() == "drive_cage_asm"
+    plan_and_wait(qtbot, view, None)
+    assert view.plan("optimal").removal_order[-1] == "drive_cage_asm"
+
+
+def test_phase_maps_progress_into_its_range():
+    from disasm_gui.core.progress import TaskState
+
+    seen = []
+    st = TaskState(on_progress=lambda f, m: seen.append((round(f, 6), m)))
+    part = pv._Phase(st, 0.4, 0.8, "x: ")
+    part.progress(0.0, "a")
+    part.progress(0.5, "b")
+    part.progress(2.0, "c")
+    assert seen == [(0.4, "x: a"), (0.6, "x: b"), (0.8, "x: c")]
+    assert not part.cancelled
+    st.cancel()
+    assert part.cancelled
