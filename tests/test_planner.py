@@ -50,6 +50,7 @@ def small_product(seed, lo=2, hi=6):
         n_fasteners=rng.randint(0, 4),
         closure_share=rng.choice([0.2, 0.4, 0.6]),
         route_share=rng.choice([0.0, 0.5, 0.8]),
+        nested_closures=rng.random() < 0.5,  # False: subassemblies can block each other
     )
 
 
@@ -92,6 +93,17 @@ def test_optimal_equals_brute_force_nested(seed):
                                n_subassemblies=rng.randint(2, 3), n_fasteners=rng.randint(2, 4),
                                max_depth=3, closure_share=0.4, route_share=0.5)
     servo = random_servo_table(product, seed, inf_share=0.03)
+    for target in rng.sample(targets(product), 3):
+        check_against_brute_force(product, target, servo)
+
+
+@pytest.mark.parametrize("seed", range(6000, 6150))
+def test_optimal_equals_brute_force_many_closures_and_routes(seed):
+    rng = random.Random(seed)
+    product = generate_product(rng.randint(6, 9), seed, n_tools=rng.randint(2, 4),
+                               n_subassemblies=rng.randint(1, 3), n_fasteners=rng.randint(2, 5),
+                               closure_share=0.6, route_share=0.7, nested_closures=rng.random() < 0.5)
+    servo = random_servo_table(product, seed, inf_share=0.05)
     for target in rng.sample(targets(product), 3):
         check_against_brute_force(product, target, servo)
 

@@ -45,6 +45,7 @@ def generate_product(
     extra_unions: float = 0.4,
     poses: bool = True,
     initial_tool: str | None = "random",
+    nested_closures: bool = True,
 ) -> Product:
     """A random valid product with ``n_components`` components (>= 1)."""
     rng = random.Random(seed)
@@ -96,8 +97,20 @@ def generate_product(
         return out
 
     # --- unions ------------------------------------------------------------------------------
-    rank = list(range(n))
-    rng.shuffle(rank)
+    # Closures follow a random rank of items. With nested_closures, a closes b only when, at
+    # their lowest common ancestor, the branch holding a ranks before the branch holding b:
+    # closures then never make sibling subassemblies wait on each other. Otherwise only the
+    # components' ranks count (acyclic, but subassemblies can block each other).
+    rank = {x: r for r, x in enumerate(rng.sample(comp_ids + sub_ids, len(comp_ids) + len(sub_ids)))}
+
+    def branch_ranks(a, b):
+        la = [a] + line(comp_parent[a])
+        lb = [b] + line(comp_parent[b])
+        for i, z in enumerate(la):
+            if z in lb:
+                return rank[la[i - 1]], rank[lb[lb.index(z) - 1]]
+        return rank[la[-1]], rank[lb[-1]]
+
     pairs = set()
     unions = []
 
@@ -107,8 +120,8 @@ def generate_product(
             return
         pairs.add(key)
         kind = CLOSURE if rng.random() < closure_share else CONTACT
-        ia, ib = comp_ids.index(a), comp_ids.index(b)
-        if kind == CLOSURE and rank[ia] > rank[ib]:
+        ra, rb = branch_ranks(a, b) if nested_closures else (rank[a], rank[b])
+        if kind == CLOSURE and ra > rb:
             a, b = b, a  # closures follow the rank: acyclic
         route = None
         if kind == CLOSURE and rng.random() < route_share:

@@ -49,6 +49,9 @@ from .rules import (
 
 MAX_HEURISTIC_TOOLS = 12
 DIVE_EVERY = 3000  # expansions between greedy dives
+WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
+WEIGHTED_BUDGET = 20000  # ... expands at most this many states
+WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
 TOL = 1e-9
 
 
@@ -109,6 +112,7 @@ class Search:
         self.fastener_list = [j for j in bits(self.fasteners) if r.fcosts[j]]
         self.options_memo = {}
         self.removal_memo = {}
+        self.enabled_memo = {}
         self.sep_memo = {}
         self._setup_heuristic()
         self.expanded = 0
@@ -119,18 +123,33 @@ class Search:
     def _setup_heuristic(self):
         r = self.rules
         self.chain = [*r.anc[self.target], self.target]
-        # closers that must leave b's workpiece before any removal of an item holding b but
-        # not them: unrouted ones, and routed ones when b has a single route label. Each
-        # with the item z that must then be extracted: the child of LCA(a, b) on a's line.
+        # unrouted closers must leave b's workpiece before any removal of an item holding b
+        # but not them: the child of LCA(a, b) on a's line (z) must then be extracted.
         self.must_split = []
         for b in range(len(r.items)):
             rows = []
             if b < r.n_components:
-                labels = {route for _a, route, _k in r.closers[b] if route is not None}
                 for a, route, _k in r.closers[b]:
-                    if route is None or len(labels) == 1:
+                    if route is None:
                         rows.append((a, self._split_item(a, b)))
             self.must_split.append(tuple(rows))
+        # routed closers, per item y and component b inside it: for each route label of the
+        # closers outside y, (closer a, z, whether y is the item whose removal needs it):
+        # when an ancestor of y below LCA(a, b) holds b, that ancestor's extraction splits a
+        # from b before y comes out.
+        self.route_groups = []
+        for y in range(len(r.items)):
+            rows = []
+            for b in r.inside_list[y]:
+                groups = {}
+                for a, route, _k in r.closers[b]:
+                    if route is None or r.inside[y] >> a & 1:
+                        continue
+                    own = self._split_item(b, a) == y
+                    groups.setdefault(route, []).append((a, self._split_item(a, b), own))
+                if groups:
+                    rows.append((b, tuple((lab, tuple(v)) for lab, v in groups.items())))
+            self.route_groups.append(tuple(rows))
         # unions crossing y's border that no item on y's side can separate (no usable
         # tool): the other side must move, so the child of LCA on its line is extracted.
         self.stuck = []
@@ -164,6 +183,7 @@ class Search:
         self.h_memo = {}
         self.vec_memo = {}
         self.required_memo = {}
+        self.choice_memo = {}
 
     def _split_item(self, a: int, b: int) -> int:
         r = self.rules
@@ -197,12 +217,15 @@ class Search:
             row = self.u_rows[k] = self._row(lb)
         return row
 
-    def landmarks(self, E: int) -> int:
-        """Items every completion from E must still extract: the target's chain, the
-        ancestors of such items, and the item that must carry a closer away before one
-        of them can be removed."""
+    def landmarks(self, E: int):
+        """(L, choices): L = the items every completion from E must still extract — the
+        target's chain, ancestors of such items, items that must carry a closer (or the far
+        end of a union no item on this side can separate) away before one of them comes
+        out; choices = (y, [[items of one route], ...]) where at least one route's items
+        must be extracted before y comes out."""
         r = self.rules
         L = 0
+        choices = []
         todo = list(self.chain)
         while todo:
             y = todo.pop()
@@ -219,30 +242,102 @@ class Search:
             for o, z in self.stuck[y]:
                 if r.workpiece(E, o) == w:
                     todo.append(z)
-        return L
+            for _b, groups in self.route_groups[y]:
+                options = []
+                for _label, closers in groups:
+                    option = [z for a, z, own in closers if own and r.workpiece(E, a) == w]
+                    if not option:
+                        break  # this route is (or will be) clear
+                    options.append(option)
+                else:
+                    if len(options) == 1:
+                        todo.extend(options[0])
+                    else:
+                        choices.append((y, options))
+        return L, choices
+
+    def _ops_of(self, E: int, items) -> tuple:
+        """(fasteners, unions) masks of the operations extracting ``items`` needs from E."""
+        r = self.rules
+        fmask = umask = 0
+        for y in items:
+            fmask |= r.holding[y]
+            for k, _o in r.touching[y]:
+                if umask >> k & 1:
+                    continue
+                p, q = r.uend[k]
+                if r.workpiece(E, p) == r.workpiece(E, q):
+                    umask |= 1 << k
+        return fmask, umask
 
     def required(self, E: int):
-        """(fasteners, unions) masks of operations every completion from E must still do
-        (fasteners before removing Fr)."""
+        """(fasteners, unions, L, choices): masks of the operations every completion from E
+        must still do (fasteners before removing Fr), the landmark items, and for each
+        route choice the operations of each option beyond those (None: impossible)."""
         got = self.required_memo.get(E)
         if got is None:
             r = self.rules
-            fmask = umask = 0
-            L = self.landmarks(E)
-            for y in bits(L):
-                fmask |= r.holding[y]
-                for k, _o in r.touching[y]:
-                    if umask >> k & 1:
+            L, choices = self.landmarks(E)
+            fmask, umask = self._ops_of(E, bits(L))
+            extra = []
+            for _y, options in choices:
+                rows = []
+                for option in options:
+                    items = [z for z in dict.fromkeys(option) if not (L >> z & 1)]
+                    if any(r.item_excluded[z] for z in items):
                         continue
-                    p, q = r.uend[k]
-                    if r.workpiece(E, p) == r.workpiece(E, q):
-                        umask |= 1 << k
-            got = self.required_memo[E] = (fmask, umask, L)
+                    of, ou = self._ops_of(E, items)
+                    rows.append((of & ~fmask, ou & ~umask))
+                if rows:
+                    span_f = span_u = 0
+                    for of, ou in rows:
+                        span_f |= of
+                        span_u |= ou
+                    extra.append((tuple(rows), span_f, span_u))
+            got = self.required_memo[E] = (fmask, umask, L, tuple(extra))
         return got
 
+    def _cheapest_fastener(self, j: int) -> float:
+        return float(self._fastener_row(j)[-1])
+
+    def _cheapest_union(self, k: int) -> float:
+        return float(self._union_row(k)[-1])
+
+    def _choice_cost(self, extra, Fr: int) -> float:
+        """A lower bound of the route choices' extra operations: each choice costs at least
+        its cheapest option; choices are added while their operations do not overlap."""
+        if not extra:
+            return 0.0
+        values = []
+        for rows, span_f, span_u in extra:
+            best = INF
+            for of, ou in rows:
+                v = sum(self._cheapest_fastener(j) for j in bits(of & ~Fr))
+                v += sum(self._cheapest_union(k) for k in bits(ou))
+                best = min(best, v)
+            values.append((best, span_f & ~Fr, span_u))
+        values.sort(key=lambda x: -x[0])
+        used_f = used_u = 0
+        total = 0.0
+        for v, sf, su in values:
+            if v <= 0.0 or sf & used_f or su & used_u:
+                continue
+            total += v
+            used_f |= sf
+            used_u |= su
+        return total
+
     def heuristic(self, E: int, Fr: int, m: int) -> float:
-        fmask, umask, _L = self.required(E)
-        fmask &= ~Fr
+        fmask, umask, _L, extra = self.required(E)
+        if extra:
+            key = (E, Fr)
+            c = self.choice_memo.get(key)
+            if c is None:
+                c = self.choice_memo[key] = self._choice_cost(extra, Fr)
+            return self._base_heuristic(fmask & ~Fr, umask, m) + c
+        return self._base_heuristic(fmask & ~Fr, umask, m)
+
+    def _base_heuristic(self, fmask: int, umask: int, m: int) -> float:
         key = (fmask, umask, m)
         h = self.h_memo.get(key)
         if h is None:
@@ -287,7 +382,7 @@ class Search:
           still joins.
         """
         r = self.rules
-        fmask, _umask, L = self.required(E)
+        fmask, _umask, L, _extra = self.required(E)
         if m >= 0:
             for j in bits(fmask & ~Fr):
                 costs = r.fcosts[j]
@@ -311,20 +406,17 @@ class Search:
             return [forced]
         out = []
         change = r.change
-        for j in self.fastener_list:
-            if Fr >> j & 1 or not r.is_free(E, r.fparent[j]):
+        fasteners, removals = self._enabled(E)
+        for j in fasteners:
+            if Fr >> j & 1:
                 continue
             nFr = Fr | (1 << j)
             for t, (b, s) in r.fcosts[j].items():
                 cost = b + s + (change[t] if t != m else 0.0)
                 out.append((cost, E, nFr, t, ("unfasten", j, t)))
-        for x in self.item_list:
-            if E >> x & 1 or r.holding[x] & ~Fr:
+        for x, holding, opened, options in removals:
+            if holding & ~Fr:
                 continue
-            got = self._removal_options(x, E)
-            if got is None:
-                continue
-            opened, options = got
             skey = (x, opened, m)
             seps = self.sep_memo.get(skey)
             if seps is None:
@@ -337,6 +429,24 @@ class Search:
             for e, cost, order in seps:
                 out.append((cost, nE, Fr, e, ("remove", x, order)))
         return out
+
+    def _enabled(self, E: int):
+        """For extraction state E: the relevant fasteners whose parent is free, and the
+        relevant removals enabled as far as E goes (holding fasteners aside):
+        (item, holding fasteners mask, open unions, cost options)."""
+        got = self.enabled_memo.get(E)
+        if got is None:
+            r = self.rules
+            fasteners = tuple(j for j in self.fastener_list if r.is_free(E, r.fparent[j]))
+            removals = []
+            for x in self.item_list:
+                if E >> x & 1:
+                    continue
+                opt = self._removal_options(x, E)
+                if opt is not None:
+                    removals.append((x, r.holding[x], opt[0], opt[1]))
+            got = self.enabled_memo[E] = (fasteners, tuple(removals))
+        return got
 
     # --- search ------------------------------------------------------------------------------
     def dive(self, E: int, Fr: int, m: int, g: float, actions: list):
@@ -378,12 +488,63 @@ class Search:
         actions.reverse()
         return actions
 
+    def _stopped(self) -> bool:
+        if self.max_expansions is not None and self.expanded >= self.max_expansions:
+            return True
+        task = self.task
+        return time.monotonic() > self.deadline or (task is not None and task.cancelled)
+
+    def weighted(self, weight: float, budget: int, seconds: float):
+        """Weighted A* (f = g + weight·h) from the start for a good first plan quickly;
+        pruned by the incumbent. Offers what it finds; gives up after ``budget``
+        expansions or ``seconds``."""
+        E0, Fr0, m0 = self.start
+        t = self.target
+        until = min(self.deadline, time.monotonic() + seconds)
+        start_key = (E0, Fr0, m0)
+        best_g = {start_key: 0.0}
+        parents = {start_key: None}
+        heap = [(weight * self.heuristic(E0, Fr0, m0), 0.0, 0, start_key)]
+        seq = 1
+        done = 0
+        while heap and done < budget:
+            _f, g, _s, key = heapq.heappop(heap)
+            if g > best_g.get(key, INF) + TOL:
+                continue
+            E, Fr, m = key
+            if E >> t & 1:
+                self._offer((g, self.path(key, parents)))
+                return
+            if self.max_expansions is not None and self.expanded >= self.max_expansions:
+                return
+            if done % 256 == 0 and (time.monotonic() > until or
+                                    (self.task is not None and self.task.cancelled)):
+                return
+            done += 1
+            self.expanded += 1
+            inc = self.incumbent[0] if self.incumbent is not None else INF
+            for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
+                ng = g + cost
+                nkey = (nE, nFr, nm)
+                if ng >= best_g.get(nkey, INF) - TOL:
+                    continue
+                h = self.heuristic(nE, nFr, nm)
+                if ng + h >= inc - TOL:
+                    continue
+                best_g[nkey] = ng
+                parents[nkey] = (key, act)
+                heapq.heappush(heap, (ng + weight * h, ng, seq, nkey))
+                seq += 1
+
     def run(self):
         """Returns (cost, actions, optimal, lower bound)."""
         E0, Fr0, m0 = self.start
         t = self.target
         h0 = self.heuristic(E0, Fr0, m0)
         self._offer(self.dive(E0, Fr0, m0, 0.0, []))
+        if self.incumbent is None or self.incumbent[0] > h0 + TOL:
+            span = max(0.0, self.deadline - time.monotonic())
+            self.weighted(WEIGHT, WEIGHTED_BUDGET, WEIGHTED_SHARE * span)
         start_key = (E0, Fr0, m0)
         best_g = {start_key: 0.0}
         parents = {start_key: None}
