@@ -231,6 +231,24 @@ def _panda_product(pc):
     return product
 
 
+@pytest.mark.parametrize("mode", ["current", "desired", "mean"])
+@pytest.mark.parametrize("robot", ["ur5", "panda", "free"])
+def test_batched_steps_equal_pinv_control_law(pc, mode, robot):
+    """Trajectories stepped together (the vectorised normal equations) follow pinv too."""
+    product = _panda_product(pc) if robot == "panda" else pc.copy()
+    product.servo.interaction = mode
+    if robot == "free":
+        goal = Pose((0.1, 0.0, 0.8), (math.pi, 0.0, 0.2)).matrix()
+        tasks = [_free_task(goal, goal @ _trans(0.03, -0.02, -0.05) @ _rot_z(0.1 * i), _square(goal, Z=0.7),
+                            interaction=mode, max_iterations=40) for i in range(3)]
+    else:
+        product.servo.max_iterations = 40  # all three still running at every step
+        tasks = [sv.make_task(product, "ram1", t) for t in ("gripper", "pry_tool", "suction")]
+    for task, traj in zip(tasks, sv.simulate(tasks)):
+        assert traj.failure == "max_iterations" and traj.iterations == 40
+        _check_steps_against_pinv(task, traj)
+
+
 def test_redundant_arm_converges_with_minimum_norm_joint_velocities(pc):
     product = _panda_product(pc)
     task = sv.make_task(product, "ram1", "gripper")

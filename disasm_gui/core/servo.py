@@ -26,7 +26,9 @@ behind the goal camera or outside the image) or ``no_start`` (a free camera with
 pseudo-inverses of all running trajectories are computed together with numpy; Pinocchio
 is called once per trajectory and step. A pseudo-inverse is taken through the normal
 equations (one refinement step) when the matrix is well conditioned, which gives
-np.linalg.pinv's result to rounding, and through np.linalg.pinv otherwise.
+np.linalg.pinv's result to rounding, and through np.linalg.pinv otherwise. While a single
+trajectory runs, OpenCV's SVD least squares (and LU for a square arm Jacobian) on the 2-D
+matrices give the same result in fewer calls.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Optional
 
+import cv2
 import numpy as np
 import pinocchio as pin
 
@@ -356,6 +359,64 @@ def _least_squares(L, Lt, e, Minv, ok, all_ok) -> np.ndarray:
     return x
 
 
+def _control_one(L, e, L_star_pinv, J, square: bool, lam: float):
+    """v = −λ L⁺ e (1, 6) and q̇ = J⁺ v (1, n) (None without J) for a single trajectory.
+
+    OpenCV's solvers on the 2-D matrices cost less than numpy's batched calls for one
+    matrix: the SVD least-squares solution is the pseudo-inverse's (minimum norm, rank
+    deficiency included); a square J is invertible here (ω_r >= 1e-9) and solved by LU; a
+    redundant J gets the minimum-norm solution from its SVD.
+    """
+    if L_star_pinv is not None:
+        x = L_star_pinv[0] @ e[0]
+    else:
+        x = cv2.solve(L[0], e[0][:, None], flags=cv2.DECOMP_SVD)[1][:, 0]
+    v = -lam * x
+    if J is None:
+        return v[None], None
+    if square:
+        solved, qdot = cv2.solve(J[0], v[:, None], flags=cv2.DECOMP_LU)
+        if not solved:
+            qdot = np.linalg.pinv(J[0]) @ v[:, None]
+    else:
+        qdot = cv2.SVBackSubst(*cv2.SVDecomp(J[0]), v[:, None])
+    return v[None], qdot[:, 0][None]
+
+
+def _control_batch(L, Lt, G, e, L_star_pinv, J, Jt, mode: str, lam: float):
+    """v = −λ L⁺ e (b, 6) and q̇ = J⁺ v (b, n) (None without J) for b trajectories at once.
+
+    G holds LᵀL of the current L (and J, or J Jᵀ when Jt is given, for a redundant arm); the
+    normal equations with one refinement step give np.linalg.pinv's result to rounding for
+    the matrices _well_conditioned lets through, np.linalg.pinv solves the others.
+    """
+    if mode == "mean":
+        G = G.copy()
+        np.matmul(Lt, L, out=G[0])
+    Ginv = _inv(G)  # NaN or huge for a singular matrix: caught by the test below
+    # the Gram matrices (LᵀL, J Jᵀ) the normal equations may use; a square J is
+    # invertible here (ω_r = |det J| >= 1e-9) and J⁻¹ = J⁺
+    ok = _well_conditioned(G if Jt is not None else G[:1], Ginv)
+    all_ok = ok.all()
+    if L_star_pinv is not None:
+        x = np.matmul(L_star_pinv, e[..., None])[..., 0]
+    else:
+        x = _least_squares(L, Lt, e, Ginv[0], ok[0], all_ok)
+    v = -lam * x
+    if J is None:
+        return v, None
+    if Jt is None:  # square: J⁻¹ v
+        return v, np.matmul(Ginv[1], v[..., None])[..., 0]
+    # redundant: Jᵀ (J Jᵀ)⁻¹ v, refined once
+    y = np.matmul(Ginv[1], v[..., None])
+    y += np.matmul(Ginv[1], v[..., None] - np.matmul(G[1], y))
+    qdot = np.matmul(Jt, y)[..., 0]
+    if not all_ok and not ok[1].all():
+        bad = ~ok[1]
+        qdot[bad] = _apply_pinv_fallback(J[bad], v[bad])
+    return v, qdot
+
+
 def _inverse_poses(T: np.ndarray) -> np.ndarray:
     """Inverses of rigid transforms T (…, 4, 4)."""
     out = np.zeros_like(T)
@@ -443,7 +504,6 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
         starts = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, 4, 4)
         run.C = _inverse_poses(starts)
 
-    gram_count = 2 if (arm and not square) else 1  # G[0] = LᵀL, and J Jᵀ for a redundant arm
     # The image in normalized coordinates: 0 <= u < W  <=>  lo_x <= x < hi_x (same for v, y).
     # a = [x, y, 1, 1/Z] is unchanged by clipping to [lo4, hi4] (hi4 just below the bounds)
     # when every point is in front of the camera and inside the image; otherwise the slow
@@ -548,30 +608,14 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
             if mode == "mean":  # (ω_v was taken from the current L above)
                 L = 0.5 * (L + run.L_star)
                 Lt = L.transpose(0, 2, 1)
-                np.matmul(Lt, L, out=G[0])
-            Ginv = _inv(G)  # NaN or huge for a singular matrix: caught by the test below
-            # the Gram matrices (LᵀL, J Jᵀ) the normal equations may use; a square J is
-            # invertible here (ω_r = |det J| >= 1e-9) and J⁻¹ = J⁺
-            ok = _well_conditioned(G[:1] if gram_count == 1 else G, Ginv)
-            all_ok = ok.all()
-            if mode == "desired":
-                x = np.matmul(run.L_star_pinv, e[..., None])[..., 0]
+            if b == 1:
+                v, qdot = _control_one(L, e, run.L_star_pinv, J if arm else None, arm and square, lam)
             else:
-                x = _least_squares(L, Lt, e, Ginv[0], ok[0], all_ok)
-            v = -lam * x
+                v, qdot = _control_batch(L, Lt, G, e, run.L_star_pinv, J if arm else None,
+                                         Jt if (arm and not square) else None, mode, lam)
             vel_idx.append(run.idx)
             vel.append(v)
             if arm:
-                # q̇ = J⁺ v: J⁻¹ v, or Jᵀ (J Jᵀ)⁻¹ v refined once for a redundant arm
-                if square:
-                    qdot = np.matmul(Ginv[1], v[..., None])[..., 0]
-                else:
-                    y = np.matmul(Ginv[1], v[..., None])
-                    y += np.matmul(Ginv[1], v[..., None] - np.matmul(G[1], y))
-                    qdot = np.matmul(Jt, y)[..., 0]
-                if not square and not all_ok and not ok[1].all():
-                    bad_j = ~ok[1]
-                    qdot[bad_j] = _apply_pinv_fallback(J[bad_j], v[bad_j])
                 run.q = q + qdot * dt
             else:
                 # wMc ← wMc · exp(v dt)  <=>  cMw ← exp(-v dt) · cMw
