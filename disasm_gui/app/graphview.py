@@ -169,11 +169,13 @@ class ProductGraph(QWidget):
         self.plot.hideAxis("bottom")
         self.plot.setMenuEnabled(False)
         self.plot.getViewBox().setAspectLocked(True)
+        self.plot.getViewBox().sigResized.connect(self._fit)
         self.plot.setTitle(
             "<span style='color:#787878'>━ contact</span> &nbsp; "
             "<span style='color:#e67800'>╌► closure (arrow at the closed part)</span> &nbsp; "
-            "<span style='color:#444'>▪ fastener (filled: removed)</span> &nbsp; "
-            "<span style='color:#d21414'>★ target</span> &nbsp; numbers: removal order", size="9pt")
+            "<span style='color:#444'>▪ fastener (filled: removed)</span><br>"
+            "<span style='color:#d21414'>★ target</span> &nbsp; numbers: the removal order of the highlighted plan",
+            size="9pt")
         self.contact_item = pg.PlotDataItem(pen=CONTACT_PEN, connect="pairs", antialias=True)
         self.closure_item = pg.PlotDataItem(pen=CLOSURE_PEN, connect="pairs", antialias=True)
         self.fasten_item = pg.PlotDataItem(pen=FASTEN_PEN, connect="pairs", antialias=True)
@@ -348,6 +350,10 @@ class ProductGraph(QWidget):
                 box.setPen(QPen(QColor(depth_colour.red(), depth_colour.green(), depth_colour.blue(), 200), 0))
             if s == self.selected:
                 box.setPen(QPen(QColor(0, 120, 215), 0))
+
+    def _fit(self, *_args):
+        if self.positions:  # the whole graph stays in view when the widget is resized
+            self.plot.getViewBox().autoRange(padding=0.06)
 
     def _on_clicked(self, _plot, points, _ev=None):
         if len(points):

@@ -145,6 +145,9 @@ class MainWindow(QMainWindow):
         self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
         self._restore_layout()
         self._on_replaced(self.editor.document)
+        from .planview import install_plan_panels  # the plan view (a tab) and the servo playback (a dock)
+
+        self.plan_panels = install_plan_panels(self)
 
     # --- construction --------------------------------------------------------------------------
     def _dock(self, widget, title, name, area):
@@ -374,6 +377,7 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self.autosave_timer.stop()
+        self.plan_panels.view.shutdown()  # its planning, trajectory and video threads, its timers
         self.statusBar().clearMessage()  # stops the status bar's message timer
         self._drop_autosave()
         self._save_layout()

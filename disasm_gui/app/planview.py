@@ -426,7 +426,9 @@ class PlanPane(QWidget):
         self.table.setAlternatingRowColors(False)
         hh = self.table.horizontalHeader()
         hh.setSectionResizeMode(QHeaderView.ResizeToContents)
-        hh.setStretchLastSection(True)
+        hh.setSectionResizeMode(3, QHeaderView.Stretch)  # the union takes what is left (elided)
+        hh.setStretchLastSection(False)
+        self.table.setTextElideMode(Qt.ElideRight)
         self.table.selectionModel().currentRowChanged.connect(
             lambda cur, _prev: emit(self.stepChosen, self.planner, cur.row()) if cur.isValid() else None)
         lay = QVBoxLayout(self)
@@ -523,6 +525,10 @@ class PlanView(QWidget):
         self.progress.setRange(0, 1000)
         self.progress.setTextVisible(False)
         self.progress.setMaximumWidth(160)
+        keep = self.progress.sizePolicy()
+        keep.setRetainSizeWhenHidden(True)  # shown while a job runs; the bar does not jump
+        self.progress.setSizePolicy(keep)
+        self.progress.setVisible(False)
         for w in (QLabel("Target:"), self.target_combo, self.from_selection, QLabel("Planners:"), self.planner_combo,
                   self.servo_check, self.live_check, QLabel("limit:"), self.time_limit, self.plan_button,
                   self.cancel_button, self.progress):
@@ -571,11 +577,12 @@ class PlanView(QWidget):
         ul.addWidget(tables, 1)
         ul.addWidget(self.difference)
         ul.addLayout(actions)
-        split = QSplitter(Qt.Vertical)
+        split = QSplitter(Qt.Horizontal)  # the plans, and the product graph on their right
         split.addWidget(upper)
         split.addWidget(self.graph)
-        split.setStretchFactor(0, 3)
+        split.setStretchFactor(0, 5)
         split.setStretchFactor(1, 2)
+        self.splitter = split
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.addLayout(top)
@@ -605,7 +612,8 @@ class PlanView(QWidget):
     def _on_replaced(self, doc):
         self.worker.cancel()
         self.debounce.stop()
-        self.cache = core_costs.TrajectoryCache()
+        # the document's trajectories (shared with the window's servo-cost job), else our own
+        self.cache = doc.trajectory_cache() if hasattr(doc, "trajectory_cache") else core_costs.TrajectoryCache()
         self.results = None
         self.replans = {}
         self.target = None
@@ -764,6 +772,7 @@ class PlanView(QWidget):
     def _update_buttons(self):
         busy = self.busy()
         self.cancel_button.setEnabled(busy)
+        self.progress.setVisible(busy)
         plan = self.active_plan()
         row = self._current_row()
         can_fail = plan is not None and row is not None and row[0] in ("normal", "new") and not busy
@@ -1081,10 +1090,9 @@ class OrderDelegate(QStyledItemDelegate):
             painter.drawRoundedRect(badge, 5, 5)
             painter.setPen(QColor(255, 255, 255))
             painter.drawText(badge, Qt.AlignCenter, text)
-        else:
-            painter.setPen(QColor(110, 110, 110))
-            painter.drawText(QRect(r.right() - 60, r.top(), 56, r.height()), Qt.AlignRight | Qt.AlignVCenter,
-                             "unfastened")
+        else:  # a fastener the plan undoes
+            painter.setPen(QColor(90, 90, 90))
+            painter.drawText(QRect(r.right() - 22, r.top(), 18, r.height()), Qt.AlignCenter, "✓")
         painter.restore()
 
 
@@ -1105,7 +1113,8 @@ def install_plan_panels(window) -> PlanPanels:
     graph = ProductGraph()
     view = PlanView(window.editor, servo, graph)
     window.add_panel(view, "Plan", area=None, name="plan")
-    window.add_panel(servo, "Servo playback", Qt.BottomDockWidgetArea, name="servo")
+    dock = window.add_panel(servo, "Servo playback", Qt.BottomDockWidgetArea, name="servo")
+    window.resizeDocks([dock], [int(window.height() * 0.42)], Qt.Vertical)
     delegate = OrderDelegate(ItemIdRole, window.tree)
     window.tree.setItemDelegateForColumn(0, delegate)
 
