@@ -343,3 +343,41 @@ def test_phase_maps_progress_into_its_range():
     assert not part.cancelled
     st.cancel()
     assert part.cancelled
+
+
+def test_in_the_window_an_engineer_plans_the_ram_plays_replans_and_exports(qtbot, window, tmp_path):
+    """The issue's 'done when', through the main window on products/desktop_pc.yaml."""
+    panels = window.plan_panels
+    view, servo = panels.view, panels.servo
+    window.select("ram1")  # the tree selection gives the target
+    assert view.selection == "ram1" and view.use_selection()
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        view.plan_button.click()
+    assert view.plan("optimal") is not None and view.plan("paper") is not None
+    order = view.plan("optimal").removal_order
+    # the tree paints the removal order
+    assert {k: v[0] for k, v in panels.delegate.marks.items() if v[0]} == {x: i + 1 for i, x in enumerate(order)}
+    # a step selects its item everywhere and plays its trajectory
+    first_separate = next(i for i, st in enumerate(view.plan("optimal").steps) if st.action == "separate")
+    step = view.plan("optimal").steps[first_separate]
+    view.select_step("optimal", first_separate)
+    assert window.inspector.item_id == step.item
+    qtbot.waitUntil(lambda: servo.traj is not None and servo.traj.item == step.item, timeout=10000)
+    servo.set_speed(8.0)
+    servo.play()
+    qtbot.waitUntil(lambda: servo.k >= 5, timeout=5000)
+    servo.pause()
+    # mark the first step failed (its part seized) and replan
+    screw = view.plan("optimal").steps[0].item
+    view.select_step("optimal", 0)
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        view.mark_failed("item")
+    assert view.plan("optimal").excluded_items == (screw,)
+    assert view.plan("optimal").removal_order != order  # the other route
+    # export
+    path = tmp_path / "plan.json"
+    view.ask_path = lambda *_a: str(path)
+    assert view.export_dialog() == str(path)
+    doc = json.loads(path.read_text())
+    jsonschema.validate(doc, json.loads((schemas_dir() / "plan.schema.json").read_text()))
+    assert doc["removal_order"] == view.plan("optimal").removal_order
