@@ -1,7 +1,6 @@
 """The arms: bundled URDFs against their published kinematics, Jacobians, manipulability."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
