@@ -1131,3 +1131,40 @@ def install_plan_panels(window) -> PlanPanels:
 
     window.tree.selectionModel().currentChanged.connect(on_current)
     return PlanPanels(view, servo, graph, delegate)
+
+
+def plan_screenshot(window, out, target: str = "ram1", step: int | None = None, sample: float = 0.4,
+                    size=(1920, 1200)) -> bool:
+    """Lay a MainWindow out with the plan view and the servo playback and write it as a PNG
+    (the README's picture): plan ``target``, select ``step`` (default: the first step that
+    moves the target), show the trajectory at ``sample`` (a fraction of its samples)."""
+    from PySide6.QtWidgets import QApplication
+
+    panels = window.plan_panels
+    view, servo = panels.view, panels.servo
+    window.resize(*size)
+    window.show()
+    window.inspector_dock.hide()
+    window.tabs.setCurrentWidget(view)
+    window.tree.expandAll()
+    window.resizeDocks([servo.parentWidget()], [int(size[1] * 0.43)], Qt.Vertical)
+    QApplication.processEvents()
+    view.splitter.setSizes([int(view.width() * 0.7), int(view.width() * 0.3)])
+    view.run(target)
+    if not view.worker.wait(120):
+        return False
+    plan = view.plan("optimal")
+    if plan is None:
+        return False
+    if step is None:
+        step = next((i for i, s in enumerate(plan.steps) if s.item == target and s.tool), 0)
+    view.select_step("optimal", step)
+    view.worker.wait(60)
+    QApplication.processEvents()
+    if servo.traj is not None:
+        servo.seek(int(sample * servo.last()))
+    if hasattr(window, "worker"):
+        window.worker.wait(60)
+    for _ in range(3):
+        QApplication.processEvents()
+    return window.grab().save(str(out), "PNG")
