@@ -486,3 +486,29 @@ def test_document_matrices_cache_and_changes(tmp_path):
     assert not doc.modified and doc.path == str(out) and doc.display_name() == "box.yaml"
     again = Document.open(out)
     assert snap(again.product) == snap(doc.product)
+
+
+def test_settings():
+    p = minimal()
+    p.explicit_sections = set()
+    run(p, cmd.SetSetting("servo", "weight", 0.25))
+    assert p.servo.weight == 0.25 and "servo" in p.explicit_sections
+    run(p, cmd.SetSetting("servo", "interaction", "mean"))
+    run(p, cmd.SetSetting("servo", "enabled", False))
+    run(p, cmd.SetSetting("servo", "max_iterations", 200.0))
+    assert p.servo.max_iterations == 200 and isinstance(p.servo.max_iterations, int)
+    run(p, cmd.SetSetting("camera", "fx", 600))
+    assert p.camera.fx == 600.0 and "camera" in p.explicit_sections
+    refused(p, cmd.SetSetting("servo", "interaction", "sideways"), "interaction must be one of")
+    refused(p, cmd.SetSetting("servo", "gain", 0), "gain must be a finite number > 0")
+    refused(p, cmd.SetSetting("camera", "width", 640.5), "whole number")
+    refused(p, cmd.SetSetting("robot", "urdf", "no_such_robot"), "no bundled robot")
+    refused(p, cmd.SetSetting("servo", "enabled", "yes"), "true or false")
+    refused(p, cmd.SetSetting("planner", "x", 1), "no setting")
+
+
+def test_typed_intrinsics_replace_a_calibration_file():
+    p = minimal()
+    p.camera.calibration = "cam.yaml"
+    run(p, cmd.SetSetting("camera", "cx", 300))
+    assert p.camera.calibration is None and p.camera.cx == 300.0

@@ -16,9 +16,9 @@ from PySide6.QtWidgets import (
 
 from ..core.commands import (
     CommandRefused, MoveItem, RenameId, SetFastenerCost, SetFastens, SetFeatures, SetInitialTool,
-    SetName, SetPose, SetToolField, SetUnionCost, descendants, parse_cost, parent_of,
+    SETTINGS, SetName, SetPose, SetSetting, SetToolField, SetUnionCost, descendants, parse_cost, parent_of,
 )
-from ..core.model import DEFAULT_FEATURES, Pose
+from ..core.model import DEFAULT_FEATURES, INTERACTION_MODES, Pose
 from .icons import icon
 from .matrixmodels import format_number
 from .qtcompat import emit
@@ -271,6 +271,26 @@ class Inspector(QScrollArea):
         self.cost_view.setMaximumHeight(180)
         cl.addWidget(self.cost_view)
         lay.addWidget(self.cost_box)
+
+        self.settings_box = QGroupBox("Product settings")
+        sl = QVBoxLayout(self.settings_box)
+        self.setting_widgets = {}  # (section, name) -> widget
+        for section, title in (("servo", "Servo (SPEC §3)"), ("camera", "Camera"), ("robot", "Robot")):
+            sub = QGroupBox(title)
+            sub.setFlat(True)
+            form = QFormLayout(sub)
+            for name, kind in SETTINGS[section].items():
+                w = self._setting_widget(section, name, kind)
+                self.setting_widgets[(section, name)] = w
+                form.addRow(name, w)
+            sl.addWidget(sub)
+        self.initial_combo = QComboBox()
+        self.initial_combo.setToolTip("the tool mounted when the plan starts (planner.initial_tool)")
+        self.initial_combo.activated.connect(self._commit_initial_combo)
+        planner = QFormLayout()
+        planner.addRow("initial tool", self.initial_combo)
+        sl.addLayout(planner)
+        lay.addWidget(self.settings_box)
         lay.addStretch(1)
 
         self.id_edit.editingFinished.connect(self._commit_id)
@@ -290,6 +310,42 @@ class Inspector(QScrollArea):
         editor.changed.connect(self._on_change)
         editor.documentReplaced.connect(lambda _doc: self.show_item(None))
         self.show_item(None)
+
+    def _setting_widget(self, section, name, kind):
+        if kind == "bool":
+            w = QCheckBox()
+            w.toggled.connect(lambda v, s=section, n=name: self._push(SetSetting(s, n, bool(v))))
+        elif kind == "text" and (section, name) == ("servo", "interaction"):
+            w = QComboBox()
+            w.addItems(list(INTERACTION_MODES))
+            w.activated.connect(lambda _i, s=section, n=name, w=w: self._push(SetSetting(s, n, w.currentText())))
+        elif kind == "text":
+            w = QLineEdit()
+            w.editingFinished.connect(lambda s=section, n=name, w=w: self._push(SetSetting(s, n, w.text())))
+        else:
+            w = _spin(-1e6, 1e6, decimals=0 if kind == "whole" else 6, step=1 if kind == "whole" else 0.01)
+            w.editingFinished.connect(lambda s=section, n=name, w=w: self._push(SetSetting(s, n, w.value())))
+        return w
+
+    def _fill_settings(self, p):
+        for (section, name), w in self.setting_widgets.items():
+            value = getattr(getattr(p, section), name)
+            if isinstance(w, QCheckBox):
+                w.setChecked(bool(value))
+            elif isinstance(w, QComboBox):
+                w.setCurrentText(str(value))
+            elif isinstance(w, QLineEdit):
+                w.setText(str(value))
+            else:
+                w.setValue(float(value))
+        tools = [None] + p.tool_ids()
+        self.initial_combo.clear()
+        for t in tools:
+            self.initial_combo.addItem("(none)" if t is None else t, t)
+        self.initial_combo.setCurrentIndex(tools.index(p.planner.initial_tool) if p.planner.initial_tool in tools else 0)
+
+    def _commit_initial_combo(self, _row):
+        self._push(SetInitialTool(self.initial_combo.currentData()))
 
     # --- what is shown ---------------------------------------------------------------------
     def show_item(self, item_id, section=None):
@@ -319,7 +375,7 @@ class Inspector(QScrollArea):
         item = p.item(self.item_id) if self.item_id else None
         widgets = [self.id_edit, self.name_edit, self.parent_combo, self.fastens_list, self.has_pose,
                    *self.xyz, *self.rpy, self.default_features, self.features_edit, self.change_cost,
-                   self.standoff, self.yaw, self.initial_tool]
+                   self.standoff, self.yaw, self.initial_tool, self.initial_combo, *self.setting_widgets.values()]
         for w in widgets:
             w.blockSignals(True)
         try:
@@ -334,7 +390,9 @@ class Inspector(QScrollArea):
             self.features_box.setVisible(placed)
             self.tool_box.setVisible(kind == "tool")
             self.cost_box.setVisible(kind in ("component", "fastener"))
+            self.settings_box.setVisible(kind == "product")
             if kind == "product":
+                self._fill_settings(p)
                 self.name_edit.setText(p.name)
                 self.summary.setText(
                     f"{len(p.components)} components, {len(p.fasteners)} fasteners, "

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer
+from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView, QComboBox, QDialog, QDialogButtonBox, QDockWidget, QFileDialog, QHBoxLayout,
@@ -27,12 +27,21 @@ from .icons import icon
 from .inspector import Inspector
 from .matrixmodels import MATRIX_NAMES, TITLES, MatrixModel
 from .matrixview import MatrixView
+from .qtcompat import emit
 from .treemodel import ProductTreeModel
 from .undo import Editor
+from .worker import Worker
 
 APP_NAME = "disasm-gui"
 MAX_RECENT = 8
 PRODUCT_SUFFIXES = (".yaml", ".yml")
+
+
+def _servo_table(product, cache, state=None):
+    """costs.servo_cost_table in the worker thread (imported there: it loads Pinocchio)."""
+    from ..core.costs import servo_cost_table
+
+    return servo_cost_table(product, state=state, cache=cache)
 
 
 # --------------------------------------------------------------------------------------------
@@ -108,7 +117,14 @@ class Prompter:
 # The window
 # --------------------------------------------------------------------------------------------
 class MainWindow(QMainWindow):
-    def __init__(self, settings: QSettings = None, prompter=None, recovery=None, autosave_ms=30_000, parent=None):
+    itemSelected = Signal(object)  # the selected item id (None: the product), for added panels
+
+    def __init__(self, settings: QSettings = None, prompter=None, recovery=None, autosave_ms=30_000,
+                 servo_costs=True, plan_panels=True, parent=None):
+        """``servo_costs``: keep the document's servo cost table (the servo part of C)
+        computed in the background after every edit. ``plan_panels``: install the plan view
+        and the servo playback (planview.install_plan_panels); off for tests of the editor
+        alone."""
         super().__init__(parent)
         self.settings = settings
         self.prompter = prompter if prompter is not None else Prompter(self)
@@ -139,15 +155,20 @@ class MainWindow(QMainWindow):
         self.autosave_timer = QTimer(self)
         self.autosave_timer.setInterval(autosave_ms)
         self.autosave_timer.timeout.connect(self.autosave)
+        self.worker = Worker(self)
+        self.servo_costs = servo_costs
+        self.servo_state = "off"  # "off", "computing", "ready", "failed"
 
         self.setAcceptDrops(True)
         self.resize(1400, 880)
         self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
         self._restore_layout()
         self._on_replaced(self.editor.document)
-        from .planview import install_plan_panels  # the plan view (a tab) and the servo playback (a dock)
+        self.plan_panels = None
+        if plan_panels:
+            from .planview import install_plan_panels  # the plan view (a tab) and the servo playback (a dock)
 
-        self.plan_panels = install_plan_panels(self)
+            self.plan_panels = install_plan_panels(self)
 
     # --- construction --------------------------------------------------------------------------
     def _dock(self, widget, title, name, area):
@@ -377,7 +398,9 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self.autosave_timer.stop()
-        self.plan_panels.view.shutdown()  # its planning, trajectory and video threads, its timers
+        if self.plan_panels is not None:
+            self.plan_panels.view.shutdown()  # its planning, trajectory and video threads, its timers
+        self.worker.shutdown()
         self.statusBar().clearMessage()  # stops the status bar's message timer
         self._drop_autosave()
         self._save_layout()
@@ -444,6 +467,7 @@ class MainWindow(QMainWindow):
 
     # --- reactions -----------------------------------------------------------------------------
     def _on_replaced(self, doc):
+        self.refresh_servo_costs()
         self._fill_tool_combo()
         self.tree.expandAll()
         self.inspector.show_item(None)
@@ -455,8 +479,11 @@ class MainWindow(QMainWindow):
             self.autosave_timer.stop()
 
     def _on_change(self, change):
+        if change.kind == "servo":
+            self._update_status()
         if change.kind != "edit":
             return
+        self.refresh_servo_costs()
         self._update_status()
         self._update_title()
         if change.structural:
@@ -485,10 +512,36 @@ class MainWindow(QMainWindow):
 
     def _update_status(self):
         p = self.document.product
+        servo = {"off": "servo costs off", "computing": "servo costs: computing…", "ready": "servo costs included",
+                 "failed": "servo costs failed"}[self.servo_state]
         self.status_label.setText(
             f"{len(p.components)} components · {len(p.fasteners)} fasteners · {len(p.subassemblies)} subassemblies"
-            f" · {len(p.unions)} unions · {len(p.tools)} tools"
+            f" · {len(p.unions)} unions · {len(p.tools)} tools · {servo}"
         )
+
+    # --- servo costs (the servo part of C, SPEC §3) ------------------------------------------------
+    def refresh_servo_costs(self):
+        """Recompute the document's servo cost table in the background (a newer request
+        supersedes a running one). The product is copied: edits may go on meanwhile."""
+        if not self.servo_costs:
+            return
+        doc = self.document
+        task = self.worker.start("servo-costs", _servo_table, doc.product.copy(), doc.trajectory_cache())
+        task.finished.connect(lambda table, d=doc: self._servo_done(d, table))
+        task.failed.connect(self._servo_failed)
+        self.servo_state = "computing"
+        self._update_status()
+
+    def _servo_done(self, doc, table):
+        if doc is not self.document:
+            return
+        self.servo_state = "ready"
+        doc.set_servo_table(table)
+
+    def _servo_failed(self, exc):
+        self.servo_state = "failed"
+        self._update_status()
+        self.statusBar().showMessage(f"Servo costs could not be computed: {exc}", 10000)
 
     def _fill_tool_combo(self):
         tools = self.document.product.tool_ids()
@@ -529,19 +582,32 @@ class MainWindow(QMainWindow):
             for view in self.matrix_views.values():
                 if view is source:
                     continue
-                model = view.model()
-                sel = view.selectionModel()
-                if item_id in model.row_ids():
-                    r = model.row_ids().index(item_id)
-                    sel.setCurrentIndex(model.index(r, max(view.currentIndex().column(), 0)),
-                                        sel.SelectionFlag.ClearAndSelect)
-                elif item_id in model.column_ids():
-                    c = model.column_ids().index(item_id)
-                    sel.setCurrentIndex(model.index(max(view.currentIndex().row(), 0), c),
-                                        sel.SelectionFlag.ClearAndSelect)
+                self._show_in_table(view, item_id)
             self.inspector.show_item(item_id, section)
         finally:
             self._syncing = False
+        emit(self.itemSelected, item_id)
+
+    @staticmethod
+    def _show_in_table(view, item_id):
+        """Select the row (or else the column) an item labels, and scroll to it."""
+        model = view.model()
+        sel = view.selectionModel()
+        flags = sel.SelectionFlag
+        if item_id in model.row_ids() and model.columnCount():
+            r = model.row_ids().index(item_id)
+            ix = model.index(r, max(view.currentIndex().column(), 0))
+            sel.setCurrentIndex(ix, flags.ClearAndSelect | flags.Rows)
+            view.scrollTo(ix)
+        elif item_id in model.column_ids() and model.rowCount():
+            c = model.column_ids().index(item_id)
+            ix = model.index(max(view.currentIndex().row(), 0), c)
+            sel.clearCurrentIndex()
+            sel.select(ix, flags.ClearAndSelect | flags.Columns)
+            view.scrollTo(ix)
+        else:
+            sel.clearCurrentIndex()
+            sel.clearSelection()
 
     def _on_tree_current(self, current, _previous):
         if self._syncing:
@@ -676,6 +742,8 @@ class MainWindow(QMainWindow):
             select = next((c.id for c in self.document.product.components if c.pose is not None), None)
         if select is not None:
             self.select(select)
+        self.worker.wait(60)  # the servo costs, so the picture does not depend on timing
+        QApplication.processEvents()
         QApplication.processEvents()
         QApplication.processEvents()
         pixmap = self.grab()

@@ -4,7 +4,7 @@ headers written upward so long ids fit), toggling 0/1 cells with a double click 
 from __future__ import annotations
 
 from PySide6.QtCore import QRect, QSize, Qt
-from PySide6.QtGui import QPainter
+from PySide6.QtGui import QColor, QPainter, QPalette
 from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QStyle, QStyleOptionHeader, QTableView
 
 from .delegates import CellDelegate
@@ -24,7 +24,7 @@ class VerticalTextHeader(QHeaderView):
         self.setMinimumSectionSize(16)
         self.setSectionResizeMode(QHeaderView.Fixed)
         self.setSectionsClickable(True)
-        self.setHighlightSections(True)
+        self.setHighlightSections(False)
 
     def setModel(self, model):
         old = self.model()
@@ -83,6 +83,11 @@ class MatrixView(QTableView):
         vh = self.verticalHeader()
         vh.setDefaultSectionSize(22)
         vh.setSectionResizeMode(QHeaderView.Fixed)
+        vh.setHighlightSections(False)
+        pal = self.palette()  # a light selection that keeps the cells' own colours readable
+        pal.setColor(QPalette.Highlight, QColor("#9cc3ec"))
+        pal.setColor(QPalette.HighlightedText, QColor("#000000"))
+        self.setPalette(pal)
         self.setSelectionMode(QAbstractItemView.SingleSelection)
         self.setEditTriggers(QAbstractItemView.EditKeyPressed | QAbstractItemView.AnyKeyPressed)
         self.setWordWrap(False)

@@ -587,6 +587,55 @@ class SetInitialTool(Command):
         return [SetAttr(product.planner, "initial_tool", self.tool_id)]
 
 
+# The product-wide settings the editor can change: section -> field -> kind of value.
+SETTINGS = {
+    "servo": {"enabled": "bool", "gain": "number", "dt": "number", "max_iterations": "whole",
+              "tolerance": "number", "interaction": "text", "k_r": "number", "k_v": "number", "weight": "number"},
+    "camera": {"fx": "number", "fy": "number", "cx": "number", "cy": "number", "width": "whole", "height": "whole"},
+    "robot": {"urdf": "text", "tip_frame": "text"},
+}
+
+
+class SetSetting(Command):
+    """Set one product-wide setting (servo, camera, robot). The section is then written out
+    on save even when it matches the defaults; camera intrinsics typed in replace a
+    calibration file."""
+
+    def __init__(self, section: str, name: str, value):
+        super().__init__()
+        self.section, self.name, self.value = section, name, value
+        self.text = f"Set {section}.{name}"
+
+    def build(self, product):
+        kinds = SETTINGS.get(self.section)
+        if kinds is None or self.name not in kinds:
+            raise CommandRefused(f"there is no setting {self.section}.{self.name}")
+        kind = kinds[self.name]
+        what = f"{self.section}.{self.name}"
+        if kind == "bool":
+            if not isinstance(self.value, bool):
+                raise CommandRefused(f"{what} is true or false, not {self.value!r}")
+            value = self.value
+        elif kind == "number":
+            value = check_number(self.value, what)
+        elif kind == "whole":
+            x = check_number(self.value, what)
+            if x != int(x):
+                raise CommandRefused(f"{what} must be a whole number, not {self.value!r}")
+            value = int(x)
+        else:
+            value = str(self.value or "").strip()
+        target = getattr(product, self.section)
+        ops = []
+        if getattr(target, self.name) != value:
+            ops.append(SetAttr(target, self.name, value))
+            if self.section == "camera" and product.camera.calibration:
+                ops.append(SetAttr(product.camera, "calibration", None))
+            if self.section not in product.explicit_sections:
+                ops.append(SetAttr(product, "explicit_sections", set(product.explicit_sections) | {self.section}))
+        return ops
+
+
 # --- unions, fastenings, costs (the matrix cells) ----------------------------------------------
 class SetUnion(Command):
     """Add (present=True) or remove a union. For a closure, a closes b."""

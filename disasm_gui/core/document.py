@@ -37,6 +37,7 @@ class Document:
         self.stack = CommandStack(self.product, validate)
         self.stack.add_listener(self._on_stack)
         self.servo_table = {}
+        self._trajectories = None
         self._matrices = None
         self._listeners = []
 
@@ -84,6 +85,14 @@ class Document:
         if self._matrices is None:
             self._matrices = compute_matrices(self.product, self.servo_table)
         return self._matrices
+
+    def trajectory_cache(self):
+        """The document's ``costs.TrajectoryCache`` (made on first use; thread-safe)."""
+        if self._trajectories is None:
+            from .costs import TrajectoryCache
+
+            self._trajectories = TrajectoryCache()
+        return self._trajectories
 
     def set_servo_table(self, table: dict) -> None:
         """Replace the servo costs (item, tool) -> cost that the C matrices include."""

@@ -7,7 +7,9 @@ Goal (issue 5): a generated product of 200 components opens and paints all its t
 within 1 s. For each product, ``generate_product(n, seed)`` is written to a file; the timed
 part is MainWindow.open_path(file) (load, validate, build the models) followed by painting
 the tree and every matrix tab (each view rendered with ``grab()``, so every visible cell is
-drawn). The window itself is made before the clock starts. Then one cell edit
+drawn). The window itself is made before the clock starts. By default the window is the
+editor alone; ``--panels`` installs the plan view and servo playback too (what reacts to
+opening a document there is timed with it). Then one cell edit
 (U_contact toggled) and the repaint of its view are timed, and the models are checked not
 to have been reset by it.
 """
@@ -53,9 +55,9 @@ def open_and_paint(app, window, path):
     assert window.open_path(path, ask=False)
     opened = time.perf_counter()
     window.tree.grab()
-    for i in range(window.tabs.count()):
-        window.tabs.setCurrentIndex(i)
-        window.tabs.currentWidget().grab()
+    for view in window.matrix_views.values():
+        window.tabs.setCurrentWidget(view.parentWidget())
+        view.parentWidget().grab()
     app.processEvents()
     painted = time.perf_counter()
     return opened - began, painted - began
@@ -80,6 +82,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[200])
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--panels", action="store_true",
+                    help="also install the plan view and servo playback (issue 6) in the window")
     args = ap.parse_args(argv)
     app = QApplication.instance() or QApplication([])
     worst_200 = 0.0
@@ -90,7 +94,9 @@ def main(argv=None) -> int:
                 product = generate_product(n, seed)
                 path = Path(tmp) / f"gen_{n}_{seed}.yaml"
                 save_product(product, path)
-                window = MainWindow(settings=None, prompter=_Answers(), recovery=None)
+                # servo costs are computed in the background: not part of opening and painting
+                window = MainWindow(settings=None, prompter=_Answers(), recovery=None, servo_costs=False,
+                                    plan_panels=args.panels)
                 window.resize(1440, 900)
                 window.show()
                 app.processEvents()
@@ -100,7 +106,7 @@ def main(argv=None) -> int:
                 p = window.document.product
                 print(f"n={n:4d} seed={seed}: {len(p.components)} components, {len(p.fasteners)} fasteners, "
                       f"{len(p.subassemblies)} subassemblies, {len(p.unions)} unions, {len(p.tools)} tools | "
-                      f"open {t_open * 1000:6.0f} ms, open + paint tree and {window.tabs.count()} tables "
+                      f"open {t_open * 1000:6.0f} ms, open + paint tree and {len(window.matrix_views)} tables "
                       f"{t_total * 1000:6.0f} ms | cell edit + repaint {t_edit * 1000:5.1f} ms, model resets {resets}")
                 opens.append(t_open)
                 totals.append(t_total)

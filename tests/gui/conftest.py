@@ -102,6 +102,8 @@ def make_window(qtbot, tmp_path, prompter, settings):
     def make(path=None, **kwargs):
         kwargs.setdefault("settings", settings)
         kwargs.setdefault("recovery", RecoveryStore(tmp_path / "recovery"))
+        kwargs.setdefault("servo_costs", False)  # tests that want them say so
+        kwargs.setdefault("plan_panels", False)  # the editor alone; test_planview tests the panels
         w = MainWindow(prompter=prompter, **kwargs)
         qtbot.addWidget(w)
         if path is not None:

@@ -286,9 +286,12 @@ def test_inspector_name_and_id(window):
 
 
 def test_inspector_pose_and_features(window):
-    window.select("chassis")  # no pose
+    window.select("chassis")
     ins = window.inspector
-    assert not ins.has_pose.isChecked()
+    assert ins.has_pose.isChecked()
+    roundtrip(window, lambda: ins.has_pose.setChecked(False))
+    assert window.document.product.component("chassis").pose is None
+    assert not ins.xyz[0].isEnabled()
     roundtrip(window, lambda: ins.has_pose.setChecked(True))
     assert window.document.product.component("chassis").pose == Pose((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     ins.xyz[2].setValue(0.125)
@@ -356,3 +359,32 @@ def test_selection_is_shared(window):
     assert window.inspector.item_id == "gpu_screw"
     cf = window.matrix_views["C_fasteners"]
     assert cf.model().row_ids()[cf.currentIndex().row()] == "gpu_screw"
+
+
+def test_servo_costs_are_computed_in_the_background(make_window, qtbot):
+    """With servo costs on, C shows base + servo(X, t) as costs.servo_cost_table gives it."""
+    from disasm_gui.core.costs import servo_cost_table
+    from disasm_gui.core.paths import products_dir
+
+    w = make_window(products_dir() / "desktop_pc.yaml", servo_costs=True)
+    assert w.servo_state == "computing"
+    w.worker.wait(60)
+    assert w.servo_state == "ready" and "servo costs included" in w.status_label.text()
+    table = servo_cost_table(w.document.product)
+    assert w.document.servo_table == table
+    model = w.matrix_models["C"]
+    w.tool_combo.setCurrentIndex(w.tool_combo.findData("gripper"))
+    r, c = model.row_ids().index("side_cover"), model.column_ids().index("chassis")
+    servo = table[("side_cover", "gripper")]
+    assert servo > 0
+    ix = model.index(r, c)
+    assert float(ix.data()) == pytest.approx(1.0 + servo, rel=1e-3)
+    assert f"servo {servo:.4g}" in ix.data(Qt.ToolTipRole)
+    # an edit that moves side_cover asks for new costs; the result follows the new pose
+    w.select("side_cover")
+    ins = w.inspector
+    ins.xyz[0].setValue(0.47)
+    emit(ins.xyz[0].editingFinished)
+    assert w.servo_state == "computing"
+    w.worker.wait(60)
+    assert w.document.servo_table == servo_cost_table(w.document.product)
