@@ -715,16 +715,22 @@ class PlanView(QWidget):
         latest = {name: rs[-1] for name, rs in self.replans.items() if rs}
         task = self.worker.start("plan", compute_plans, product, target, self.planners(),
                                  self.servo_check.isChecked(), self.cache, self.time_limit.value(), latest)
-        task.progress.connect(self._on_progress)
-        task.partial.connect(self._on_partial)
-        task.finished.connect(lambda res, t=task: self._on_planned(res, t))
-        task.failed.connect(self._on_failed)
-        task.cancelled.connect(lambda res: self._on_cancelled(res))
+        task.document = self.editor.document
+        # a task superseded by a newer one (or by another document) reports nothing
+        task.progress.connect(lambda f, m, t=task: self._current(t) and self._on_progress(f, m))
+        task.partial.connect(lambda plan, t=task: self._current(t) and self._on_partial(plan))
+        task.finished.connect(lambda res, t=task: self._current(t) and self._on_planned(res, t))
+        task.failed.connect(lambda exc, t=task: self._current(t) and self._on_failed(exc))
+        task.cancelled.connect(lambda res, t=task: self._current(t) and self._on_cancelled(res))
         task.ended.connect(self._update_buttons)
         self.status.setText(f"Planning {target}…" if reason == "user" else f"Replanning {target} after the edit…")
         self.progress.setValue(0)
         self._update_buttons()
         return task
+
+    def _current(self, task, key: str = "plan") -> bool:
+        """Whether task is the latest job under key for this document (else its news is stale)."""
+        return task is self.worker.task(key) and getattr(task, "document", None) is self.editor.document
 
     def cancel(self) -> None:
         self.worker.cancel("plan")
@@ -912,8 +918,11 @@ class PlanView(QWidget):
         product = self.product.copy()
         task = self.worker.start("trajectory", core_costs.compute_trajectories, product, [(item, tool)],
                                  cache=self.cache)
-        task.finished.connect(lambda trajs, p=product: self._on_trajectory(p, item, tool, trajs))
-        task.failed.connect(lambda exc: panel.clear(f"{item} with {tool}: {exc}"))
+        task.document = self.editor.document
+        task.finished.connect(lambda trajs, p=product, t=task: self._current(t, "trajectory")
+                              and self._on_trajectory(p, item, tool, trajs))
+        task.failed.connect(lambda exc, t=task: self._current(t, "trajectory")
+                            and panel.clear(f"{item} with {tool}: {exc}"))
         return task
 
     def _on_trajectory(self, product, item, tool, trajs):
@@ -959,9 +968,12 @@ class PlanView(QWidget):
         table = self.results.servo_table if self.results is not None and self.results.servo_used else None
         task = self.worker.start("replan", plan_rest, product, planner, plan.target, r, table,
                                  self.time_limit.value())
-        task.finished.connect(lambda rest, p=plan: self._on_replanned(planner, p, r, rest))
-        task.failed.connect(lambda exc: self._on_replan_failed(planner, r, exc))
-        task.cancelled.connect(lambda _res: self.status.setText("Replanning cancelled."))
+        task.document = self.editor.document
+        task.finished.connect(lambda rest, p=plan, t=task: self._current(t, "replan")
+                              and self._on_replanned(planner, p, r, rest))
+        task.failed.connect(lambda exc, t=task: self._current(t, "replan") and self._on_replan_failed(planner, r, exc))
+        task.cancelled.connect(lambda _res, t=task: self._current(t, "replan")
+                               and self.status.setText("Replanning cancelled."))
         task.ended.connect(self._update_buttons)
         what = "the tool broke" if kind == "tool" else "the part is seized"
         self.status.setText(f"Step {index + 1} failed ({what}): replanning from the state before it…")
@@ -969,6 +981,9 @@ class PlanView(QWidget):
         return task
 
     def _on_replanned(self, planner, plan, r, rest):
+        if self.results is None or self.results.plans.get(planner) is not plan:
+            self.status.setText("The plan changed while replanning: mark the step failed again.")
+            return
         self.replans.setdefault(planner, []).append(r)
         self.results.plans[planner] = combine(plan, r, rest)
         self.results.rest[planner] = rest

@@ -39,6 +39,7 @@ import traceback
 from PySide6.QtCore import QCoreApplication, QObject, QTimer, Signal
 
 from ..core.progress import Cancelled, TaskState
+from .qtcompat import emit
 
 POLL_MS = 25
 
@@ -134,18 +135,18 @@ class Task(QObject):
                 last_progress = value
                 continue
             if last_progress is not None:
-                self.progress.emit(*last_progress)
+                emit(self.progress, *last_progress)
                 last_progress = None
             if kind == "partial":
                 if not self._cancel_requested:
-                    self.partial.emit(value)
+                    emit(self.partial, value)
                 continue
             # the outcome: the thread has put its last message
             self._thread.join()
             self._finish(kind, value)
             return
         if last_progress is not None and not self._cancel_requested:
-            self.progress.emit(*last_progress)
+            emit(self.progress, *last_progress)
 
     def _finish(self, kind, value) -> None:
         self._timer.stop()
@@ -156,11 +157,11 @@ class Task(QObject):
         self.outcome = kind
         if kind == "failed":
             self.error = value
-            self.failed.emit(value)
+            emit(self.failed, value)
         else:
             self.result = value
-            (self.finished if kind == "finished" else self.cancelled).emit(value)
-        self.ended.emit()
+            emit(self.finished if kind == "finished" else self.cancelled, value)
+        emit(self.ended)
 
 
 class Worker(QObject):

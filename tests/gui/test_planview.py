@@ -345,8 +345,9 @@ def test_phase_maps_progress_into_its_range():
     assert part.cancelled
 
 
-def test_in_the_window_an_engineer_plans_the_ram_plays_replans_and_exports(qtbot, window, tmp_path):
+def test_in_the_window_an_engineer_plans_the_ram_plays_replans_and_exports(qtbot, make_window, tmp_path):
     """The issue's 'done when', through the main window on products/desktop_pc.yaml."""
+    window = make_window(DESKTOP, plan_panels=True, servo_costs=True)
     panels = window.plan_panels
     view, servo = panels.view, panels.servo
     window.select("ram1")  # the tree selection gives the target
