@@ -52,13 +52,19 @@ def write_json(doc, dest) -> None:
         raise UsageError(f"cannot write '{dest}': {exc.strerror or exc}") from None
 
 
-def servo_table_for(product, enabled=True, state=None):
-    """The servo cost table planning uses, or {} when the servo is off for this run."""
+def servo_table_for(product, enabled=True, state=None, pairs=None):
+    """The servo cost table for ``pairs`` (default: every pair planning can need), or {}
+    when the servo is off for this run. A robot or camera that cannot be set up (a tip
+    frame the URDF lacks, a home of the wrong length) is a usage error, not a traceback."""
     if not enabled or not product.servo.enabled:
         return {}
     from .core.costs import servo_cost_table
+    from .core.servo import ServoInputError
 
-    return servo_cost_table(product, state=state)
+    try:
+        return servo_cost_table(product, pairs=pairs, state=state)
+    except ServoInputError as exc:
+        raise UsageError(f"{product.source or product.name}: {exc}") from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -145,11 +151,10 @@ def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enable
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
     if not enabled or not product.servo.enabled:
         return None
-    from .core.costs import servo_cost_table
     from .core.planner import relevant_pairs
 
     pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
-    return servo_cost_table(product, pairs=pairs)
+    return servo_table_for(product, pairs=pairs)
 
 
 def cmd_plan(args) -> int:

@@ -144,3 +144,12 @@ def test_calibration_file_is_read(tmp_path):
     assert problems == []
     cam = product.camera
     assert (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height) == (600, 610, 300, 200, 600, 400)
+
+
+def test_robot_problems_only_loading_the_arm_shows():
+    bad_tip = problems_of(edited(lambda d: d.update(robot={"urdf": "ur5", "tip_frame": "flange9"})))
+    assert [p.path for p in bad_tip] == ["robot.tip_frame"] and "'flange9' is not a frame" in bad_tip[0].message
+    short_home = problems_of(edited(lambda d: d.update(robot={"home": [0.0, 1.0]})))
+    assert [p.path for p in short_home] == ["robot.home"] and "2 values for a robot with 6 joints" in short_home[0].message
+    seven = problems_of(edited(lambda d: d.update(robot={"urdf": "panda", "home": [0, -0.785, 0, -2.356, 0, 1.571, 0.785]})))
+    assert seven == []

@@ -501,10 +501,30 @@ def read_product(text, file=None, base_dir=None):
         problems = problems + structural
         if product is not None:
             problems += validate_product(product, base_dir=base_dir, index=index)
+            if not problems:
+                problems += robot_problems(product, base_dir)
         problems = [p.located(file, lines) for p in problems]
         return product, _unique(problems)
     except (RecursionError, MemoryError) as exc:  # pathological input: still a located problem
         return None, [Problem(f"the document cannot be read ({type(exc).__name__})", "", file)]
+
+
+def robot_problems(product, base_dir=None) -> list:
+    """What only loading the arm shows (a tip frame the URDF lacks, a home of the wrong
+    length, a URDF Pinocchio cannot read), as located problems."""
+    if product.robot.type == FREE_CAMERA:
+        return []
+    from .robot import RobotError, load_robot
+
+    try:
+        load_robot(product.robot, base_dir)
+    except RobotError as exc:
+        text = str(exc)
+        head, sep, rest = text.partition(": ")
+        if sep and head.startswith("robot.") and " " not in head:
+            return [Problem(rest, head)]
+        return [Problem(text, "robot.urdf")]
+    return []
 
 
 def _unique(problems):

@@ -31,25 +31,19 @@ class RobotError(Exception):
     """A robot that cannot be loaded or used; the message says where and what."""
 
 
-def bundled_robots() -> list:
-    """Names of the URDFs shipped in resources/robots/."""
-    return sorted(p.stem for p in paths.robots_dir().glob("*.urdf"))
+bundled_robots = paths.bundled_robots
 
 
 def resolve_urdf(name: str, base_dir=None) -> Path:
     """The URDF file for ``robot.urdf``: a bundled name, or a path relative to base_dir."""
     if not name:
         raise RobotError("robot.urdf is empty")
-    bundled = paths.robots_dir() / f"{name}.urdf"
-    if "/" not in name and "\\" not in name and not name.endswith(".urdf") and bundled.is_file():
-        return bundled
-    path = Path(name)
-    if not path.is_absolute() and base_dir is not None:
-        path = Path(base_dir) / path
-    if path.is_file():
+    path = paths.find_urdf(name, base_dir)
+    if path is not None:
         return path
+    tried = Path(name) if Path(name).is_absolute() or base_dir is None else Path(base_dir) / name
     known = ", ".join(bundled_robots())
-    raise RobotError(f"robot.urdf: '{name}' is neither a bundled robot ({known}) nor a file ({path})")
+    raise RobotError(f"robot.urdf: '{name}' is neither a bundled robot ({known}) nor a file ({tried})")
 
 
 @dataclass

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
+from .paths import bundled_robots, find_urdf
 from .model import CLOSURE, CONTACT, FREE_CAMERA, INTERACTION_MODES, UNION_KINDS, Product
 from .problems import Problem
 
@@ -22,25 +22,6 @@ SECTIONS = (
     ("fasteners", "fastener"),
     ("subassemblies", "subassembly"),
 )
-
-
-def bundled_robots() -> dict:
-    """Bundled robot name → URDF path."""
-    from .paths import robots_dir
-
-    d = robots_dir()
-    return {p.stem: p for p in sorted(d.glob("*.urdf"))} if d.is_dir() else {}
-
-
-def resolve_urdf(name: str, base_dir=None):
-    """The URDF file for robot.urdf (a bundled name or a path relative to the product file)."""
-    bundled = bundled_robots()
-    if name in bundled:
-        return bundled[name]
-    p = Path(name)
-    if not p.is_absolute():
-        p = Path(base_dir or ".") / p
-    return p if p.is_file() else None
 
 
 def _finite(x) -> bool:
@@ -235,7 +216,7 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
     else:
         if not robot.urdf:
             add("robot.urdf", "urdf is missing")
-        elif resolve_urdf(robot.urdf, base_dir) is None:
+        elif find_urdf(robot.urdf, base_dir) is None:
             names = ", ".join(bundled_robots()) or "none"
             add("robot.urdf", f"no bundled robot named '{robot.urdf}' (bundled: {names}) and no such file next to the product")
         if not robot.tip_frame:
