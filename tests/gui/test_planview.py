@@ -382,3 +382,50 @@ def test_in_the_window_an_engineer_plans_the_ram_plays_replans_and_exports(qtbot
     doc = json.loads(path.read_text())
     jsonschema.validate(doc, json.loads((schemas_dir() / "plan.schema.json").read_text()))
     assert doc["removal_order"] == view.plan("optimal").removal_order
+
+
+def test_the_product_graph_draws_the_product_and_numbers_the_removal_order(qtbot):
+    from disasm_gui.app.graphview import ProductGraph, box_margin, layout_product
+    from disasm_gui.core.hierarchy import build_hierarchy
+
+    product = load_product(DESKTOP)
+    pos = layout_product(product)
+    again = layout_product(product)
+    assert all(np.array_equal(pos[k], again[k]) for k in pos)  # deterministic
+    assert set(pos) == set(product.component_ids()) | set(product.fastener_ids())
+    # a subassembly's box as drawn (its members' bounds plus its margin) holds no other node
+    h = build_hierarchy(product)
+    for s in product.subassemblies:
+        members = {d for d in h.descendants(s.id) if d in pos}
+        pts = np.array([pos[m] for m in members])
+        margin = box_margin(s.id, h, product)
+        lo, hi = pts.min(0) - margin, pts.max(0) + margin
+        inside = [x for x in pos if x not in members and np.all((pos[x] > lo) & (pos[x] < hi))]
+        assert inside == [], (s.id, inside)
+
+    graph = ProductGraph()
+    qtbot.addWidget(graph)
+    graph.resize(700, 600)
+    graph.show()
+    graph.set_product(product)
+    contacts = [u for u in product.unions if u.kind == "contact"]
+    closures = [u for u in product.unions if u.kind == "closure"]
+    assert len(graph.contact_item.getData()[0]) == 2 * len(contacts)  # one segment per contact
+    assert len(graph.closure_item.getData()[0]) == 2 * len(closures)
+    assert len(graph.arrows) == len(closures)  # an arrow at each closed component
+    assert len(graph.route_labels) == sum(1 for u in closures if u.route)
+    assert set(graph.boxes) == {s.id for s in product.subassemblies}
+    spots = graph.nodes.points()
+    sizes = {p.data(): p.size() for p in spots}
+    assert all(sizes[f] < sizes[c] for f in product.fastener_ids() for c in product.component_ids())
+
+    plan = plan_optimal(product, "hdd")
+    graph.set_plan(plan)
+    assert {x: int(t.toPlainText()) for x, t in graph.order_labels.items()} == {
+        x: i + 1 for i, x in enumerate(plan.removal_order)}
+    target = next(p for p in graph.nodes.points() if p.data() == "hdd")
+    assert target.symbol() == "star"
+    clicked = []
+    graph.itemClicked.connect(clicked.append)
+    graph._on_clicked(graph.nodes, [target])
+    assert clicked == ["hdd"]
