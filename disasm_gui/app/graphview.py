@@ -25,7 +25,7 @@ from PySide6.QtGui import QBrush, QColor, QPen
 from PySide6.QtWidgets import QGraphicsRectItem, QVBoxLayout, QWidget
 
 from ..core.hierarchy import build_hierarchy
-from ..core.plan import EXTRACT, UNFASTEN
+from ..core.plan import UNFASTEN
 from .qtcompat import emit
 
 CONTACT_PEN = pg.mkPen((120, 120, 120), width=2)

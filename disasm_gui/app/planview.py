@@ -38,7 +38,7 @@ from PySide6.QtWidgets import (
 
 from ..core import costs as core_costs
 from ..core.paper_planner import plan_paper
-from ..core.plan import EXTRACT, SEPARATE, UNFASTEN, Plan, PlanState, state_after
+from ..core.plan import SEPARATE, UNFASTEN, Plan, PlanState, state_after
 from ..core.planner import plan_optimal, relevant_pairs
 from ..core.progress import Cancelled
 from ..core.rules import PlanningError, UnreachableTarget
@@ -646,7 +646,8 @@ class PlanView(QWidget):
         if self.target is not None and self.product.kind_of(self.target) not in ("component", "subassembly"):
             self._drop_plans(f"The target {self.target} is gone: pick another one.")
             return
-        if self.results is not None and self.live_check.isChecked():
+        planning = self.results is not None or self.worker.is_busy("plan")  # a job on the old product is stale
+        if planning and self.target is not None and self.live_check.isChecked():
             self.status.setText("Edited: replanning shortly…")
             self.debounce.start()
 
