@@ -131,10 +131,14 @@ class MainWindow(QMainWindow):
         self.recovery = recovery
         self.messages = []  # every message shown to the user, newest last
         self._syncing = False
+        self._shown_once = False
         self._autosaved_path = None  # the original path of the autosave this window wrote
         self.setWindowIcon(icon("app"))
         self.setObjectName("MainWindow")
         self.setDockNestingEnabled(True)
+        # the tree and the inspector run the full height; bottom panels sit under the centre
+        self.setCorner(Qt.BottomLeftCorner, Qt.LeftDockWidgetArea)
+        self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
 
         self.editor = Editor(Document(), self)
         self.editor.refused.connect(self._on_refused)
@@ -169,6 +173,7 @@ class MainWindow(QMainWindow):
             from .planview import install_plan_panels  # the plan view (a tab) and the servo playback (a dock)
 
             self.plan_panels = install_plan_panels(self)
+        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
 
     # --- construction --------------------------------------------------------------------------
     def _dock(self, widget, title, name, area):
@@ -392,6 +397,16 @@ class MainWindow(QMainWindow):
         if answer == "save":
             return self.save()
         return answer == "discard"
+
+    def _default_dock_sizes(self):
+        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 360], Qt.Horizontal)
+
+    def showEvent(self, event):
+        super().showEvent(event)
+        if not self._shown_once:
+            self._shown_once = True
+            if self.settings is None or not self.settings.contains("windowState"):
+                self._default_dock_sizes()
 
     def closeEvent(self, event):
         if not self.maybe_save():
@@ -736,7 +751,8 @@ class MainWindow(QMainWindow):
 
         self.resize(*size)
         self.show()
-        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
+        QApplication.processEvents()
+        self._default_dock_sizes()
         self.tree.expandAll()
         if select is None:
             select = next((c.id for c in self.document.product.components if c.pose is not None), None)
