@@ -13,22 +13,37 @@ the extraction state of items in the set and the removal state of those fastener
 deleting every other step from any plan leaves a valid plan that costs no more (deleting
 a step never raises a later tool change: a change pays only for the tool mounted).
 
-Heuristic (admissible and consistent): the operations every completion must still do —
-the holding fasteners of the target's chain not yet removed, and the unions crossing the
-border of a chain item whose two ends are still in one workpiece (those ends must end up
-in different workpieces, and workpieces only split by separating such a union) — each at
-its cheapest cost with a tool of a set S, plus the change costs of S's tools other than
-the mounted one, minimised over S. A union's cheapest cost uses the smallest servo cost
-of any item that could move it.
+Heuristic (admissible): the operations every completion must still do, each counted
+once. The landmark items L are the items every completion must still extract: the
+target's chain, the ancestors of items in L, and for an item y in L the item z that must
+carry away a closer of a component inside y (an unrouted closer, or every closer of a
+route when only one route is left open), or the far end of a union crossing y's border
+that no item on y's side can separate (no usable tool). z is the child of LCA(a, b) on
+the closer's line: nothing else can split the two workpieces in time. The operations
+are the holding fasteners of L not yet removed and the unions crossing the border of an
+item of L whose two ends are still in one workpiece (they must end up in different ones,
+and workpieces only split by separating such a union); each costs at least its cheapest
+cost with a tool of a set S (a union with the smallest servo cost of any item that could
+move it), plus the change costs of S's tools other than the mounted one, minimised over
+S. When several routes are open for a closed component, at least one route's closers
+must go: the cheapest route's extra operations are added, for route choices whose
+operations do not overlap.
 
-Anytime: a greedy dive gives a first plan; more dives run during the search; when the
-search cannot finish within the time limit (or is cancelled) the best plan so far comes
-back with ``optimal: false`` and the smallest f-value left open as a lower bound.
+Pruning that keeps an optimal plan (``forced``): a required fastener whose cheapest tool
+is mounted is unfastened at once; a landmark item with no union left to separate is
+extracted at once.
+
+Anytime: a greedy dive and a short weighted A* (f = g + 5h) give a first plan; the A*
+then prunes with it. When the search cannot finish within the time limit (or is
+cancelled) the best plan so far comes back with ``optimal: false`` and the smallest
+f-value left open as a lower bound. ``states_expanded`` counts the states expanded by
+the weighted and the exact A* (greedy dives not counted).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import gc
 import heapq
 import math
 import time
@@ -49,6 +64,7 @@ from .rules import (
 
 MAX_HEURISTIC_TOOLS = 12
 DIVE_EVERY = 3000  # expansions between greedy dives
+TEARDOWN_PER_ENTRY = 7e-7  # s to free one open-list entry with its table rows (measured)
 WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
 WEIGHTED_BUDGET = 20000  # ... expands at most this many states
 WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
@@ -517,8 +533,7 @@ class Search:
                 return
             if self.max_expansions is not None and self.expanded >= self.max_expansions:
                 return
-            if done % 256 == 0 and (time.monotonic() > until or
-                                    (self.task is not None and self.task.cancelled)):
+            if time.monotonic() > until or (self.task is not None and self.task.cancelled):
                 return
             done += 1
             self.expanded += 1
@@ -567,13 +582,13 @@ class Search:
                 self._offer((g, actions))
                 return g, actions, True, g
             stop = self.max_expansions is not None and self.expanded >= self.max_expansions
-            if self.expanded % 256 == 0:
-                stop = stop or time.monotonic() > self.deadline or (task is not None and task.cancelled)
-                if task is not None and self.expanded % 1024 == 0 and self.expanded:
-                    inc = self.incumbent[0] if self.incumbent else INF
-                    frac = lower / inc if 0 < inc < INF else 0.0
-                    task.progress(min(0.99, frac),
-                                  f"{self.expanded} states; bound {lower:.3f}, best {inc:.3f}")
+            # freeing the open list and the tables takes time too: stop early enough for it
+            stop = (stop or time.monotonic() + TEARDOWN_PER_ENTRY * len(heap) > self.deadline
+                    or (task is not None and task.cancelled))
+            if task is not None and self.expanded % 1024 == 0 and self.expanded:
+                inc = self.incumbent[0] if self.incumbent else INF
+                frac = lower / inc if 0 < inc < INF else 0.0
+                task.progress(min(0.99, frac), f"{self.expanded} states; bound {lower:.3f}, best {inc:.3f}")
             if stop:
                 # f is the smallest f-value still open: no plan costs less
                 if self.incumbent is None:
@@ -637,7 +652,13 @@ def plan_optimal(product, target: str, servo=None, start: PlanState | None = Non
             state.set_partial(best)
 
     search = Search(rules, t, (E0, Fr0, m0), time_limit, state, max_expansions, partial)
-    result = search.run()
+    collecting = gc.isenabled()
+    gc.disable()  # the search makes millions of small tuples and no cycles: skip the GC pauses
+    try:
+        result = search.run()
+    finally:
+        if collecting:
+            gc.enable()
     if result is None:  # cannot happen after the reachability test; kept as a guard
         raise UnreachableTarget(target, [f"no plan found for {target}"])
     cost, actions, proven, lower = result

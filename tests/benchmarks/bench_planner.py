@@ -6,11 +6,12 @@
     python tests/benchmarks/bench_planner.py --time-limit 2
 
 For each target: wall time of plan_optimal (servo table computed beforehand, not timed),
-states expanded, plan steps, total cost, and "proven" or the gap to the lower bound.
+states expanded, plan steps, the steps the target depends on (relevant removals and
+fasteners), total cost, and "proven" or the gap (total - lower bound) / total.
 Generated products: generate_product(n, seed) with random_servo_table(seed, inf_share=0.02),
 targets sampled from their components. A summary line per group gives how many plans were
-proven optimal, how many of those with at most 40 steps took more than 2 s, and the worst
-times.
+proven optimal, how many targets depending on at most 40 steps (and how many plans of at
+most 40 steps) were not proven within 2 s, and the worst times.
 """
 
 from __future__ import annotations
@@ -26,32 +27,40 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from disasm_gui.core.generate import generate_product, random_servo_table  # noqa: E402
-from disasm_gui.core.planner import plan_optimal  # noqa: E402
-from disasm_gui.core.rules import UnreachableTarget  # noqa: E402
+from disasm_gui.core.planner import plan_optimal, relevant  # noqa: E402
+from disasm_gui.core.rules import Rules, UnreachableTarget, bits  # noqa: E402
+
+
+def depends_on(product, target) -> int:
+    """How many steps the target depends on: relevant removals + relevant fasteners."""
+    rules = Rules(product)
+    items, fasteners = relevant(rules, rules.target_index(target))
+    return len(bits(items)) + len(bits(fasteners))
 
 
 def run_one(product, target, servo, time_limit):
+    deps = depends_on(product, target)
     began = time.perf_counter()
     try:
         plan = plan_optimal(product, target, servo, time_limit=time_limit)
     except UnreachableTarget as exc:
         return {"target": target, "time": time.perf_counter() - began, "unreachable": True,
-                "why": exc.reasons[0] if exc.reasons else ""}
+                "why": exc.reasons[0] if exc.reasons else "", "deps": deps}
     elapsed = time.perf_counter() - began
     gap = None
     if not plan.optimal and plan.lower_bound is not None and plan.total_cost > 0:
         gap = (plan.total_cost - plan.lower_bound) / plan.total_cost
     return {"target": target, "time": elapsed, "unreachable": False, "optimal": plan.optimal,
             "expanded": plan.states_expanded, "steps": len(plan.steps), "cost": plan.total_cost,
-            "lower": plan.lower_bound, "gap": gap}
+            "lower": plan.lower_bound, "gap": gap, "deps": deps}
 
 
 def print_row(label, r):
     if r["unreachable"]:
-        print(f"  {label:<28} {'unreachable':>11} {r['time']:8.3f}s   {r['why'][:60]}")
+        print(f"  {label:<28} {'unreachable':>11} {r['time']:8.3f}s {'':>9} {'':>6} {r['deps']:5d}  {r['why'][:60]}")
         return
     proof = "proven" if r["optimal"] else f"gap {100 * r['gap']:.1f}%"
-    print(f"  {label:<28} {r['cost']:11.3f} {r['time']:8.3f}s {r['expanded']:9d} {r['steps']:6d}  {proof}")
+    print(f"  {label:<28} {r['cost']:11.3f} {r['time']:8.3f}s {r['expanded']:9d} {r['steps']:6d} {r['deps']:5d}  {proof}")
 
 
 def summary(name, rows):
@@ -59,15 +68,18 @@ def summary(name, rows):
     proven = [r for r in done if r["optimal"]]
     small = [r for r in done if r["steps"] <= 40]
     slow_small = [r for r in small if not r["optimal"] or r["time"] > 2.0]
+    dep40 = [r for r in done if r["deps"] <= 40]
+    slow_dep40 = [r for r in dep40 if not r["optimal"] or r["time"] > 2.0]
     times = [r["time"] for r in done] or [0.0]
     gaps = [r["gap"] for r in done if r["gap"] is not None]
     print(f"  == {name}: {len(rows)} targets, {len(rows) - len(done)} unreachable, "
-          f"{len(proven)}/{len(done)} proven; <=40 steps: {len(small)}, of them not proven "
-          f"within 2 s: {len(slow_small)}; time median {statistics.median(times):.3f}s "
+          f"{len(proven)}/{len(done)} proven; depending on <=40 steps: {len(dep40)}, of them not "
+          f"proven within 2 s: {len(slow_dep40)}; plans of <=40 steps: {len(small)}, of them not "
+          f"proven within 2 s: {len(slow_small)}; time median {statistics.median(times):.3f}s "
           f"max {max(times):.3f}s" + (f"; worst gap {100 * max(gaps):.1f}%" if gaps else ""))
 
 
-HEADER = f"  {'target':<28} {'total cost':>11} {'time':>9} {'expanded':>9} {'steps':>6}  proof"
+HEADER = f"  {'target':<28} {'total cost':>11} {'time':>9} {'expanded':>9} {'steps':>6} {'deps':>5}  proof"
 
 
 def bench_bundled(time_limit, use_servo):
