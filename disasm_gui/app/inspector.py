@@ -16,12 +16,18 @@ from PySide6.QtWidgets import (
 
 from ..core.commands import (
     CommandRefused, MoveItem, RenameId, SetFastenerCost, SetFastens, SetFeatures, SetInitialTool,
-    SETTINGS, SetName, SetPose, SetSetting, SetToolField, SetUnionCost, descendants, parse_cost, parent_of,
+    SETTINGS, SetName, SetPose, SetSetting, SetToolField, SetUnionCost, SetUnionRoute, descendants, parse_cost,
+    parent_of,
 )
 from ..core.model import DEFAULT_FEATURES, INTERACTION_MODES, Pose
 from .icons import icon
 from .matrixmodels import format_number
 from .qtcompat import emit
+from .roles import (
+    ALIGN_CENTER, ALIGNMENT, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL, TOOLTIP,
+)
+
+ROUTE = ("route",)  # the route column's key (a tuple: never a tool id)
 
 KIND_TITLES = {
     "component": "Component",
@@ -35,61 +41,69 @@ KIND_TITLES = {
 
 class CostTableModel(QAbstractTableModel):
     """Base costs per tool of what the item takes part in: a fastener's removal, or every
-    union of a component (one row each). Columns are the tools."""
+    union of a component (one row each). Columns are the tools; for a component a last
+    column holds each closure's route label."""
 
     def __init__(self, editor, parent=None):
         super().__init__(parent)
         self.editor = editor
         self.item_id = None
         self._rows = []  # ("fastener", id) or (kind, a, b) of a union
-        self._tools = []
+        self._cols = []  # tool ids, then "route" for a component
 
     def _compute(self):
         p = self.editor.product
-        rows = []
+        rows, cols = [], p.tool_ids()
         kind = p.kind_of(self.item_id) if self.item_id else None
         if kind == "fastener":
             rows = [("fastener", self.item_id)]
         elif kind == "component":
             rows = [(u.kind, u.a, u.b) for u in p.unions if self.item_id in u.between]
-        return rows, p.tool_ids()
+            cols = cols + [ROUTE]
+        return rows, cols
 
     def set_item(self, item_id):
         self.beginResetModel()
         self.item_id = item_id
-        self._rows, self._tools = self._compute()
+        self._rows, self._cols = self._compute()
         self.endResetModel()
 
     def refresh(self):
-        rows, tools = self._compute()
-        if rows != self._rows or tools != self._tools:
+        rows, cols = self._compute()
+        if rows != self._rows or cols != self._cols:
             self.beginResetModel()
-            self._rows, self._tools = rows, tools
+            self._rows, self._cols = rows, cols
             self.endResetModel()
-        elif rows and tools:
-            emit(self.dataChanged, self.index(0, 0), self.index(len(rows) - 1, len(tools) - 1))
+        elif rows and cols:
+            emit(self.dataChanged, self.index(0, 0), self.index(len(rows) - 1, len(cols) - 1))
+
+    def _union(self, r):
+        row = self._rows[r]
+        for u in self.editor.product.unions:
+            if u.kind == row[0] and tuple(u.between) == (row[1], row[2]):
+                return u
+        return None
 
     def _costs(self, r):
         row = self._rows[r]
-        p = self.editor.product
         if row[0] == "fastener":
-            return p.fastener(row[1]).costs
-        for u in p.unions:
-            if u.kind == row[0] and tuple(u.between) == (row[1], row[2]):
-                return u.costs
-        return {}
+            return self.editor.product.fastener(row[1]).costs
+        u = self._union(r)
+        return u.costs if u is not None else {}
 
     def rowCount(self, parent=QModelIndex()):
         return 0 if parent.isValid() else len(self._rows)
 
     def columnCount(self, parent=QModelIndex()):
-        return 0 if parent.isValid() else len(self._tools)
+        return 0 if parent.isValid() else len(self._cols)
 
-    def headerData(self, section, orientation, role=Qt.DisplayRole):
-        if role != Qt.DisplayRole:
+    def headerData(self, section, orientation, role=DISPLAY):
+        if role != DISPLAY:
             return None
-        if orientation == Qt.Horizontal:
-            return self._tools[section] if 0 <= section < len(self._tools) else None
+        if orientation == HORIZONTAL:
+            if not 0 <= section < len(self._cols):
+                return None
+            return "route" if self._cols[section] == ROUTE else self._cols[section]
         if not 0 <= section < len(self._rows):
             return None
         row = self._rows[section]
@@ -100,37 +114,50 @@ class CostTableModel(QAbstractTableModel):
             return f"– {b if a == self.item_id else a}"
         return f"closes {b}" if a == self.item_id else f"closed by {a}"
 
-    def data(self, index, role=Qt.DisplayRole):
+    def data(self, index, role=DISPLAY):
         if not index.isValid():
             return None
-        if role == Qt.TextAlignmentRole:
-            return int(Qt.AlignCenter)
-        if role in (Qt.DisplayRole, Qt.EditRole):
-            v = self._costs(index.row()).get(self._tools[index.column()])
+        if role == ALIGNMENT:
+            return ALIGN_CENTER
+        r, col = index.row(), self._cols[index.column()]
+        row = self._rows[r]
+        if col == ROUTE:
+            if role in (DISPLAY, EDIT):
+                u = self._union(r)
+                return (u.route or "") if u is not None and u.kind == "closure" else ""
+            if role == TOOLTIP:
+                return ("route label of this closure: closers sharing a label are alternatives (SPEC §2)"
+                        if row[0] == "closure" else "a contact has no route")
+            return None
+        if role in (DISPLAY, EDIT):
+            v = self._costs(r).get(col)
             return "" if v is None else format_number(v)
-        if role == Qt.ToolTipRole:
-            row = self._rows[index.row()]
+        if role == TOOLTIP:
             what = f"removing {row[1]}" if row[0] == "fastener" else f"the {row[0]} {row[1]}–{row[2]}"
-            return f"base cost of {what} with {self._tools[index.column()]}; empty: the tool cannot do it"
+            return f"base cost of {what} with {col}; empty: the tool cannot do it"
         return None
 
     def flags(self, index):
         if not index.isValid():
-            return Qt.NoItemFlags
-        return Qt.ItemIsSelectable | Qt.ItemIsEnabled | Qt.ItemIsEditable
+            return NO_FLAGS
+        if self._cols[index.column()] == ROUTE and self._rows[index.row()][0] != "closure":
+            return READ_ONLY_CELL
+        return EDITABLE_CELL
 
-    def setData(self, index, value, role=Qt.EditRole):
-        if role != Qt.EditRole or not index.isValid():
+    def setData(self, index, value, role=EDIT):
+        if role != EDIT or not index.isValid() or not (self.flags(index) & EDITABLE):
             return False
+        row, col = self._rows[index.row()], self._cols[index.column()]
+        if col == ROUTE:
+            return self.editor.push(SetUnionRoute(row[1], row[2], "" if value is None else str(value)))
         try:
             cost = parse_cost(value)
         except CommandRefused as exc:
             self.editor.refuse(exc.message)
             return False
-        row, tool = self._rows[index.row()], self._tools[index.column()]
         if row[0] == "fastener":
-            return self.editor.push(SetFastenerCost(row[1], tool, cost))
-        return self.editor.push(SetUnionCost(row[1], row[2], row[0], tool, cost))
+            return self.editor.push(SetFastenerCost(row[1], col, cost))
+        return self.editor.push(SetUnionCost(row[1], row[2], row[0], col, cost))
 
 
 def _spin(low, high, decimals=4, step=0.01, suffix=""):
@@ -413,7 +440,7 @@ class Inspector(QScrollArea):
                 self.yaw.setValue(item.yaw)
                 self.initial_tool.setChecked(p.planner.initial_tool == item.id)
             if kind == "component":
-                self.cost_box.setTitle(f"Unions of {item.id}: base cost per tool")
+                self.cost_box.setTitle(f"Unions of {item.id}: base cost per tool, route")
             elif kind == "fastener":
                 self.cost_box.setTitle(f"Removing {item.id}: base cost per tool")
         finally:

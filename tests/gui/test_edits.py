@@ -388,3 +388,20 @@ def test_servo_costs_are_computed_in_the_background(make_window, qtbot):
     assert w.servo_state == "computing"
     w.worker.wait(60)
     assert w.document.servo_table == servo_cost_table(w.document.product)
+
+
+def test_inspector_closure_route(window):
+    window.select("side_cover")
+    costs = window.inspector.costs
+    route_col = costs.columnCount() - 1
+    assert costs.headerData(route_col, Qt.Horizontal) == "route"
+    rows = [costs.headerData(r, Qt.Vertical) for r in range(costs.rowCount())]
+    r_ram1, r_chassis = rows.index("closes ram1"), rows.index("– chassis")
+    assert costs.index(r_ram1, route_col).data() == "side"
+    assert not costs.flags(costs.index(r_chassis, route_col)) & Qt.ItemIsEditable
+    roundtrip(window, lambda: costs.setData(costs.index(r_ram1, route_col), "lid"))
+    u = next(u for u in window.document.product.unions if u.between == ("side_cover", "ram1"))
+    assert u.route == "lid" and costs.index(r_ram1, route_col).data() == "lid"
+    # without its route the side closer would form no cycle: removing it is allowed too
+    roundtrip(window, lambda: costs.setData(costs.index(r_ram1, route_col), ""))
+    assert u.route is None
