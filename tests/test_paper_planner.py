@@ -9,7 +9,6 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from brute_force import ROOT as BF_ROOT
 from brute_force import ReplayError, World, replay
 from disasm_gui.core.generate import generate_product, random_servo_table
 from disasm_gui.core.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union

@@ -7,7 +7,7 @@ import random
 
 import pytest
 
-from disasm_gui.core.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
+from disasm_gui.core.model import Component, Fastener, Product, Subassembly, Tool, Union
 from disasm_gui.core.plan import PlanState
 from disasm_gui.core.rules import (
     ROOT,

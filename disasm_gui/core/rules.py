@@ -620,5 +620,4 @@ def _bits(mask: int) -> list:
     return out
 
 
-bits = _bits
-mask_of = _mask
+bits = _bits  # public name: the set bit positions of a mask, lowest first
