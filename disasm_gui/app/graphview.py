@@ -51,14 +51,28 @@ def order_colour(i: int, n: int) -> tuple:
     return tuple(int(round(v)) for v in c)
 
 
-def layout_product(product, iterations: int = 400, seed: int = 0) -> dict:
-    """id -> (x, y) for every component and fastener: a deterministic spring layout."""
+def layout_key(product) -> tuple:
+    """What the layout depends on: ids, unions, fastenings and membership (not poses or costs)."""
+    return (
+        tuple(product.component_ids()),
+        tuple((f.id, tuple(f.fastens)) for f in product.fasteners),
+        tuple((u.a, u.b, u.kind) for u in product.unions),
+        tuple((s.id, tuple(s.members)) for s in product.subassemblies),
+    )
+
+
+def layout_product(product, iterations: int = None, seed: int = 0) -> dict:
+    """id -> (x, y) for every component and fastener: a deterministic spring layout.
+
+    Each iteration is O(n²); large products get fewer iterations (400 up to 120 nodes)."""
     comps = product.component_ids()
     fasts = product.fastener_ids()
     ids = comps + fasts
     n = len(ids)
     if n == 0:
         return {}
+    if iterations is None:
+        iterations = 400 if n <= 120 else max(100, 48000 // n)
     index = {x: i for i, x in enumerate(ids)}
     h = build_hierarchy(product)
     rng = np.random.default_rng(seed)
@@ -163,6 +177,8 @@ class ProductGraph(QWidget):
         self.labels = {}  # id -> TextItem
         self.order_labels = {}  # id -> TextItem with the number
         self.boxes = {}  # subassembly id -> QGraphicsRectItem
+        self._stale = False  # set_product called while hidden: draw when shown
+        self._layout_key = None  # the layout_key the positions were computed for
         self.widget = pg.PlotWidget(background="w")
         self.plot = self.widget.getPlotItem()
         self.plot.hideAxis("left")
@@ -193,24 +209,45 @@ class ProductGraph(QWidget):
 
     # --- data ---------------------------------------------------------------------------------
     def set_product(self, product) -> None:
+        """Show a product. The layout is computed when the graph is (or becomes) visible, and
+        again only when the structure changed: a pose or cost edit keeps the positions."""
         self.product = product
-        self.positions = layout_product(product) if product is not None else {}
+        self._stale = True
+        if self.isVisible():
+            self.ensure_drawn()
+
+    def ensure_drawn(self) -> None:
+        """Lay out (if the structure changed) and draw what set_product/set_plan asked for."""
+        if not self._stale:
+            return
+        self._stale = False
+        key = layout_key(self.product) if self.product is not None else None
+        if key != self._layout_key:
+            self.positions = layout_product(self.product) if self.product is not None else {}
+            self._layout_key = key
         self._build_static()
         self._refresh_nodes()
         self.plot.getViewBox().autoRange(padding=0.08)
+
+    def showEvent(self, event):
+        super().showEvent(event)
+        self.ensure_drawn()
 
     def set_plan(self, plan) -> None:
         """Number the plan's removal order (None: no plan)."""
         self.plan = plan
         self.order = {x: i + 1 for i, x in enumerate(plan.removal_order)} if plan is not None else {}
-        self._refresh_nodes()
+        if not self._stale:
+            self._refresh_nodes()
 
     def select(self, item_id) -> None:
         self.selected = item_id
-        self._refresh_nodes()
+        if not self._stale:
+            self._refresh_nodes()
 
     def centre_of(self, item_id):
         """Where an item is drawn: a node, or a subassembly's box centre."""
+        self.ensure_drawn()
         if item_id in self.positions:
             return self.positions[item_id]
         box = self.boxes.get(item_id)
@@ -364,4 +401,5 @@ class ProductGraph(QWidget):
     def export_png(self, path, width: int = 1400) -> str:
         from .exporting import export_png
 
+        self.ensure_drawn()
         return export_png(self.plot, path, width)

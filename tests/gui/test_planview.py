@@ -118,12 +118,12 @@ def test_an_unreachable_target_names_what_blocks_it(qtbot, make_view):
 
 
 def test_cancel_stops_a_long_plan(qtbot, make_view):
-    product = generate_product(100, 0)  # its target c60 takes the optimal search many seconds
+    product = generate_product(200, 0)  # its target c120 is not proven within 12 s here
     view = make_view(Document(product))
     view.servo_check.setChecked(False)
     view.time_limit.setValue(600.0)
     view.set_planners(("optimal",))
-    task = view.run("c60")
+    task = view.run("c120")
     qtbot.waitUntil(lambda: task.state.partial is not None and task.state.fraction > 0, timeout=20000)
     assert view.busy() and view.cancel_button.isEnabled()
     view.cancel_button.click()
@@ -131,7 +131,7 @@ def test_cancel_stops_a_long_plan(qtbot, make_view):
     assert task.outcome == "cancelled" and not task.thread_running()
     assert task.elapsed_s < 60
     plan = view.plan("optimal")  # the best plan found before the cancel, not proven optimal
-    assert plan is not None and not plan.optimal and plan.removal_order[-1] == "c60"
+    assert plan is not None and not plan.optimal and plan.removal_order[-1] == "c120"
     assert plan.lower_bound is not None and plan.lower_bound <= plan.total_cost + 1e-9
     assert "Cancelled" in view.status.text()
     assert not view.cancel_button.isEnabled()
