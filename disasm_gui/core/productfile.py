@@ -332,54 +332,27 @@ def product_from_data(data, file=None, base_dir=None):
         p = f"components[{i}]"
         if r.mapping(c, p, COMPONENT_KEYS, "a component") is None:
             continue
-        cid = r.string(c.get("id"), f"{p}.id", "the component id", default="")
         index["components"].append(i)
-        product.components.append(
-            Component(
-                id=cid,
-                name=r.string(c.get("name"), f"{p}.name", "name", default=cid) or cid,
-                pose=r.pose(c.get("pose"), f"{p}.pose", "pose"),
-                features=r.features(c.get("features"), f"{p}.features"),
-            )
-        )
+        product.components.append(Component(**_item_fields(r, c, p, "component")))
     for i, f in enumerate(r.sequence(data.get("fasteners"), "fasteners", "fasteners")):
         p = f"fasteners[{i}]"
         if r.mapping(f, p, FASTENER_KEYS, "a fastener") is None:
             continue
-        fid = r.string(f.get("id"), f"{p}.id", "the fastener id", default="")
-        fastens = [
-            r.string(x, f"{p}.fastens[{j}]", "a fastened component id", default="")
-            for j, x in enumerate(r.sequence(f.get("fastens"), f"{p}.fastens", "fastens"))
-        ]
         index["fasteners"].append(i)
         product.fasteners.append(
             Fastener(
-                id=fid,
-                name=r.string(f.get("name"), f"{p}.name", "name", default=fid) or fid,
-                fastens=fastens,
+                fastens=_id_list(r, f, p, "fastens", "a fastened component id"),
                 costs=r.costs(f.get("costs"), f"{p}.costs"),
-                pose=r.pose(f.get("pose"), f"{p}.pose", "pose"),
-                features=r.features(f.get("features"), f"{p}.features"),
+                **_item_fields(r, f, p, "fastener"),
             )
         )
     for i, s in enumerate(r.sequence(data.get("subassemblies"), "subassemblies", "subassemblies")):
         p = f"subassemblies[{i}]"
         if r.mapping(s, p, SUBASSEMBLY_KEYS, "a subassembly") is None:
             continue
-        sid = r.string(s.get("id"), f"{p}.id", "the subassembly id", default="")
-        members = [
-            r.string(x, f"{p}.members[{j}]", "a member id", default="")
-            for j, x in enumerate(r.sequence(s.get("members"), f"{p}.members", "members"))
-        ]
         index["subassemblies"].append(i)
         product.subassemblies.append(
-            Subassembly(
-                id=sid,
-                name=r.string(s.get("name"), f"{p}.name", "name", default=sid) or sid,
-                members=members,
-                pose=r.pose(s.get("pose"), f"{p}.pose", "pose"),
-                features=r.features(s.get("features"), f"{p}.features"),
-            )
+            Subassembly(members=_id_list(r, s, p, "members", "a member id"), **_item_fields(r, s, p, "subassembly"))
         )
     for i, u in enumerate(r.sequence(data.get("unions"), "unions", "unions")):
         p = f"unions[{i}]"
@@ -411,6 +384,25 @@ def product_from_data(data, file=None, base_dir=None):
             initial_tool=r.string(pl.get("initial_tool"), "planner.initial_tool", "initial_tool", allow_none=True)
         )
     return product, r.problems, index
+
+
+def _item_fields(r, d, p, kind):
+    """id, name (default: the id), pose and features of a component, fastener or subassembly."""
+    item_id = r.string(d.get("id"), f"{p}.id", f"the {kind} id", default="")
+    return {
+        "id": item_id,
+        "name": r.string(d.get("name"), f"{p}.name", "name", default=item_id) or item_id,
+        "pose": r.pose(d.get("pose"), f"{p}.pose", "pose"),
+        "features": r.features(d.get("features"), f"{p}.features"),
+    }
+
+
+def _id_list(r, d, p, key, what):
+    """A list of ids (fastens, members), each entry checked to be text."""
+    return [
+        r.string(x, f"{p}.{key}[{j}]", what, default="")
+        for j, x in enumerate(r.sequence(d.get(key), f"{p}.{key}", key))
+    ]
 
 
 def _read_robot(r, value):
