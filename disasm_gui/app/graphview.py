@@ -26,7 +26,6 @@ from PySide6.QtWidgets import QGraphicsRectItem, QVBoxLayout, QWidget
 
 from ..core.hierarchy import build_hierarchy
 from ..core.plan import UNFASTEN
-from .qtcompat import emit
 
 CONTACT_PEN = pg.mkPen((120, 120, 120), width=2)
 CLOSURE_PEN = pg.mkPen((230, 120, 0), width=2, style=Qt.DashLine)
@@ -396,7 +395,7 @@ class ProductGraph(QWidget):
         if len(points):
             item_id = points[0].data()
             if item_id:
-                emit(self.itemClicked, item_id)
+                self.itemClicked.emit(item_id)
 
     def export_png(self, path, width: int = 1400) -> str:
         from .exporting import export_png

@@ -22,7 +22,6 @@ from ..core.commands import (
 from ..core.model import DEFAULT_FEATURES, INTERACTION_MODES, Pose
 from .icons import icon
 from .matrixmodels import format_number
-from .qtcompat import emit
 from .roles import (
     ALIGN_CENTER, ALIGNMENT, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL, TOOLTIP,
 )
@@ -75,7 +74,7 @@ class CostTableModel(QAbstractTableModel):
             self._rows, self._cols = rows, cols
             self.endResetModel()
         elif rows and cols:
-            emit(self.dataChanged, self.index(0, 0), self.index(len(rows) - 1, len(cols) - 1))
+            self.dataChanged.emit(self.index(0, 0), self.index(len(rows) - 1, len(cols) - 1))
 
     def _union(self, r):
         row = self._rows[r]
@@ -502,7 +501,7 @@ class Inspector(QScrollArea):
             return
         new = self.id_edit.text().strip()
         if new != self.item_id and self._push(RenameId(self.item_id, new)):
-            emit(self.selectRequested, new)
+            self.selectRequested.emit(new)
 
     def _commit_name(self):
         if self.section == "product":

@@ -27,7 +27,6 @@ from .icons import icon
 from .inspector import Inspector
 from .matrixmodels import MATRIX_NAMES, TITLES, MatrixModel
 from .matrixview import MatrixView
-from .qtcompat import emit
 from .treemodel import ProductTreeModel
 from .undo import Editor
 from .worker import Worker
@@ -601,7 +600,7 @@ class MainWindow(QMainWindow):
             self.inspector.show_item(item_id, section)
         finally:
             self._syncing = False
-        emit(self.itemSelected, item_id)
+        self.itemSelected.emit(item_id)
 
     @staticmethod
     def _show_in_table(view, item_id):

@@ -18,7 +18,6 @@ from ..core.commands import (
     BINARY_MATRICES, MATRIX_SHAPES, CommandRefused, cell_command, find_union, matrix_labels,
 )
 from ..core.model import CLOSURE, CONTACT
-from .qtcompat import emit
 from .roles import (
     ALIGN_CENTER, ALIGNMENT, BACKGROUND, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL,
     TOOLTIP, VERTICAL,
@@ -105,7 +104,7 @@ class MatrixModel(QAbstractTableModel):
 
     def _announce_all(self):
         if self._rows and self._cols:
-            emit(self.dataChanged, self.index(0, 0), self.index(len(self._rows) - 1, len(self._cols) - 1))
+            self.dataChanged.emit(self.index(0, 0), self.index(len(self._rows) - 1, len(self._cols) - 1))
 
     def _on_replaced(self, _doc):
         self.beginResetModel()
@@ -133,11 +132,11 @@ class MatrixModel(QAbstractTableModel):
         if rows != self._rows:
             self._rows = rows
             if rows:
-                emit(self.headerDataChanged, VERTICAL, 0, len(rows) - 1)
+                self.headerDataChanged.emit(VERTICAL, 0, len(rows) - 1)
         if cols != self._cols:
             self._cols = cols
             if cols:
-                emit(self.headerDataChanged, HORIZONTAL, 0, len(cols) - 1)
+                self.headerDataChanged.emit(HORIZONTAL, 0, len(cols) - 1)
         self._announce_all()
 
     # --- QAbstractTableModel ------------------------------------------------------------------

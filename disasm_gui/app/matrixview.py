@@ -8,7 +8,6 @@ from PySide6.QtGui import QColor, QPainter, QPalette
 from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QStyle, QStyleOptionHeader, QTableView
 
 from .delegates import CellDelegate
-from .qtcompat import disconnect
 from .roles import DISPLAY, HORIZONTAL
 
 CELL = 30  # px, width of a column and height of a row
@@ -30,7 +29,7 @@ class VerticalTextHeader(QHeaderView):
         old = self.model()
         if old is not None:
             for sig in (old.modelReset, old.headerDataChanged, old.columnsInserted, old.columnsRemoved):
-                disconnect(sig, self._forget_height)
+                sig.disconnect(self._forget_height)
         super().setModel(model)
         self._height = None
         if model is not None:

@@ -45,7 +45,6 @@ from ..core.rules import PlanningError, UnreachableTarget
 from ..core.servo import ServoInputError, servo_cost
 from .exporting import ExportError, export_plan
 from .graphview import ProductGraph, order_colour
-from .qtcompat import emit
 from .servopanel import ServoPanel
 from .worker import Worker
 
@@ -430,7 +429,7 @@ class PlanPane(QWidget):
         hh.setStretchLastSection(False)
         self.table.setTextElideMode(Qt.ElideRight)
         self.table.selectionModel().currentRowChanged.connect(
-            lambda cur, _prev: emit(self.stepChosen, self.planner, cur.row()) if cur.isValid() else None)
+            lambda cur, _prev: self.stepChosen.emit(self.planner, cur.row()) if cur.isValid() else None)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.title)
@@ -629,7 +628,7 @@ class PlanView(QWidget):
         if self.servo_panel is not None:
             self.servo_panel.set_product(self.product)
             self.servo_panel.clear("No trajectory: select a plan step, or pick an item and a tool.")
-        emit(self.highlightChanged, {})
+        self.highlightChanged.emit({})
         self._update_buttons()
 
     def _on_change(self, change):
@@ -662,7 +661,7 @@ class PlanView(QWidget):
         self.difference.setText("")
         self.replan_label.setText("")
         self.status.setText(message)
-        emit(self.highlightChanged, {})
+        self.highlightChanged.emit({})
         self._update_buttons()
 
     def set_selection(self, item_id) -> None:
@@ -757,7 +756,7 @@ class PlanView(QWidget):
             " Servo costs not used: " + (res.servo_error or "the servo is disabled in the product") + ".")
         self.status.setText(f"Planned {res.target}{elapsed}.{note}")
         self._show_results()
-        emit(self.planned)
+        self.planned.emit()
 
     def _on_failed(self, exc):
         self.progress.setValue(0)
@@ -868,7 +867,7 @@ class PlanView(QWidget):
         self.graph.set_plan(plan)
         for name, pane in self.panes.items():
             pane.title.setText(f"<b>{TITLES[name]}</b>" + (" — highlighted" if name == self.active and plan else ""))
-        emit(self.highlightChanged, self.highlight())
+        self.highlightChanged.emit(self.highlight())
         self._replan_text()
 
     # --- steps ---------------------------------------------------------------------------------
@@ -894,7 +893,7 @@ class PlanView(QWidget):
             return
         self._chosen = (planner, row)
         _status, step, _i = entry
-        emit(self.itemSelected, step.item)
+        self.itemSelected.emit(step.item)
         self.graph.select(step.item)
         tool = step.tool
         if tool is None:  # extract: the tool the removal's separations left mounted
@@ -933,7 +932,7 @@ class PlanView(QWidget):
         self.servo_panel.show_trajectory(traj, servo_cost(traj, product.servo), product)
 
     def _on_graph_clicked(self, item_id):
-        emit(self.itemSelected, item_id)
+        self.itemSelected.emit(item_id)
         plan = self.active_plan()
         if plan is not None:
             for i, s in enumerate(plan.steps):
@@ -992,7 +991,7 @@ class PlanView(QWidget):
         self._chosen = None
         self.status.setText(f"Replanned the rest from step {len(r.kept) + 1}.")
         self._show_results()
-        emit(self.planned)
+        self.planned.emit()
 
     def _on_replan_failed(self, planner, r, exc):
         if isinstance(exc, UnreachableTarget):

@@ -31,7 +31,6 @@ from PySide6.QtWidgets import (
 
 from ..core import render
 from ..core.servo import FAILURES, ServoInputError, resolve_camera
-from .qtcompat import emit
 from .worker import Worker
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -292,7 +291,7 @@ class ServoPanel(QWidget):
     def _on_pick(self):
         item, tool = self.item_combo.currentData(), self.tool_combo.currentData()
         if item is not None and tool is not None:
-            emit(self.requestTrajectory, item, tool)
+            self.requestTrajectory.emit(item, tool)
 
     def clear(self, message: str = "") -> None:
         """Show no trajectory, with a message."""
@@ -591,7 +590,7 @@ class ServoPanel(QWidget):
                 f"sample {k}/{n - 1} · t = {k * self._dt():.2f} s · max error {err:.1f} px · ω = {omega:.4g}")
         else:
             self.position_label.setText("no samples")
-        emit(self.frameChanged, k)
+        self.frameChanged.emit(k)
 
     def _dt(self) -> float:
         return float(self.product.servo.dt) if self.product is not None else 0.04
@@ -655,7 +654,7 @@ class ServoPanel(QWidget):
 
     def _video_done(self, path, frames):
         self._report(f"wrote {path} ({frames} frames)")
-        emit(self.videoWritten, str(path))
+        self.videoWritten.emit(str(path))
 
     def _report(self, message):
         self.messages.append(message)

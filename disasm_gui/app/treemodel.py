@@ -19,7 +19,6 @@ from PySide6.QtGui import QFont
 from ..core.commands import Macro, MoveItem, RenameId, SetName
 from ..core.hierarchy import build_hierarchy
 from .icons import icon
-from .qtcompat import emit
 from .roles import (
     DECORATION, DISPLAY, DRAG, DROP, EDIT, EDITABLE, EDITABLE_CELL, FONT, HORIZONTAL, READ_ONLY_CELL, TOOLTIP,
     USER,
@@ -127,7 +126,7 @@ class ProductTreeModel(QAbstractItemModel):
         keys += [n for n in change.renamed.values() if n in self._nodes]
         for key in dict.fromkeys(keys):
             node = self._nodes[key]
-            emit(self.dataChanged, self._index_of(node, 0), self._index_of(node, len(COLUMNS) - 1))
+            self.dataChanged.emit(self._index_of(node, 0), self._index_of(node, len(COLUMNS) - 1))
 
     def _sync(self, renamed: dict):
         """Insert, move and remove nodes until the tree matches the product."""

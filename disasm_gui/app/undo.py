@@ -14,7 +14,6 @@ from PySide6.QtGui import QUndoCommand, QUndoStack
 
 from ..core.commands import Command, CommandRefused
 from ..core.document import Change, Document
-from .qtcompat import emit
 
 
 class _Proxy(QUndoCommand):
@@ -56,7 +55,7 @@ class Editor(QObject):
         self.undo_stack.clear()
         if document.modified:
             self.undo_stack.resetClean()
-        emit(self.documentReplaced, document)
+        self.documentReplaced.emit(document)
 
     @property
     def product(self):
@@ -67,7 +66,7 @@ class Editor(QObject):
         try:
             done = self.document.push(command)
         except CommandRefused as exc:
-            emit(self.refused, exc.message)
+            self.refused.emit(exc.message)
             return False
         if done:
             self.undo_stack.push(_Proxy(self, command))
@@ -75,10 +74,10 @@ class Editor(QObject):
 
     def refuse(self, message: str) -> None:
         """Report input refused before any command could be made (bad cell text...)."""
-        emit(self.refused, message)
+        self.refused.emit(message)
 
     def mark_saved(self) -> None:
         self.undo_stack.setClean()
 
     def _on_change(self, change: Change) -> None:
-        emit(self.changed, change)
+        self.changed.emit(change)

@@ -39,7 +39,6 @@ import traceback
 from PySide6.QtCore import QCoreApplication, QObject, QTimer, Signal
 
 from ..core.progress import Cancelled, TaskState
-from .qtcompat import emit
 
 POLL_MS = 25
 
@@ -135,18 +134,18 @@ class Task(QObject):
                 last_progress = value
                 continue
             if last_progress is not None:
-                emit(self.progress, *last_progress)
+                self.progress.emit(*last_progress)
                 last_progress = None
             if kind == "partial":
                 if not self._cancel_requested:
-                    emit(self.partial, value)
+                    self.partial.emit(value)
                 continue
             # the outcome: the thread has put its last message
             self._thread.join()
             self._finish(kind, value)
             return
         if last_progress is not None and not self._cancel_requested:
-            emit(self.progress, *last_progress)
+            self.progress.emit(*last_progress)
 
     def _finish(self, kind, value) -> None:
         self._timer.stop()
@@ -157,11 +156,11 @@ class Task(QObject):
         self.outcome = kind
         if kind == "failed":
             self.error = value
-            emit(self.failed, value)
+            self.failed.emit(value)
         else:
             self.result = value
-            emit(self.finished if kind == "finished" else self.cancelled, value)
-        emit(self.ended)
+            (self.finished if kind == "finished" else self.cancelled).emit(value)
+        self.ended.emit()
 
 
 class Worker(QObject):

@@ -8,7 +8,6 @@ poses and settings in the inspector, toggle 0/1 cells and type costs in the matr
 
 from PySide6.QtWidgets import QCheckBox, QComboBox, QLineEdit, QStyleOptionViewItem
 
-from disasm_gui.app.qtcompat import emit
 from disasm_gui.core.commands import SETTINGS
 from disasm_gui.core.model import Product, Tool
 from disasm_gui.core.paths import products_dir
@@ -23,7 +22,7 @@ def rename(w, old, new_id, name):
 
 def spin(box, value):
     box.setValue(value)
-    emit(box.editingFinished)
+    box.editingFinished.emit()
 
 
 def set_pose(w, item, pose):
@@ -66,10 +65,10 @@ def set_setting(w, section, name, value):
         widget.setChecked(value)
     elif isinstance(widget, QComboBox):
         widget.setCurrentText(value)
-        emit(widget.activated, widget.currentIndex())
+        widget.activated.emit(widget.currentIndex())
     elif isinstance(widget, QLineEdit):
         widget.setText(value)
-        emit(widget.editingFinished)
+        widget.editingFinished.emit()
     else:
         spin(widget, value)
 
@@ -127,7 +126,7 @@ def test_build_minimal_from_an_empty_document(make_window, tmp_path, prompter):
     if ref.planner.initial_tool is not None:
         combo = w.inspector.initial_combo
         combo.setCurrentIndex(combo.findData(ref.planner.initial_tool))
-        emit(combo.activated, combo.currentIndex())
+        combo.activated.emit(combo.currentIndex())
     assert prompter.warnings == []
 
     out = tmp_path / "minimal.yaml"

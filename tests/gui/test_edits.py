@@ -7,7 +7,6 @@ from PySide6.QtCore import QMimeData, Qt
 from PySide6.QtGui import QDragEnterEvent, QDragMoveEvent, QDropEvent
 from PySide6.QtWidgets import QApplication, QLineEdit, QStyleOptionViewItem
 
-from disasm_gui.app.qtcompat import emit
 from disasm_gui.app.treemodel import MIME
 from disasm_gui.core.hierarchy import build_hierarchy
 from disasm_gui.core.model import Pose
@@ -277,10 +276,10 @@ def test_inspector_name_and_id(window):
     window.select("psu")
     ins = window.inspector
     ins.name_edit.setText("PSU 500 W")
-    roundtrip(window, lambda: emit(ins.name_edit.editingFinished))
+    roundtrip(window, lambda: ins.name_edit.editingFinished.emit())
     assert window.document.product.component("psu").name == "PSU 500 W"
     ins.id_edit.setText("power")
-    roundtrip(window, lambda: emit(ins.id_edit.editingFinished))
+    roundtrip(window, lambda: ins.id_edit.editingFinished.emit())
     assert window.document.product.fastener("psu_screw1").fastens == ["power", "chassis"]
     assert ins.item_id == "power"
 
@@ -295,7 +294,7 @@ def test_inspector_pose_and_features(window):
     roundtrip(window, lambda: ins.has_pose.setChecked(True))
     assert window.document.product.component("chassis").pose == Pose((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     ins.xyz[2].setValue(0.125)
-    roundtrip(window, lambda: emit(ins.xyz[2].editingFinished))
+    roundtrip(window, lambda: ins.xyz[2].editingFinished.emit())
     assert window.document.product.component("chassis").pose.xyz == (0.0, 0.0, 0.125)
     roundtrip(window, lambda: ins.default_features.setChecked(False))
     ins.features_edit.setPlainText("0, 0, 0\n0.01 0 0\n[0, 0.01, 0]")
@@ -323,7 +322,7 @@ def test_inspector_membership_and_fastens(window):
     window.select("io_shield")
     i = ins.parent_combo.findData("mobo_asm")
     ins.parent_combo.setCurrentIndex(i)
-    roundtrip(window, lambda: emit(ins.parent_combo.activated, i))
+    roundtrip(window, lambda: ins.parent_combo.activated.emit(i))
     assert build_hierarchy(window.document.product).parent["io_shield"] == "mobo_asm"
 
 
@@ -331,7 +330,7 @@ def test_inspector_tool_fields_and_cost_table(window):
     window.select("suction")
     ins = window.inspector
     ins.standoff.setValue(0.31)
-    roundtrip(window, lambda: emit(ins.standoff.editingFinished))
+    roundtrip(window, lambda: ins.standoff.editingFinished.emit())
     assert window.document.product.tool("suction").standoff == pytest.approx(0.31)
     roundtrip(window, lambda: ins.initial_tool.setChecked(True))
     assert window.document.product.planner.initial_tool == "suction"
@@ -384,7 +383,7 @@ def test_servo_costs_are_computed_in_the_background(make_window, qtbot):
     w.select("side_cover")
     ins = w.inspector
     ins.xyz[0].setValue(0.47)
-    emit(ins.xyz[0].editingFinished)
+    ins.xyz[0].editingFinished.emit()
     assert w.servo_state == "computing"
     w.worker.wait(60)
     assert w.document.servo_table == servo_cost_table(w.document.product)

@@ -7,7 +7,6 @@ from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QDockWidget, QLabel
 
-from disasm_gui.app.qtcompat import disconnect, emit
 
 
 def test_add_panel_as_dock_or_tab(window, settings):
@@ -56,18 +55,19 @@ class _Probe(QObject):
 
 
 def test_emit_keeps_the_reference_count_of_true():
-    """5000 emits and disconnects through qtcompat leave sys.getrefcount(True) where it was
-    (with PySide6 6.12 on Python 3.11 a bare .emit() lowers it by one each time)."""
+    """5000 emits and 200 disconnects leave sys.getrefcount(True) where it was: the installed
+    PySide6 is not 6.12.0, whose emit() loses a reference to True each time and aborts the
+    interpreter after a few thousand (the reason pyproject.toml pins PySide6 below 6.12)."""
     p = _Probe()
     got = []
     p.ping.connect(got.append)
     before = sys.getrefcount(True)
     for _ in range(5000):
-        emit(p.ping, "x")
+        p.ping.emit("x")
     for _ in range(200):
         def slot(_v):
             pass
         p.ping.connect(slot)
-        disconnect(p.ping, slot)
+        p.ping.disconnect(slot)
     assert len(got) == 5000
     assert abs(sys.getrefcount(True) - before) < 50
