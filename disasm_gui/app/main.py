@@ -21,6 +21,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def display_problem(environ=None, platform=None, find_library=None):
+    """Why Qt could not open a window here (a message for the user), or None.
+
+    Without this check a missing display or a missing libxcb-cursor0 makes Qt abort the
+    process with a core dump instead of a sentence."""
+    import ctypes.util
+
+    environ = os.environ if environ is None else environ
+    platform = sys.platform if platform is None else platform
+    find_library = ctypes.util.find_library if find_library is None else find_library
+    if platform != "linux" or environ.get("QT_QPA_PLATFORM"):
+        return None
+    if not environ.get("DISPLAY") and not environ.get("WAYLAND_DISPLAY"):
+        return ("no display: DISPLAY and WAYLAND_DISPLAY are unset. Run it on a desktop, under "
+                "a virtual screen (xvfb-run disasm-gui), or lay the window out offscreen with "
+                "--screenshot OUT.png")
+    if not environ.get("WAYLAND_DISPLAY") and find_library("xcb-cursor") is None:
+        return ("Qt's X11 platform plugin needs libxcb-cursor0, which is not installed: "
+                "sudo apt-get install libxcb-cursor0")
+    return None
+
+
 def recovery_dir() -> Path:
     from PySide6.QtCore import QStandardPaths
 
@@ -60,6 +82,10 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if args.screenshot:
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    problem = display_problem()
+    if problem:
+        print(f"disasm-gui: {problem}", file=sys.stderr)
+        return 2
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 

@@ -186,6 +186,8 @@ class MainWindow(QMainWindow):
         self.tree_model = ProductTreeModel(self.editor, self)
         tree = QTreeView()
         tree.setModel(self.tree_model)
+        # a new document resets the model after this window heard of it: expand on the reset
+        self.tree_model.modelReset.connect(tree.expandAll)
         tree.setSelectionMode(QAbstractItemView.ExtendedSelection)
         tree.setDragDropMode(QAbstractItemView.DragDrop)
         tree.setDefaultDropAction(Qt.MoveAction)
@@ -483,7 +485,6 @@ class MainWindow(QMainWindow):
     def _on_replaced(self, doc):
         self.refresh_servo_costs()
         self._fill_tool_combo()
-        self.tree.expandAll()
         self.inspector.show_item(None)
         self._update_title()
         self._update_status()

@@ -324,6 +324,23 @@ class ServoPanel(QWidget):
         self.slider.blockSignals(False)
         self.position_label.setText("")
         self._enable_controls(False)
+        self._empty_ranges()
+
+    def _empty_ranges(self) -> None:
+        """Sensible axes with nothing to show: the image plane of the camera, ω over 0..100."""
+        camera = self.camera()
+        W = float(camera.width) if camera is not None else 640.0
+        H = float(camera.height) if camera is not None else 480.0
+        self.border.setData([0, W, W, 0, 0], [0, 0, H, H, 0])
+        ip = self.image_widget.getPlotItem()
+        ip.setXRange(0, W, padding=0.02)
+        ip.setYRange(0, H, padding=0.02)
+        self.omega_plot.setLogMode(y=False)
+        self.omega_plot.setLabel("left", "ω")
+        for plot, (low, high) in ((self.omega_plot, (0.0, 0.1)), (self.velocity_plot, (-0.05, 0.05)),
+                                  (self.joint_plot, (-3.2, 3.2))):
+            plot.setXRange(0, 100, padding=0.02)
+            plot.setYRange(low, high, padding=0.02)
 
     def show_message(self, message: str) -> None:
         """A line above the plots (computing..., no pose...) without dropping the trajectory."""

@@ -71,3 +71,16 @@ def test_emit_keeps_the_reference_count_of_true():
         p.ping.disconnect(slot)
     assert len(got) == 5000
     assert abs(sys.getrefcount(True) - before) < 50
+
+
+def test_display_problem_explains_instead_of_aborting():
+    from disasm_gui.app.main import display_problem
+
+    found = lambda name: "/usr/lib/libxcb-cursor.so.0"  # noqa: E731
+    missing = lambda name: None  # noqa: E731
+    assert "DISPLAY and WAYLAND_DISPLAY are unset" in display_problem({}, "linux", found)
+    assert "libxcb-cursor0" in display_problem({"DISPLAY": ":0"}, "linux", missing)
+    assert display_problem({"DISPLAY": ":0"}, "linux", found) is None
+    assert display_problem({"WAYLAND_DISPLAY": "wayland-0"}, "linux", missing) is None
+    assert display_problem({"QT_QPA_PLATFORM": "offscreen"}, "linux", missing) is None
+    assert display_problem({}, "darwin", missing) is None
