@@ -50,3 +50,4 @@ unions:
   - {between: [driven_shaft, bushing2], kind: closure, costs: {gripper: 0.2}}
   - {between: [bushing1, body], kind: contact, costs: {gripper: 0.6, suction: 0.5}}
   - {between: [bushing2, body], kind: contact, costs: {gripper: 0.6, suction: 0.5}}
+servo: {weight: 0.05}   # servo(X, t) = weight / C_r: comparable with the base costs
