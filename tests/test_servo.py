@@ -346,10 +346,11 @@ def test_max_iterations():
     assert (traj.failure, traj.iterations, traj.samples, len(traj.camera_velocity)) == ("max_iterations", 3, 4, 3)
 
 
-def test_goal_not_visible_and_no_start():
+def test_goal_outside_the_image_fails_as_the_loop_gets_there_and_no_start():
     goal = Pose((0.0, 0.0, 1.0), (math.pi, 0.0, 0.0)).matrix()
-    big = _free_task(goal, goal, _square(goal, a=0.8))
-    assert sv.run_servo(big).failure == "goal_not_visible"
+    big = _free_task(goal, goal, _square(goal, a=0.8))  # ±0.4 normalized: 320 ± 320 px
+    traj = sv.run_servo(big)
+    assert (traj.failure, traj.iterations, traj.samples) == ("left_image", 0, 0)
     nostart = _free_task(goal, None, _square(goal))
     traj = sv.run_servo(nostart)
     assert traj.failure == "no_start" and traj.samples == 0 and traj.c_r is None

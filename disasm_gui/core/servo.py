@@ -20,7 +20,9 @@ Per sample k = 0, 1, 2, … (k = control steps applied so far):
 
 C_r = min ω over the recorded samples; servo(X, t) = weight / C_r, infinite on failure.
 A trajectory that cannot start fails with no sample: ``goal_not_visible`` (a goal feature
-behind the goal camera or outside the image) or ``no_start`` (a free camera without start).
+in the goal camera's focal plane, Z* = 0, has no image) or ``no_start`` (a free camera
+without start). A goal outside the image is not checked up front: the loop fails with
+``left_image`` when the features get there, as SPEC §3 words it.
 
 ``simulate`` runs many trajectories at once: the projections, interaction matrices and
 pseudo-inverses of all running trajectories are computed together with numpy; Pinocchio
@@ -57,7 +59,7 @@ FAILURES = {
     "joint_limit": "a joint left its limits",
     "singular": "the arm reached a singularity (ω_r < 1e-9)",
     "max_iterations": "no convergence within max_iterations control steps",
-    "goal_not_visible": "the goal features are not all in the image",
+    "goal_not_visible": "a goal feature has no image (Z* = 0 at the goal pose)",
     "no_start": "the free camera has no start pose",
 }
 
@@ -629,19 +631,14 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
 
 
 def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):
-    """(code, message) when a trajectory cannot start, else None."""
-    if np.any(Z_star <= 0):
-        j = int(np.argmax(Z_star <= 0))
-        return "goal_not_visible", f"feature {j} is behind the camera at the goal pose"
-    inside = cam.in_image(camera, uv_star)
-    if not np.all(inside):
-        j = int(np.argmin(inside))
-        u, v = uv_star[j]
-        return (
-            "goal_not_visible",
-            f"feature {j} at ({u:.1f}, {v:.1f}) px is outside the {camera.width}×{camera.height} "
-            f"image at the goal pose",
-        )
+    """(code, message) when a trajectory cannot start, else None.
+
+    SPEC §3 does not stop a trajectory for where its goal is: goal features outside the image
+    (or behind the goal camera) still run, and the loop fails as the features go there
+    (``left_image``...). Only a goal feature with no image at all (Z* = 0) cannot start."""
+    if not np.all(np.isfinite(uv_star)):
+        j = int(np.argmin(np.all(np.isfinite(uv_star), axis=-1)))
+        return "goal_not_visible", f"feature {j} lies in the focal plane of the goal camera (Z* = 0)"
     if task.start is None:
         return "no_start", FAILURES["no_start"]
     return None
