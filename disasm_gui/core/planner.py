@@ -96,20 +96,14 @@ def relevant(rules: Rules, target: int):
 
 
 def relevant_pairs(product, target: str, exclude_tools=(), exclude_items=()) -> list:
-    """The (item id, tool id) servo pairs planning for ``target`` can use."""
+    """The (item id, tool id) servo pairs planning for ``target`` can use: the product's
+    planning pairs (``costs.relevant_pairs``) of the items and fasteners that can matter."""
+    from .costs import relevant_pairs as planning_pairs
+
     rules = Rules(product, None, exclude_tools, exclude_items)
-    t = rules.target_index(target)
-    items, fasteners = relevant(rules, t)
-    pairs = []
-    for j in bits(fasteners):
-        f = product.fasteners[j]
-        pairs.extend((f.id, tool) for tool in f.costs if tool in rules.tool_index)
-    for x in bits(items):
-        tools = set()
-        for k, _o in rules.touching[x]:
-            tools.update(rules.unions[k].costs)
-        pairs.extend((rules.items[x], tool) for tool in rules.tools if tool in tools)
-    return list(dict.fromkeys(pairs))
+    items, fasteners = relevant(rules, rules.target_index(target))
+    keep = {rules.items[x] for x in bits(items)} | {rules.fasteners[j] for j in bits(fasteners)}
+    return [pair for pair in planning_pairs(product) if pair[0] in keep]
 
 
 class Search:
