@@ -429,3 +429,22 @@ def test_the_product_graph_draws_the_product_and_numbers_the_removal_order(qtbot
     graph.itemClicked.connect(clicked.append)
     graph._on_clicked(graph.nodes, [target])
     assert clicked == ["hdd"]
+
+
+@pytest.mark.parametrize("name", ["optimal", "paper"])
+def test_plan_steps_models_pass_qtmodeltester(qtbot, make_view, qtmodeltester, name):
+    """A steps table model, with a plan, through a failed-step replan (struck-through rows)
+    and with no plan, passes pytest-qt's model tester (one tester per model: it follows one
+    model's changes)."""
+    view = make_view()
+    plan_and_wait(qtbot, view, "ram1")
+    model = view.panes[name].model
+    assert model.rowCount() == len(view.plan(name).steps)
+    qtmodeltester.check(model, force_py=True)
+    if name == "optimal":  # (the paper plan's first step moves the target itself)
+        view.select_step(name, 0)
+        with qtbot.waitSignal(view.planned, timeout=30000):
+            view.mark_failed("item")
+        assert model.rowCount() > len(view.plan(name).steps)  # the struck-through rows stay
+    model.set_plan(None)
+    assert model.rowCount() == 0
