@@ -1145,7 +1145,46 @@ def install_plan_panels(window) -> PlanPanels:
         view.set_selection(window.tree_model.id_at(current))
 
     window.tree.selectionModel().currentChanged.connect(on_current)
+    _add_plan_menu(window, view, servo)
     return PlanPanels(view, servo, graph, delegate)
+
+
+def _add_plan_menu(window, view, servo) -> None:
+    """A Plan menu (before Help) with the plan view's actions and their shortcuts."""
+    from PySide6.QtGui import QKeySequence
+
+    def show_plan_tab():
+        window.tabs.setCurrentWidget(view)
+
+    def plan_now():
+        show_plan_tab()
+        view.run(reason="user")
+
+    menu = QMenu("&Plan", window)
+    act_plan = menu.addAction("&Plan the target", plan_now)
+    act_plan.setObjectName("plan-run")
+    act_plan.setShortcut(QKeySequence("F5"))
+    act_cancel = menu.addAction("&Cancel planning", lambda: view.cancel() if view.busy() else None)
+    act_cancel.setShortcut(QKeySequence("Shift+F5"))
+    menu.addSeparator()
+    menu.addAction(view.act_fail_tool)
+    menu.addAction(view.act_fail_item)
+    menu.addAction("&Undo replan", view.undo_replan)
+    menu.addSeparator()
+    act_export = menu.addAction("&Export plan…", view.export_dialog)
+    act_export.setShortcut(QKeySequence("Ctrl+E"))
+    menu.addAction("Export product &graph as PNG…", view.export_graph_dialog)
+    menu.addSeparator()
+    act_play = menu.addAction("Play / pause the &trajectory", servo.toggle)
+    act_play.setShortcut(QKeySequence("Ctrl+Space"))
+    menu.addAction("Show the plan &view", show_plan_tab)
+    help_action = next((a for a in window.menuBar().actions() if a.text() == "&Help"), None)
+    if help_action is not None:
+        window.menuBar().insertMenu(help_action, menu)
+    else:
+        window.menuBar().addMenu(menu)
+    window.plan_menu = menu
+
 
 
 def plan_screenshot(window, out, target: str = "ram1", step: int | None = None, sample: float = 0.4,

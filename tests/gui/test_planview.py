@@ -448,3 +448,20 @@ def test_plan_steps_models_pass_qtmodeltester(qtbot, make_view, qtmodeltester, n
         assert model.rowCount() > len(view.plan(name).steps)  # the struck-through rows stay
     model.set_plan(None)
     assert model.rowCount() == 0
+
+
+def test_plan_menu_runs_plans_from_the_keyboard(qtbot, make_window):
+    """The Plan menu sits before Help; its F5 action shows the Plan tab and plans the target
+    the same way the button does."""
+    window = make_window(DESKTOP, plan_panels=True)
+    titles = [a.text() for a in window.menuBar().actions()]
+    assert titles.index("&Plan") == titles.index("&Help") - 1
+    act = next(a for a in window.plan_menu.actions() if a.objectName() == "plan-run")
+    assert act.shortcut().toString() == "F5"
+    view = window.plan_panels.view
+    view.target_combo.setCurrentIndex(view.target_combo.findData("ram1"))
+    window.tabs.setCurrentIndex(0)
+    with qtbot.waitSignal(view.planned, timeout=30000):
+        act.trigger()
+    assert window.tabs.currentWidget() is view
+    assert view.plan("optimal").removal_order[-1] == "ram1"
