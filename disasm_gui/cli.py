@@ -52,6 +52,18 @@ def write_json(doc, dest) -> None:
         raise UsageError(f"cannot write '{dest}': {exc.strerror or exc}") from None
 
 
+def report(doc, text: str, dest) -> None:
+    """A result: its JSON alone on stdout for ``--json -``; else the readable text, and the
+    JSON written to the file ``dest`` when one is given."""
+    if dest == "-":
+        write_json(doc, "-")
+        return
+    print(text)
+    if dest:
+        write_json(doc, dest)
+        print(f"wrote {dest}")
+
+
 def servo_table_for(product, enabled=True, state=None, pairs=None):
     """The servo cost table for ``pairs`` (default: every pair planning can need), or {}
     when the servo is off for this run. A robot or camera that cannot be set up (a tip
@@ -184,13 +196,7 @@ def cmd_plan(args) -> int:
         for reason in exc.reasons:
             print(f"  {reason}", file=sys.stderr)
         return EXIT_UNREACHABLE
-    if args.json == "-":
-        write_json(plan_to_json(plan), "-")
-    else:
-        print(plan_to_text(plan))
-        if args.json:
-            write_json(plan_to_json(plan), args.json)
-            print(f"wrote {args.json}")
+    report(plan_to_json(plan), plan_to_text(plan), args.json)
     if not plan.feasible:
         for reason in plan.reasons:
             print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)
@@ -212,13 +218,7 @@ def cmd_servo(args) -> int:
         raise UsageError(str(exc)) from None
     traj = sv.run_servo(task)
     cost = sv.servo_cost(traj, product.servo)
-    if args.json == "-":
-        write_json(sv.trajectory_to_json(traj, cost), "-")
-    else:
-        print(sv.summary_text(traj, cost))
-        if args.json:
-            write_json(sv.trajectory_to_json(traj, cost), args.json)
-            print(f"wrote {args.json}")
+    report(sv.trajectory_to_json(traj, cost), sv.summary_text(traj, cost), args.json)
     return EXIT_OK
 
 
@@ -233,13 +233,7 @@ def cmd_costs(args) -> int:
         run = costs.run_all(product)
     except ServoInputError as exc:
         raise UsageError(str(exc)) from None
-    if args.json == "-":
-        write_json(costs.costs_to_json(run), "-")
-    else:
-        print(costs.costs_text(run))
-        if args.json:
-            write_json(costs.costs_to_json(run), args.json)
-            print(f"wrote {args.json}")
+    report(costs.costs_to_json(run), costs.costs_text(run), args.json)
     return EXIT_OK
 
 
