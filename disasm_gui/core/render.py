@@ -14,6 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .camera import to_camera_frame
 from .model import Camera, Product
 
 # BGR colours
@@ -59,9 +60,8 @@ def _table_grid(extent=0.6, step=0.05, centre=(0.5, 0.1)):
 
 def _project(camera: Camera, wMc: np.ndarray, points_w: np.ndarray):
     """(pixels (N, 2), in front (N,)) of world points through OpenCV's pinhole model."""
+    front = to_camera_frame(wMc, points_w)[:, 2] > 1e-6
     cMw = np.linalg.inv(wMc)
-    pts_c = points_w @ cMw[:3, :3].T + cMw[:3, 3]
-    front = pts_c[:, 2] > 1e-6
     rvec, _ = cv2.Rodrigues(cMw[:3, :3])
     px, _ = cv2.projectPoints(points_w.reshape(-1, 1, 3), rvec, cMw[:3, 3], camera.matrix(), None)
     return px.reshape(-1, 2), front
