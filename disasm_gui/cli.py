@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .core.problems import ProductError
-from .core.productfile import load_product
+from .core.product.problems import ProductError
+from .core.loading import load_product
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -44,7 +44,7 @@ def write_json(doc, dest) -> None:
     if dest == "-":
         sys.stdout.write(text)
         return
-    from .core.productfile import atomic_write_text
+    from .core.product.productfile import atomic_write_text
 
     try:
         atomic_write_text(dest, text)
@@ -70,8 +70,8 @@ def servo_table_for(product, enabled=True, state=None, pairs=None):
     frame the URDF lacks, a home of the wrong length) is a usage error, not a traceback."""
     if not enabled or not product.servo.enabled:
         return {}
-    from .core.costs import servo_cost_table
-    from .core.servo import ServoInputError
+    from .core.servo.costs import servo_cost_table
+    from .core.servo.tasks import ServoInputError
 
     try:
         return servo_cost_table(product, pairs=pairs, state=state)
@@ -83,7 +83,7 @@ def servo_table_for(product, enabled=True, state=None, pairs=None):
 # validate
 # --------------------------------------------------------------------------------------------
 def cmd_validate(args) -> int:
-    from .core.productfile import check_file
+    from .core.loading import check_file
 
     status = EXIT_OK
     for path in args.files:
@@ -106,7 +106,7 @@ def cmd_validate(args) -> int:
 # matrices
 # --------------------------------------------------------------------------------------------
 def cmd_matrices(args) -> int:
-    from .core import matrices as mxmod
+    from .core.product import matrices as mxmod
 
     product = load_or_report(args.file)
     if product is None:
@@ -124,7 +124,7 @@ def cmd_matrices(args) -> int:
     if args.format == "csv":
         if args.out:
             out = _out_dir(args.out)
-            from .core.productfile import atomic_write_text
+            from .core.product.productfile import atomic_write_text
 
             for name, _ in mx.named():
                 target = out / mxmod.csv_file_name(name)
@@ -137,7 +137,7 @@ def cmd_matrices(args) -> int:
     text = "\n".join(mxmod.matrix_text(mx, name) for name, _ in mx.named())
     if args.out:
         out = _out_dir(args.out)
-        from .core.productfile import atomic_write_text
+        from .core.product.productfile import atomic_write_text
 
         atomic_write_text(out / "matrices.txt", text)
         print(f"wrote {out / 'matrices.txt'}")
@@ -163,17 +163,17 @@ def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enable
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
     if not enabled or not product.servo.enabled:
         return None
-    from .core.planner import relevant_pairs
+    from .core.planning.planner import relevant_pairs
 
     pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
     return servo_table_for(product, pairs=pairs)
 
 
 def cmd_plan(args) -> int:
-    from .core.paper_planner import plan_paper
-    from .core.plan import PlanStateError, load_state, plan_to_json, plan_to_text
-    from .core.planner import plan_optimal
-    from .core.rules import PlanningError, UnreachableTarget
+    from .core.planning.paper_planner import plan_paper
+    from .core.planning.plan import PlanStateError, load_state, plan_to_json, plan_to_text
+    from .core.planning.planner import plan_optimal
+    from .core.planning.rules import PlanningError, UnreachableTarget
 
     product = load_or_report(args.file)
     if product is None:
@@ -207,14 +207,15 @@ def cmd_plan(args) -> int:
 # servo, costs
 # --------------------------------------------------------------------------------------------
 def cmd_servo(args) -> int:
-    from .core import servo as sv
+    from .core.servo import servo as sv
+    from .core.servo import tasks as servo_tasks
 
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
     try:
-        task = sv.make_task(product, args.item, args.tool)
-    except sv.ServoInputError as exc:
+        task = servo_tasks.make_task(product, args.item, args.tool)
+    except servo_tasks.ServoInputError as exc:
         raise UsageError(str(exc)) from None
     traj = sv.run_servo(task)
     cost = sv.servo_cost(traj, product.servo)
@@ -223,8 +224,8 @@ def cmd_servo(args) -> int:
 
 
 def cmd_costs(args) -> int:
-    from .core import costs
-    from .core.servo import ServoInputError
+    from .core.servo import costs
+    from .core.servo.tasks import ServoInputError
 
     product = load_or_report(args.file)
     if product is None:

@@ -1,5 +1,5 @@
 """Independent reference code for the planner tests: SPEC §2 re-implemented from scratch
-with plain sets and strings (nothing from disasm_gui.core.rules / hierarchy / planner).
+with plain sets and strings (nothing from disasm_gui.core.planning.rules / hierarchy / planner).
 
 - ``World``: the words of SPEC §2 (parent, inside, workpiece, holding fasteners, open
   unions, the closure condition) on a Product.

@@ -7,9 +7,9 @@ import cv2
 import numpy as np
 import pytest
 
-from disasm_gui.core import camera as cam
-from disasm_gui.core.model import Camera
-from disasm_gui.core.productfile import product_from_text
+from disasm_gui.core.servo import camera as cam
+from disasm_gui.core.product.model import Camera
+from disasm_gui.core.loading import product_from_text
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -114,7 +114,8 @@ def test_missing_or_broken_calibration_file_is_a_plain_error(tmp_path):
 
 def test_servo_uses_intrinsics_of_a_calibration_file(tmp_path):
     """A product with camera: {calibration: FILE}: the goal features are where those intrinsics put them."""
-    from disasm_gui.core import servo as sv
+    from disasm_gui.core.servo import servo as sv
+    from disasm_gui.core.servo import tasks as servo_tasks
 
     K = np.array([[760.0, 0.0, 300.0], [0.0, 770.0, 250.0], [0.0, 0.0, 1.0]])
     _write_opencv_calibration(tmp_path / "cam.yaml", K, np.zeros((5, 1)), (620, 500))
@@ -123,7 +124,7 @@ def test_servo_uses_intrinsics_of_a_calibration_file(tmp_path):
     text += "\ncamera: {calibration: cam.yaml}\n"
     product = product_from_text(text, source=str(tmp_path / "p.yaml"), base_dir=tmp_path)
     item = next(c for c in product.components if c.pose is not None)
-    task = sv.make_task(product, item.id, product.tools[0].id)
+    task = servo_tasks.make_task(product, item.id, product.tools[0].id)
     traj = sv.run_servo(task)
     wMx = item.pose.matrix()
     pw = item.feature_points() @ wMx[:3, :3].T + wMx[:3, 3]

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from disasm_gui.core.matrices import compute_matrices
-from disasm_gui.core.productfile import load_product
+from disasm_gui.core.product.matrices import compute_matrices
+from disasm_gui.core.loading import load_product
 
 ROOT = Path(__file__).resolve().parents[1]
 MINIMAL = ROOT / "products" / "minimal.yaml"

@@ -5,14 +5,15 @@ import re
 import numpy as np
 import pytest
 
-from disasm_gui.core import commands as cmd
-from disasm_gui.core.commands import CommandRefused, CommandStack
+from disasm_gui.core.product import commands as cmd
+from disasm_gui.core.product.commands import CommandRefused, CommandStack
 from disasm_gui.core.document import Document
-from disasm_gui.core.matrices import compute_matrices
-from disasm_gui.core.model import Component, Fastener, Pose, Product, Subassembly, Tool, Union
-from disasm_gui.core.paths import products_dir
-from disasm_gui.core.productfile import dump_product_text, load_product, product_to_dict
-from disasm_gui.core.validation import validate_product
+from disasm_gui.core.product.matrices import compute_matrices
+from disasm_gui.core.product.model import Component, Fastener, Pose, Product, Subassembly, Tool, Union
+from disasm_gui.core.product.paths import products_dir
+from disasm_gui.core.product.productfile import dump_product_text, product_to_dict
+from disasm_gui.core.loading import load_product
+from disasm_gui.core.product.validation import validate_product
 
 
 def minimal():

@@ -17,9 +17,9 @@ class Blocker:
 sys.meta_path.insert(0, Blocker())
 sys.modules['PySide6'] = None
 import disasm_gui.core as core
-names = [m.name for m in pkgutil.iter_modules(core.__path__)]
+names = [m.name for m in pkgutil.walk_packages(core.__path__, 'disasm_gui.core.')]
 for n in names:
-    importlib.import_module('disasm_gui.core.' + n)
+    importlib.import_module(n)
 import disasm_gui.cli
 loaded = [m for m in sys.modules if m.split('.')[0] in ('PySide6', 'shiboken6', 'pyqtgraph')]
 assert not [m for m in loaded if sys.modules[m] is not None], loaded
@@ -30,8 +30,9 @@ print(len(names))
 def test_core_imports_without_qt():
     out = subprocess.run([sys.executable, "-c", PROBE], cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    n_core = len(list(pkgutil.iter_modules([str(ROOT / "disasm_gui" / "core")])))
-    assert int(out.stdout.strip()) == n_core >= 8
+    core = ROOT / "disasm_gui" / "core"
+    n_core = len([p for p in core.rglob("*.py") if p.name != "__init__.py"]) + len(list(core.glob("*/__init__.py")))
+    assert int(out.stdout.strip()) == n_core >= 20
 
 
 def test_blocker_really_blocks_qt():

@@ -10,10 +10,12 @@ from pathlib import Path
 import jsonschema
 import pytest
 
-from disasm_gui.core import costs
-from disasm_gui.core import servo as sv
-from disasm_gui.core.model import Component, Fastener, Pose, Product, Subassembly, Tool, Union
-from disasm_gui.core.productfile import load_product
+from disasm_gui.core.servo import costs
+from disasm_gui.core.product import moves
+from disasm_gui.core.servo import servo as sv
+from disasm_gui.core.servo import tasks as servo_tasks
+from disasm_gui.core.product.model import Component, Fastener, Pose, Product, Subassembly, Tool, Union
+from disasm_gui.core.loading import load_product
 from disasm_gui.core.progress import TaskState
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,21 +59,21 @@ def test_relevant_pairs_by_hand():
     p = _small()
     # a: unions a–b (t2) and a→c (t3) have one end in {a}; b: a–b (t2), b–c (t1);
     # f: its own costs, tools in file order; m = {a, b}: b–c (t1), a→c (t3) (a–b is inside m)
-    assert costs.relevant_pairs(p) == [
+    assert moves.relevant_pairs(p) == [
         ("a", "t2"), ("a", "t3"), ("b", "t1"), ("b", "t2"),
         ("f", "t1"), ("f", "t3"),
         ("m", "t1"), ("m", "t3"),
     ]
-    assert costs.all_pairs(p) == [(x, t) for x in ("a", "b", "f", "m") for t in ("t1", "t2", "t3")]
+    assert moves.all_pairs(p) == [(x, t) for x in ("a", "b", "f", "m") for t in ("t1", "t2", "t3")]
 
 
 def test_table_values_are_weight_over_c_r():
     p = _small()
     p.servo = replace(p.servo, weight=2.5)
     table = costs.servo_cost_table(p)
-    assert set(table) == set(costs.relevant_pairs(p))
+    assert set(table) == set(moves.relevant_pairs(p))
     for (item, tool), value in table.items():
-        traj = sv.run_servo(sv.make_task(p, item, tool))
+        traj = sv.run_servo(servo_tasks.make_task(p, item, tool))
         assert traj.converged
         assert value == pytest.approx(2.5 / traj.c_r, rel=1e-12)
 
@@ -80,7 +82,7 @@ def test_table_zero_without_pose_or_when_disabled_inf_when_failing():
     p = _small()
     assert costs.servo_cost_table(p, pairs=[("c", "t1")]) == {("c", "t1"): 0.0}
     off = replace(p, servo=replace(p.servo, enabled=False))
-    assert costs.servo_cost_table(off) == {pair: 0.0 for pair in costs.relevant_pairs(p)}
+    assert costs.servo_cost_table(off) == {pair: 0.0 for pair in moves.relevant_pairs(p)}
     far = _small()
     far.components[0].pose = Pose((0.49, 0.6, 0.10), (0, 0, Y))  # out of the home camera's view
     table = costs.servo_cost_table(far, pairs=[("a", "t2"), ("b", "t2")])
@@ -88,9 +90,9 @@ def test_table_zero_without_pose_or_when_disabled_inf_when_failing():
 
 
 def test_unknown_pair_is_an_input_error():
-    with pytest.raises(sv.ServoInputError, match="unknown tool 'hammer'"):
+    with pytest.raises(servo_tasks.ServoInputError, match="unknown tool 'hammer'"):
         costs.servo_cost_table(_small(), pairs=[("a", "hammer")])
-    with pytest.raises(sv.ServoInputError, match="unknown item 'zz'"):
+    with pytest.raises(servo_tasks.ServoInputError, match="unknown item 'zz'"):
         costs.servo_cost_table(_small(), pairs=[("zz", "t1")])
 
 
@@ -158,7 +160,7 @@ def test_cache_hit_is_relabelled():
 
 def test_run_all_order_steps_and_json(pc):
     run = costs.run_all(pc)
-    assert [(t.item, t.tool) for t in run.trajectories] == costs.all_pairs(pc)
+    assert [(t.item, t.tool) for t in run.trajectories] == moves.all_pairs(pc)
     assert run.total_steps == sum(t.iterations for t in run.trajectories)
     doc = json.loads(json.dumps(costs.costs_to_json(run), allow_nan=False))
     jsonschema.validate(doc, json.loads((ROOT / "resources" / "schemas" / "costs.schema.json").read_text()))
@@ -171,7 +173,7 @@ def test_every_trajectory_of_the_bundled_products_converges(path):
     run = costs.run_all(product)
     failed = [(t.item, t.tool, t.failure_message) for t in run.trajectories if not t.converged]
     assert failed == []
-    assert len(run.trajectories) == len(costs.all_pairs(product))
+    assert len(run.trajectories) == len(moves.all_pairs(product))
     for t in run.trajectories:  # a margin from the image border and the joint limits all along
         px = t.features_px
         border = min(px[..., 0].min(), 640 - px[..., 0].max(), px[..., 1].min(), 480 - px[..., 1].max())
@@ -263,4 +265,4 @@ def test_cli_costs_json(tmp_path):
     assert out.returncode == 0 and "steps/s" in out.stdout
     doc = json.loads(target.read_text())
     jsonschema.validate(doc, json.loads((ROOT / "resources" / "schemas" / "costs.schema.json").read_text()))
-    assert len(doc["trajectories"]) == len(costs.all_pairs(load_product(PUMP)))
+    assert len(doc["trajectories"]) == len(moves.all_pairs(load_product(PUMP)))

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import numpy as np
 
-from disasm_gui.core.matrices import compute_matrices, matrices_to_json
-from disasm_gui.core.productfile import load_product, product_from_text
+from disasm_gui.core.product.matrices import compute_matrices, matrices_to_json
+from disasm_gui.core.loading import load_product, product_from_text
 
 ROOT = Path(__file__).resolve().parents[1]
 

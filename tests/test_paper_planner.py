@@ -10,12 +10,12 @@ import jsonschema
 import pytest
 
 from brute_force import ReplayError, World, replay
-from disasm_gui.core.generate import generate_product, random_servo_table
-from disasm_gui.core.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
-from disasm_gui.core.paper_planner import plan_paper
-from disasm_gui.core.plan import PlanState, plan_to_json
-from disasm_gui.core.planner import plan_optimal
-from disasm_gui.core.rules import UnreachableTarget
+from disasm_gui.core.product.generate import generate_product, random_servo_table
+from disasm_gui.core.product.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
+from disasm_gui.core.planning.paper_planner import plan_paper
+from disasm_gui.core.planning.plan import PlanState, plan_to_json
+from disasm_gui.core.planning.planner import plan_optimal
+from disasm_gui.core.planning.rules import UnreachableTarget
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN_SCHEMA = jsonschema.Draft202012Validator(

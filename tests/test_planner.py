@@ -15,9 +15,9 @@ import jsonschema
 import pytest
 
 from brute_force import World, brute_force_cost, replay
-from disasm_gui.core.generate import generate_product, random_servo_table
-from disasm_gui.core.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
-from disasm_gui.core.plan import (
+from disasm_gui.core.product.generate import generate_product, random_servo_table
+from disasm_gui.core.product.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
+from disasm_gui.core.planning.plan import (
     PlanState,
     PlanStateError,
     load_state,
@@ -26,10 +26,10 @@ from disasm_gui.core.plan import (
     save_state,
     state_after,
 )
-from disasm_gui.core.planner import Search, plan_optimal, relevant
+from disasm_gui.core.planning.planner import Search, plan_optimal, relevant
 from disasm_gui.core.progress import TaskState
-from disasm_gui.core.rules import PlanningError, Rules, UnreachableTarget
-from disasm_gui.core.validation import validate_product
+from disasm_gui.core.planning.rules import PlanningError, Rules, UnreachableTarget
+from disasm_gui.core.product.validation import validate_product
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = json.loads((ROOT / "resources" / "schemas" / "plan.schema.json").read_text())
@@ -342,8 +342,8 @@ def run_cli(*args):
 
 
 def test_desktop_pc_every_component_proven_optimal():
-    from disasm_gui.core.costs import servo_cost_table
-    from disasm_gui.core.productfile import load_product
+    from disasm_gui.core.servo.costs import servo_cost_table
+    from disasm_gui.core.loading import load_product
 
     product = load_product(ROOT / "products" / "desktop_pc.yaml")
     servo = servo_cost_table(product)
@@ -368,7 +368,7 @@ def test_cli_plan_json_and_table(tmp_path):
     doc = json.loads(out.stdout)
     PLAN_SCHEMA.validate(doc)
     assert doc["optimal"] and doc["target"] == "ram1" and doc["servo"] is False
-    from disasm_gui.core.productfile import load_product
+    from disasm_gui.core.loading import load_product
 
     product = load_product(ROOT / "products" / "desktop_pc.yaml")
     assert close(replay(product, doc, {})["total_cost"], doc["total_cost"])

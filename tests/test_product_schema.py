@@ -7,7 +7,8 @@ import jsonschema
 import pytest
 import yaml
 
-from disasm_gui.core.productfile import dump_product_text, load_product
+from disasm_gui.core.product.productfile import dump_product_text
+from disasm_gui.core.loading import load_product
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = json.loads((ROOT / "resources" / "schemas" / "product.schema.json").read_text())

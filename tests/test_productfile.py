@@ -8,15 +8,10 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from disasm_gui.core.model import Pose
-from disasm_gui.core.problems import ProductError
-from disasm_gui.core.productfile import (
-    dump_product_text,
-    load_product,
-    product_from_text,
-    read_product,
-    save_product,
-)
+from disasm_gui.core.product.model import Pose
+from disasm_gui.core.product.problems import ProductError
+from disasm_gui.core.product.productfile import dump_product_text, save_product
+from disasm_gui.core.loading import load_product, product_from_text, read_product
 
 ROOT = Path(__file__).resolve().parents[1]
 PRODUCTS = sorted((ROOT / "products").glob("*.yaml"))
@@ -61,7 +56,7 @@ def test_save_is_atomic_and_keeps_the_old_file_on_failure(tmp_path, monkeypatch)
     p = load_product(ROOT / "products" / "minimal.yaml")
     target = tmp_path / "box.yaml"
     target.write_text("old content")
-    import disasm_gui.core.productfile as pf
+    import disasm_gui.core.product.productfile as pf
 
     def boom(*a, **k):
         raise OSError(28, "No space left on device")

@@ -3,8 +3,8 @@
 import cv2
 import numpy as np
 
-from disasm_gui.core.model import Camera, Component, Pose, Product
-from disasm_gui.core.render import render_frame, scene_items, write_video
+from disasm_gui.core.product.model import Camera, Component, Pose, Product
+from disasm_gui.core.servo.render import render_frame, scene_items, write_video
 
 
 def looking_down(height):

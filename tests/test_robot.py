@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from disasm_gui.core import paths
-from disasm_gui.core.model import Pose, Robot
-from disasm_gui.core.robot import RobotError, build_robot, bundled_robots, load_robot, manipulability
+from disasm_gui.core.product import paths
+from disasm_gui.core.product.model import Pose, Robot
+from disasm_gui.core.servo.robot import RobotError, build_robot, bundled_robots, load_robot, manipulability
 
 UR5_HOME = (0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
 PANDA_READY = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)

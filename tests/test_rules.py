@@ -1,4 +1,4 @@
-"""SPEC §2 state semantics in disasm_gui.core.rules, checked on hand-built products against
+"""SPEC §2 state semantics in disasm_gui.core.planning.rules, checked on hand-built products against
 values worked out by hand, and the per-removal tool/order optimisation against brute force."""
 
 import itertools
@@ -7,9 +7,9 @@ import random
 
 import pytest
 
-from disasm_gui.core.model import Component, Fastener, Product, Subassembly, Tool, Union
-from disasm_gui.core.plan import PlanState
-from disasm_gui.core.rules import (
+from disasm_gui.core.product.model import Component, Fastener, Product, Subassembly, Tool, Union
+from disasm_gui.core.planning.plan import PlanState
+from disasm_gui.core.planning.rules import (
     ROOT,
     PlanningError,
     Rules,

@@ -10,12 +10,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from disasm_gui.core import camera as cam
-from disasm_gui.core import servo as sv
-from disasm_gui.core.model import Camera, Pose, Robot, ServoSettings, Tool
-from disasm_gui.core.productfile import load_product
+from disasm_gui.core.servo import camera as cam
+from disasm_gui.core.servo import servo as sv
+from disasm_gui.core.servo import tasks as servo_tasks
+from disasm_gui.core.product.model import Camera, Pose, Robot, ServoSettings, Tool
+from disasm_gui.core.loading import load_product
 from disasm_gui.core.progress import TaskState
-from disasm_gui.core.robot import build_robot, load_robot
+from disasm_gui.core.servo.robot import build_robot, load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 PC = ROOT / "products" / "desktop_pc.yaml"
@@ -49,7 +50,7 @@ def _square(goal, a=0.1, Z=1.0):
 def _free_task(goal, start, points, **settings):
     base = dict(gain=1.0, dt=0.04, max_iterations=1000, tolerance=0.5, interaction="current")
     base.update(settings)
-    return sv.ServoTask(item="x", tool="t", points_w=points, goal=goal, camera=Camera(),
+    return servo_tasks.ServoTask(item="x", tool="t", points_w=points, goal=goal, camera=Camera(),
                         settings=ServoSettings(**base), robot=None, start=start)
 
 
@@ -95,7 +96,7 @@ def test_hot_path_interaction_matrix_equals_formula():
 
 def test_goal_pose_formula():
     wMx = Pose((0.4, 0.1, 0.2), (0.1, -0.2, 0.3)).matrix()
-    goal = sv.goal_pose(wMx, 0.3, 0.5)
+    goal = servo_tasks.goal_pose(wMx, 0.3, 0.5)
     rx = np.diag([1.0, -1.0, -1.0, 1.0])
     np.testing.assert_allclose(goal, wMx @ _trans(0, 0, 0.3) @ rx @ _rot_z(0.5), atol=1e-15)
     # the camera looks down the item's -z axis at the item origin
@@ -158,7 +159,7 @@ def test_pure_translation_with_desired_interaction_shrinks_error_by_one_minus_la
 
 
 def test_eye_in_hand_final_pose_reproduces_desired_features(pc):
-    task = sv.make_task(pc, "ram1", "gripper")
+    task = servo_tasks.make_task(pc, "ram1", "gripper")
     traj = sv.run_servo(task)
     assert traj.converged and traj.q.shape == (traj.iterations + 1, 6)
     T = task.robot.camera_pose(traj.q[-1])
@@ -199,14 +200,14 @@ def _check_steps_against_pinv(task, traj):
 def test_arm_steps_equal_pinv_control_law(pc, mode):
     product = pc.copy()
     product.servo.interaction = mode
-    task = sv.make_task(product, "gpu", "gripper")
+    task = servo_tasks.make_task(product, "gpu", "gripper")
     traj = sv.run_servo(task)
     assert traj.converged
     _check_steps_against_pinv(task, traj)
 
 
 def test_quality_measures_along_the_trajectory(pc):
-    task = sv.make_task(pc, "cmos_battery", "pry_tool")
+    task = servo_tasks.make_task(pc, "cmos_battery", "pry_tool")
     traj = sv.run_servo(task)
     s, c, sn = np.sin, np.cos, traj.q
     a2, a3, d5 = -0.425, -0.39225, 0.09465
@@ -243,7 +244,7 @@ def test_batched_steps_equal_pinv_control_law(pc, mode, robot):
                             interaction=mode, max_iterations=40) for i in range(3)]
     else:
         product.servo.max_iterations = 40  # all three still running at every step
-        tasks = [sv.make_task(product, "ram1", t) for t in ("gripper", "pry_tool", "suction")]
+        tasks = [servo_tasks.make_task(product, "ram1", t) for t in ("gripper", "pry_tool", "suction")]
     for task, traj in zip(tasks, sv.simulate(tasks)):
         assert traj.failure == "max_iterations" and traj.iterations == 40
         _check_steps_against_pinv(task, traj)
@@ -251,7 +252,7 @@ def test_batched_steps_equal_pinv_control_law(pc, mode, robot):
 
 def test_redundant_arm_converges_with_minimum_norm_joint_velocities(pc):
     product = _panda_product(pc)
-    task = sv.make_task(product, "ram1", "gripper")
+    task = servo_tasks.make_task(product, "ram1", "gripper")
     traj = sv.run_servo(task)
     assert traj.converged, traj.failure_message
     assert traj.q.shape[1] == 7 and np.all(traj.omega_r > 0)
@@ -274,7 +275,7 @@ def test_degenerate_features_fall_back_to_pinv():
 
 
 def test_batch_equals_one_by_one(pc):
-    tasks = [sv.make_task(pc, i, t) for i, t in [("ram1", "gripper"), ("psu", "gripper"), ("side_screw1", "screwdriver"),
+    tasks = [servo_tasks.make_task(pc, i, t) for i, t in [("ram1", "gripper"), ("psu", "gripper"), ("side_screw1", "screwdriver"),
                                                  ("io_shield", "pry_tool")]]
     goal = Pose((0.1, 0.0, 0.8), (math.pi, 0.0, 0.2)).matrix()
     tasks.append(_free_task(goal, goal @ _trans(0.03, -0.02, -0.05), _square(goal, Z=0.7)))
@@ -322,7 +323,7 @@ def test_joint_limit(pc):
     robot = build_robot(text, pc.robot)
     product = pc.copy()
     product.tools.append(Tool("twist", standoff=0.3, yaw=0.6))  # the goal turns the wrist
-    traj = sv.run_servo(sv.make_task(product, "ram1", "twist", robot=robot))
+    traj = sv.run_servo(servo_tasks.make_task(product, "ram1", "twist", robot=robot))
     assert traj.failure == "joint_limit" and traj.iterations > 0
     assert "wrist_3_joint" in traj.failure_message
     assert np.all(np.abs(traj.q[:, 5]) <= 0.05)
@@ -333,7 +334,7 @@ def test_singular_arm():
     robot = load_robot(Robot(urdf="ur5", home=(0.0, -1.5708, 1.5708, -1.5708, 0.0, 0.0)))
     T = robot.camera_pose(robot.home)
     goal = T @ _trans(0.02, 0.0, 0.0)
-    task = sv.ServoTask("x", "t", _square(goal, a=0.05, Z=0.4), goal, Camera(), ServoSettings(), robot, robot.home)
+    task = servo_tasks.ServoTask("x", "t", _square(goal, a=0.05, Z=0.4), goal, Camera(), ServoSettings(), robot, robot.home)
     traj = sv.run_servo(task)
     assert (traj.failure, traj.iterations, traj.samples) == ("singular", 0, 1)
     assert traj.omega_r[0] < 1e-9
@@ -364,18 +365,18 @@ def test_converged_at_start_needs_no_step():
 
 
 def test_make_task_input_errors(pc):
-    with pytest.raises(sv.ServoInputError, match="unknown item 'nope'"):
-        sv.make_task(pc, "nope", "gripper")
-    with pytest.raises(sv.ServoInputError, match="unknown tool 'hammer'"):
-        sv.make_task(pc, "ram1", "hammer")
+    with pytest.raises(servo_tasks.ServoInputError, match="unknown item 'nope'"):
+        servo_tasks.make_task(pc, "nope", "gripper")
+    with pytest.raises(servo_tasks.ServoInputError, match="unknown tool 'hammer'"):
+        servo_tasks.make_task(pc, "ram1", "hammer")
     no_pose = pc.copy()
     no_pose.component("chassis").pose = None
-    with pytest.raises(sv.ServoInputError, match="'chassis' has no pose"):
-        sv.make_task(no_pose, "chassis", "gripper")
+    with pytest.raises(servo_tasks.ServoInputError, match="'chassis' has no pose"):
+        servo_tasks.make_task(no_pose, "chassis", "gripper")
     bad = pc.copy()
     bad.servo = replace(bad.servo, interaction="both")
-    with pytest.raises(sv.ServoInputError, match="servo.interaction"):
-        sv.make_task(bad, "ram1", "gripper")
+    with pytest.raises(servo_tasks.ServoInputError, match="servo.interaction"):
+        servo_tasks.make_task(bad, "ram1", "gripper")
 
 
 # ------------------------------------------------------------------------------------------
@@ -384,7 +385,7 @@ def test_make_task_input_errors(pc):
 
 def test_trajectory_json_follows_schema(pc):
     schema = json.loads((ROOT / "resources" / "schemas" / "servo.schema.json").read_text())
-    arm = sv.run_servo(sv.make_task(pc, "hdd", "suction"))
+    arm = sv.run_servo(servo_tasks.make_task(pc, "hdd", "suction"))
     goal = Pose((0.0, 0.0, 1.0), (math.pi, 0.0, 0.0)).matrix()
     free = sv.run_servo(_free_task(goal, goal @ _trans(0.05, 0.0, 0.0), _square(goal)))
     failed = sv.run_servo(_free_task(goal, goal @ _trans(0, 0, 1.2), _square(goal)))
@@ -403,7 +404,7 @@ def test_trajectory_json_follows_schema(pc):
 
 
 def test_progress_and_cancellation(pc):
-    tasks = [sv.make_task(pc, i, "gripper") for i in ("ram1", "ram2", "gpu")]
+    tasks = [servo_tasks.make_task(pc, i, "gripper") for i in ("ram1", "ram2", "gpu")]
     seen = []
     state = TaskState(on_progress=lambda f, m: seen.append(f))
     out = sv.simulate(tasks, state)
@@ -417,14 +418,14 @@ def test_progress_and_cancellation(pc):
 
 def test_free_camera_product(pc):
     """robot: {type: free_camera, start}: the camera starts where the UR5 home would put it."""
-    from disasm_gui.core import costs
-    from disasm_gui.core.model import FREE_CAMERA
+    from disasm_gui.core.servo import costs
+    from disasm_gui.core.product.model import FREE_CAMERA
 
-    T = sv.resolve_robot(pc).camera_pose(pc.robot.home)
+    T = servo_tasks.resolve_robot(pc).camera_pose(pc.robot.home)
     roll, pitch, yaw = math.atan2(T[2, 1], T[2, 2]), -math.asin(T[2, 0]), math.atan2(T[1, 0], T[0, 0])
     product = pc.copy()
     product.robot = Robot(type=FREE_CAMERA, start=Pose(tuple(T[:3, 3]), (roll, pitch, yaw)))
-    task = sv.make_task(product, "ram1", "gripper")
+    task = servo_tasks.make_task(product, "ram1", "gripper")
     assert task.robot is None
     np.testing.assert_allclose(task.start, T, atol=1e-12)
     traj = sv.run_servo(task)

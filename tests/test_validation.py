@@ -5,7 +5,7 @@ import copy
 import pytest
 import yaml
 
-from disasm_gui.core.productfile import read_product
+from disasm_gui.core.loading import read_product
 
 BASE = {
     "format": "disasm-product/1",
@@ -134,8 +134,8 @@ def test_indices_stay_those_of_the_file_after_an_unreadable_entry():
 
 
 def test_calibration_file_is_read(tmp_path):
-    from disasm_gui.core.calibration import write_calibration
-    from disasm_gui.core.model import Camera
+    from disasm_gui.core.product.calibration import write_calibration
+    from disasm_gui.core.product.model import Camera
 
     write_calibration(tmp_path / "cam.yaml", Camera(fx=600, fy=610, cx=300, cy=200, width=600, height=400))
     doc = edited(lambda d: d.update(camera={"calibration": "cam.yaml"}))

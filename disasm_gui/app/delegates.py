@@ -7,7 +7,7 @@ from __future__ import annotations
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QLineEdit, QStyledItemDelegate
 
-from ..core.commands import CommandRefused, parse_binary, parse_cost
+from ..core.product.commands import CommandRefused, parse_binary, parse_cost
 
 
 class CellDelegate(QStyledItemDelegate):

@@ -1,12 +1,12 @@
 """Exports from the app: the plan JSON (SPEC §5), plots as PNG, a servo playback as a video.
 
-- ``export_plan(plan, path)``: ``core.plan.plan_to_json``, validated against
+- ``export_plan(plan, path)``: ``core.planning.plan.plan_to_json``, validated against
   ``resources/schemas/plan.schema.json`` before anything is written; a plan that does not
   match is refused with each problem's place (``steps[3].tool: ...``). The file is
   written atomically (a temporary file renamed over the target).
 - ``export_png(item, path, width)``: a pyqtgraph PlotItem, or a whole GraphicsScene, through
   ``pyqtgraph.exporters.ImageExporter``.
-- ``export_video(product, traj, path, ...)``: ``core.render.trajectory_video`` (OpenCV);
+- ``export_video(product, traj, path, ...)``: ``core.servo.render.trajectory_video`` (OpenCV);
   takes ``state`` so the app runs it in the background.
 
 Every failure is an ``ExportError`` whose message says what and where; no traceback.
@@ -20,8 +20,8 @@ import os
 import tempfile
 from pathlib import Path
 
-from ..core.paths import schemas_dir
-from ..core.plan import plan_to_json
+from ..core.product.paths import schemas_dir
+from ..core.planning.plan import plan_to_json
 
 PLAN_SCHEMA = "plan.schema.json"
 
@@ -134,7 +134,7 @@ def export_png(item, path, width: int | None = None) -> str:
 # --- video ------------------------------------------------------------------------------------
 def export_video(product, traj, path, fps: float = 25.0, stride: int = 1, state=None) -> int:
     """Render the trajectory's playback to a video file with OpenCV; returns frames written."""
-    from ..core.render import trajectory_video
+    from ..core.servo.render import trajectory_video
 
     if traj.samples == 0:
         raise ExportError(f"{traj.item} / {traj.tool}: the trajectory has no samples to play")

@@ -24,8 +24,8 @@ from PySide6.QtCore import QRectF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QPen
 from PySide6.QtWidgets import QGraphicsRectItem, QVBoxLayout, QWidget
 
-from ..core.hierarchy import build_hierarchy
-from ..core.plan import UNFASTEN
+from ..core.product.hierarchy import build_hierarchy
+from ..core.planning.plan import UNFASTEN
 
 CONTACT_PEN = pg.mkPen((120, 120, 120), width=2)
 CLOSURE_PEN = pg.mkPen((230, 120, 0), width=2, style=Qt.DashLine)

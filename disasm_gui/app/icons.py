@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from PySide6.QtGui import QIcon
 
-from ..core.paths import resources_dir
+from ..core.product.paths import resources_dir
 
 KINDS = ("product", "tools", "component", "fastener", "subassembly", "tool", "app")
 

@@ -14,12 +14,12 @@ from PySide6.QtWidgets import (
     QScrollArea, QSizePolicy, QTableView, QVBoxLayout, QWidget,
 )
 
-from ..core.commands import (
+from ..core.product.commands import (
     CommandRefused, MoveItem, RenameId, SetFastenerCost, SetFastens, SetFeatures, SetInitialTool,
     SETTINGS, SetName, SetPose, SetSetting, SetToolField, SetUnionCost, SetUnionRoute, descendants, parse_cost,
     parent_of,
 )
-from ..core.model import DEFAULT_FEATURES, INTERACTION_MODES, Pose
+from ..core.product.model import DEFAULT_FEATURES, INTERACTION_MODES, Pose
 from .icons import icon
 from .matrixmodels import format_number
 from .roles import (

@@ -53,8 +53,8 @@ def recovery_dir() -> Path:
 def offer_recovery(window, store) -> bool:
     """Offer autosaves left by a crash; True when one was opened."""
     from ..core.document import Document
-    from ..core.problems import ProductError
-    from ..core.productfile import product_from_text
+    from ..core.product.problems import ProductError
+    from ..core.loading import product_from_text
 
     for rec in store.pending():
         answer = window.prompter.ask_recover(rec)
@@ -89,9 +89,9 @@ def main(argv=None) -> int:
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
-    from ..core.paths import default_product
-    from ..core.problems import ProductError
-    from ..core.productfile import load_product
+    from ..core.product.paths import default_product
+    from ..core.product.problems import ProductError
+    from ..core.loading import load_product
     from .icons import icon
     from .mainwindow import MainWindow
     from .recovery import RecoveryStore
@@ -126,7 +126,7 @@ def main(argv=None) -> int:
 def open_window(path=None, settings=None, recovery=None, prompter=None):
     """A shown main window on path (default: the bundled desktop PC), after offering any
     autosave a crash left behind."""
-    from ..core.paths import default_product
+    from ..core.product.paths import default_product
     from .mainwindow import MainWindow
 
     window = MainWindow(settings=settings, recovery=recovery, prompter=prompter)

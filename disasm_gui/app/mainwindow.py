@@ -19,10 +19,10 @@ from PySide6.QtWidgets import (
     QTreeView, QVBoxLayout, QWidget,
 )
 
-from ..core.commands import AddItem, DeleteItems, DuplicateItem, Macro, group_items, new_item, parent_of, unique_id
+from ..core.product.commands import AddItem, DeleteItems, DuplicateItem, Macro, group_items, new_item, parent_of, unique_id
 from ..core.document import Document
-from ..core.model import Component, Product, Subassembly
-from ..core.problems import ProductError
+from ..core.product.model import Component, Product, Subassembly
+from ..core.product.problems import ProductError
 from .icons import icon
 from .inspector import Inspector
 from .matrixmodels import MATRIX_NAMES, TITLES, MatrixModel
@@ -38,7 +38,7 @@ PRODUCT_SUFFIXES = (".yaml", ".yml")
 
 def _servo_table(product, cache, state=None):
     """costs.servo_cost_table in the worker thread (imported there: it loads Pinocchio)."""
-    from ..core.costs import servo_cost_table
+    from ..core.servo.costs import servo_cost_table
 
     return servo_cost_table(product, state=state, cache=cache)
 

@@ -14,10 +14,10 @@ import math
 from PySide6.QtCore import QAbstractTableModel, QModelIndex
 from PySide6.QtGui import QBrush, QColor
 
-from ..core.commands import (
+from ..core.product.commands import (
     BINARY_MATRICES, MATRIX_SHAPES, CommandRefused, cell_command, find_union, matrix_labels,
 )
-from ..core.model import CLOSURE, CONTACT
+from ..core.product.model import CLOSURE, CONTACT
 from .roles import (
     ALIGN_CENTER, ALIGNMENT, BACKGROUND, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL,
     TOOLTIP, VERTICAL,

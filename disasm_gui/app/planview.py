@@ -2,7 +2,7 @@
 
 - A target (a component or subassembly, from the list or the tree selection) and the
   planners to run. Planning runs through the worker: first the servo costs of every pair
-  the target can need (``core.costs.servo_cost_table`` with the document's
+  the target can need (``core.servo.costs.servo_cost_table`` with the document's
   ``TrajectoryCache``), then ``plan_optimal`` and ``plan_paper``. A progress bar and Cancel;
   the window never waits. Cancelling the optimal search keeps its best plan so far.
 - Two step tables side by side (index, action, item, union, tool, cost, servo, tool change,
@@ -36,13 +36,14 @@ from PySide6.QtWidgets import (
     QVBoxLayout, QWidget,
 )
 
-from ..core import costs as core_costs
-from ..core.paper_planner import plan_paper
-from ..core.plan import SEPARATE, UNFASTEN, Plan, PlanState, state_after
-from ..core.planner import plan_optimal, relevant_pairs
+from ..core.servo import costs as core_costs
+from ..core.planning.paper_planner import plan_paper
+from ..core.planning.plan import SEPARATE, UNFASTEN, Plan, PlanState, state_after
+from ..core.planning.planner import plan_optimal, relevant_pairs
 from ..core.progress import Cancelled
-from ..core.rules import PlanningError, UnreachableTarget
-from ..core.servo import ServoInputError, servo_cost
+from ..core.planning.rules import PlanningError, UnreachableTarget
+from ..core.servo.servo import servo_cost
+from ..core.servo.tasks import ServoInputError
 from .exporting import ExportError, export_plan
 from .graphview import ProductGraph, order_colour
 from .servopanel import ServoPanel

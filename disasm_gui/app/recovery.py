@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-from ..core.productfile import atomic_write_text, dump_product_text
+from ..core.product.productfile import atomic_write_text, dump_product_text
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """The servo playback panel: one visual-servoing trajectory (SPEC §3) played back.
 
 Left, the image plane in pixels (the camera's width × height, y down): behind it the
-simulated camera frame drawn by OpenCV (``core.render``: the work table, the items with a
+simulated camera frame drawn by OpenCV (``core.servo.render``: the work table, the items with a
 pose, the servoed item highlighted), on top the current features, the desired features
 and each feature's trace so far. Right, against the iteration: ω_r, ω_v and ω (log scale,
 they differ by orders of magnitude) with C_r = min ω marked; the camera velocity; the arm's
@@ -29,8 +29,9 @@ from PySide6.QtWidgets import (
     QVBoxLayout, QWidget,
 )
 
-from ..core import render
-from ..core.servo import FAILURES, ServoInputError, resolve_camera
+from ..core.servo import render
+from ..core.servo.servo import FAILURES
+from ..core.servo.tasks import ServoInputError, resolve_camera
 from .worker import Worker
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
@@ -49,7 +50,7 @@ DESIRED_COLOUR = tuple(reversed(render.DESIRED))
 
 
 def feature_colour(j: int) -> tuple:
-    """The RGB colour of feature j (the BGR colours core.render uses, turned around)."""
+    """The RGB colour of feature j (the BGR colours core.servo.render uses, turned around)."""
     b, g, r = render.FEATURE_COLOURS[j % len(render.FEATURE_COLOURS)]
     return (r, g, b)
 

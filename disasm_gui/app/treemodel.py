@@ -16,8 +16,8 @@ from __future__ import annotations
 from PySide6.QtCore import QAbstractItemModel, QByteArray, QMimeData, QModelIndex, Qt
 from PySide6.QtGui import QFont
 
-from ..core.commands import Macro, MoveItem, RenameId, SetName
-from ..core.hierarchy import build_hierarchy
+from ..core.product.commands import Macro, MoveItem, RenameId, SetName
+from ..core.product.hierarchy import build_hierarchy
 from .icons import icon
 from .roles import (
     DECORATION, DISPLAY, DRAG, DROP, EDIT, EDITABLE, EDITABLE_CELL, FONT, HORIZONTAL, READ_ONLY_CELL, TOOLTIP,

@@ -12,7 +12,7 @@ from __future__ import annotations
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoCommand, QUndoStack
 
-from ..core.commands import Command, CommandRefused
+from ..core.product.commands import Command, CommandRefused
 from ..core.document import Change, Document
 
 

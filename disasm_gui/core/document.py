@@ -12,10 +12,11 @@ import os
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
-from .commands import Command, CommandStack, StackEvent, default_validator
-from .matrices import Matrices, compute_matrices
-from .model import Product
-from .productfile import load_product, save_product
+from .product.commands import Command, CommandStack, StackEvent, default_validator
+from .product.matrices import Matrices, compute_matrices
+from .product.model import Product
+from .loading import load_product
+from .product.productfile import save_product
 
 
 @dataclass
@@ -89,7 +90,7 @@ class Document:
     def trajectory_cache(self):
         """The document's ``costs.TrajectoryCache`` (made on first use; thread-safe)."""
         if self._trajectories is None:
-            from .costs import TrajectoryCache
+            from .servo.costs import TrajectoryCache
 
             self._trajectories = TrajectoryCache()
         return self._trajectories

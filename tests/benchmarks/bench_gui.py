@@ -31,8 +31,8 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
 from disasm_gui.app.mainwindow import MainWindow  # noqa: E402
-from disasm_gui.core.generate import generate_product, random_servo_table  # noqa: E402
-from disasm_gui.core.productfile import save_product  # noqa: E402
+from disasm_gui.core.product.generate import generate_product, random_servo_table  # noqa: E402
+from disasm_gui.core.product.productfile import save_product  # noqa: E402
 
 GOAL_S = 1.0
 

@@ -26,9 +26,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from disasm_gui.core.generate import generate_product, random_servo_table  # noqa: E402
-from disasm_gui.core.planner import plan_optimal, relevant  # noqa: E402
-from disasm_gui.core.rules import Rules, UnreachableTarget, bits  # noqa: E402
+from disasm_gui.core.product.generate import generate_product, random_servo_table  # noqa: E402
+from disasm_gui.core.planning.planner import plan_optimal, relevant  # noqa: E402
+from disasm_gui.core.planning.rules import Rules, UnreachableTarget, bits  # noqa: E402
 
 
 def depends_on(product, target) -> int:
@@ -83,13 +83,13 @@ HEADER = f"  {'target':<28} {'total cost':>11} {'time':>9} {'expanded':>9} {'ste
 
 
 def bench_bundled(time_limit, use_servo):
-    from disasm_gui.core.productfile import load_product
+    from disasm_gui.core.loading import load_product
 
     for path in sorted((ROOT / "products").glob("*.yaml")):
         product = load_product(path)
         servo = {}
         if use_servo:
-            from disasm_gui.core.costs import servo_cost_table
+            from disasm_gui.core.servo.costs import servo_cost_table
 
             t0 = time.perf_counter()
             servo = servo_cost_table(product)

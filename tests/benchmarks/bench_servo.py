@@ -31,9 +31,10 @@ import pinocchio as pin  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from disasm_gui.core import costs  # noqa: E402
-from disasm_gui.core import servo as sv  # noqa: E402
-from disasm_gui.core.productfile import load_product  # noqa: E402
+from disasm_gui.core.servo import costs  # noqa: E402
+from disasm_gui.core.servo import servo as sv  # noqa: E402
+from disasm_gui.core.servo import tasks as servo_tasks
+from disasm_gui.core.loading import load_product  # noqa: E402
 
 PAIRS = [("odd_screw", "screwdriver"), ("ram1", "gripper"), ("psu", "gripper"), ("side_cover", "suction")]
 
@@ -101,8 +102,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args(argv)
     product = load_product(ROOT / "products" / "desktop_pc.yaml")
-    robot = sv.resolve_robot(product)
-    tasks = [sv.make_task(product, i, t, robot=robot) for i, t in PAIRS]
+    robot = servo_tasks.resolve_robot(product)
+    tasks = [servo_tasks.make_task(product, i, t, robot=robot) for i, t in PAIRS]
     for task in tasks:  # warm up
         sv.run_servo(task)
         naive_servo(task)
@@ -129,7 +130,7 @@ def main(argv=None) -> int:
 
     long_product = product.copy()
     long_product.servo.tolerance = 1e-9  # runs to max_iterations: the steady-state step rate
-    long_task = sv.make_task(long_product, "ram1", "gripper", robot=robot)
+    long_task = servo_tasks.make_task(long_product, "ram1", "gripper", robot=robot)
     traj, t_long, b_long, c_long = timed(lambda: sv.run_servo(long_task), args.repeat)
     print(f"  {traj.iterations} steps of one trajectory: {traj.iterations / t_long:,.0f} steps/s "
           f"[{traj.iterations / b_long:,.0f}] cpu {traj.iterations / c_long:,.0f}")

@@ -15,7 +15,7 @@ from PySide6.QtWidgets import QApplication  # noqa: E402
 
 from disasm_gui.app.mainwindow import MainWindow  # noqa: E402
 from disasm_gui.app.recovery import RecoveryStore  # noqa: E402
-from disasm_gui.core.paths import products_dir  # noqa: E402
+from disasm_gui.core.product.paths import products_dir  # noqa: E402
 
 
 def _active_timers():

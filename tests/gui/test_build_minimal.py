@@ -8,10 +8,11 @@ poses and settings in the inspector, toggle 0/1 cells and type costs in the matr
 
 from PySide6.QtWidgets import QCheckBox, QComboBox, QLineEdit, QStyleOptionViewItem
 
-from disasm_gui.core.commands import SETTINGS
-from disasm_gui.core.model import Product, Tool
-from disasm_gui.core.paths import products_dir
-from disasm_gui.core.productfile import load_product, product_to_dict
+from disasm_gui.core.product.commands import SETTINGS
+from disasm_gui.core.product.model import Product, Tool
+from disasm_gui.core.product.paths import products_dir
+from disasm_gui.core.product.productfile import product_to_dict
+from disasm_gui.core.loading import load_product
 
 
 def rename(w, old, new_id, name):

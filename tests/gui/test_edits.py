@@ -8,9 +8,9 @@ from PySide6.QtGui import QDragEnterEvent, QDragMoveEvent, QDropEvent
 from PySide6.QtWidgets import QApplication, QLineEdit, QStyleOptionViewItem
 
 from disasm_gui.app.treemodel import MIME
-from disasm_gui.core.hierarchy import build_hierarchy
-from disasm_gui.core.model import Pose
-from disasm_gui.core.productfile import product_to_dict
+from disasm_gui.core.product.hierarchy import build_hierarchy
+from disasm_gui.core.product.model import Pose
+from disasm_gui.core.product.productfile import product_to_dict
 
 
 def snap(window):
@@ -362,8 +362,8 @@ def test_selection_is_shared(window):
 
 def test_servo_costs_are_computed_in_the_background(make_window, qtbot):
     """With servo costs on, C shows base + servo(X, t) as costs.servo_cost_table gives it."""
-    from disasm_gui.core.costs import servo_cost_table
-    from disasm_gui.core.paths import products_dir
+    from disasm_gui.core.servo.costs import servo_cost_table
+    from disasm_gui.core.product.paths import products_dir
 
     w = make_window(products_dir() / "desktop_pc.yaml", servo_costs=True)
     assert w.servo_state == "computing"

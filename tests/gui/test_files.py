@@ -13,8 +13,9 @@ from PySide6.QtGui import QCloseEvent, QDragEnterEvent, QDropEvent
 
 from disasm_gui.app.main import offer_recovery, open_window
 from disasm_gui.app.recovery import RecoveryStore
-from disasm_gui.core.paths import default_product, products_dir
-from disasm_gui.core.productfile import load_product, product_to_dict
+from disasm_gui.core.product.paths import default_product, products_dir
+from disasm_gui.core.product.productfile import product_to_dict
+from disasm_gui.core.loading import load_product
 
 
 def copy_of(tmp_path, name="minimal.yaml"):

@@ -7,10 +7,10 @@ from PySide6.QtCore import QModelIndex, Qt
 from disasm_gui.app.inspector import CostTableModel
 from disasm_gui.app.matrixmodels import MATRIX_NAMES, MatrixModel
 from disasm_gui.app.treemodel import ProductTreeModel
-from disasm_gui.core.commands import (
+from disasm_gui.core.product.commands import (
     DeleteItems, DuplicateItem, MoveItem, RenameId, SetUnion, SetUnionCost, group_items, new_item,
 )
-from disasm_gui.core.hierarchy import build_hierarchy
+from disasm_gui.core.product.hierarchy import build_hierarchy
 
 
 def _edits(editor):

@@ -11,18 +11,19 @@ from disasm_gui.app import planview as pv
 from disasm_gui.app.planview import PlanView, failure_prefix
 from disasm_gui.app.servopanel import ServoPanel
 from disasm_gui.app.undo import Editor
-from disasm_gui.core import servo as core_servo
-from disasm_gui.core.commands import SetFastenerCost, SetPose
-from disasm_gui.core.costs import servo_cost_table
+from disasm_gui.core.servo import servo as core_servo
+from disasm_gui.core.servo import tasks as servo_tasks
+from disasm_gui.core.product.commands import SetFastenerCost, SetPose
+from disasm_gui.core.servo.costs import servo_cost_table
 from disasm_gui.core.document import Document
-from disasm_gui.core.generate import generate_product
-from disasm_gui.core.model import Pose
-from disasm_gui.core.paper_planner import plan_paper
-from disasm_gui.core.paths import products_dir, schemas_dir
-from disasm_gui.core.plan import PlanState, plan_to_json, state_after
-from disasm_gui.core.planner import plan_optimal, relevant_pairs
-from disasm_gui.core.productfile import load_product
-from disasm_gui.core.rules import UnreachableTarget
+from disasm_gui.core.product.generate import generate_product
+from disasm_gui.core.product.model import Pose
+from disasm_gui.core.planning.paper_planner import plan_paper
+from disasm_gui.core.product.paths import products_dir, schemas_dir
+from disasm_gui.core.planning.plan import PlanState, plan_to_json, state_after
+from disasm_gui.core.planning.planner import plan_optimal, relevant_pairs
+from disasm_gui.core.loading import load_product
+from disasm_gui.core.planning.rules import UnreachableTarget
 
 DESKTOP = products_dir() / "desktop_pc.yaml"
 
@@ -227,7 +228,7 @@ def test_selecting_a_step_loads_its_trajectory(qtbot, make_view):
     qtbot.waitUntil(lambda: view.servo_panel.traj is not None, timeout=10000)
     traj = view.servo_panel.traj
     assert (traj.item, traj.tool) == ("top_panel", "gripper") and selected == ["top_panel"]
-    direct = core_servo.run_servo(core_servo.make_task(load_product(DESKTOP), "top_panel", "gripper"))
+    direct = core_servo.run_servo(servo_tasks.make_task(load_product(DESKTOP), "top_panel", "gripper"))
     np.testing.assert_allclose(traj.features_px, direct.features_px)
     assert view.graph.selected == "top_panel"
     # an extract step plays the move with the tool its separations left mounted
@@ -386,7 +387,7 @@ def test_in_the_window_an_engineer_plans_the_ram_plays_replans_and_exports(qtbot
 
 def test_the_product_graph_draws_the_product_and_numbers_the_removal_order(qtbot):
     from disasm_gui.app.graphview import ProductGraph, box_margin, layout_product
-    from disasm_gui.core.hierarchy import build_hierarchy
+    from disasm_gui.core.product.hierarchy import build_hierarchy
 
     product = load_product(DESKTOP)
     pos = layout_product(product)

@@ -3,7 +3,7 @@
 import pytest
 from PySide6.QtWidgets import QStyleOptionViewItem
 
-from disasm_gui.core.productfile import product_to_dict
+from disasm_gui.core.product.productfile import product_to_dict
 
 
 def snap(w):

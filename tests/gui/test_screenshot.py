@@ -7,7 +7,7 @@ import numpy as np
 from PySide6.QtGui import QImage
 
 from disasm_gui.app.main import main
-from disasm_gui.core.paths import project_root
+from disasm_gui.core.product.paths import project_root
 
 
 def image_array(path):

@@ -8,9 +8,10 @@ import pytest
 from PySide6.QtGui import QImage
 
 from disasm_gui.app.servopanel import TICK_MS, ServoPanel
-from disasm_gui.core import render, servo
-from disasm_gui.core.paths import products_dir
-from disasm_gui.core.productfile import load_product
+from disasm_gui.core.servo import render, servo
+from disasm_gui.core.servo import tasks as servo_tasks
+from disasm_gui.core.product.paths import products_dir
+from disasm_gui.core.loading import load_product
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +21,7 @@ def product():
 
 @pytest.fixture(scope="module")
 def ram_traj(product):
-    traj = servo.run_servo(servo.make_task(product, "ram1", "gripper"))
+    traj = servo.run_servo(servo_tasks.make_task(product, "ram1", "gripper"))
     assert traj.converged and traj.samples > 20
     return traj
 
@@ -29,7 +30,7 @@ def ram_traj(product):
 def failed_traj(product):
     p = load_product(products_dir() / "desktop_pc.yaml")
     p.servo.max_iterations = 12
-    traj = servo.run_servo(servo.make_task(p, "ram1", "gripper"))
+    traj = servo.run_servo(servo_tasks.make_task(p, "ram1", "gripper"))
     assert not traj.converged and traj.failure == "max_iterations"
     return traj
 
@@ -150,7 +151,7 @@ def test_a_failed_trajectory_shows_its_reason_where_it_failed(panel, failed_traj
 def test_a_trajectory_without_samples(panel, product):
     p = load_product(products_dir() / "desktop_pc.yaml")
     p.components[0].pose.xyz = (3.0, 3.0, 0.0)  # far out of view: fails before its first sample
-    traj = servo.run_servo(servo.make_task(p, p.components[0].id, "gripper"))
+    traj = servo.run_servo(servo_tasks.make_task(p, p.components[0].id, "gripper"))
     assert traj.samples == 0 and not traj.converged
     panel.show_trajectory(traj, math.inf)
     assert panel.fail_text.isVisible() and traj.failure in panel.fail_text.toPlainText()

@@ -13,18 +13,16 @@ pose recomputes only that item's trajectories.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import threading
 import time
 from dataclasses import dataclass, field
 from typing import Optional
 
+from ..product.model import Product
+from ..product.moves import all_pairs, relevant_pairs
 from . import servo as sv
-from .hierarchy import build_hierarchy
-from .model import FREE_CAMERA, Product
-from .robot import RobotError, RobotModel, build_robot, resolve_urdf
+from . import tasks
 
 FORMAT = "disasm-costs/1"
 
@@ -71,143 +69,33 @@ class TrajectoryCache:
 
 
 # --------------------------------------------------------------------------------------
-# what a trajectory depends on
-
-
-@dataclass
-class _Setting:
-    """The product-wide inputs of every trajectory, resolved once per call."""
-
-    robot: Optional[RobotModel]
-    camera: object
-    key: dict  # the product-wide part of the cache key
-
-
-def _pose_key(pose):
-    return None if pose is None else [[float(a) for a in pose.xyz], [float(a) for a in pose.rpy]]
-
-
-def _setting(product: Product, cache: Optional[TrajectoryCache]) -> _Setting:
-    r = product.robot
-    s = product.servo
-    c = sv.resolve_camera(product)
-    key = {
-        "camera": [float(c.fx), float(c.fy), float(c.cx), float(c.cy), int(c.width), int(c.height)],
-        "servo": [float(s.gain), float(s.dt), int(s.max_iterations), float(s.tolerance),
-                  str(s.interaction), float(s.k_r), float(s.k_v)],
-    }
-    sv.check_settings(s)
-    if r.type == FREE_CAMERA:
-        key["robot"] = ["free_camera", _pose_key(r.start)]
-        return _Setting(robot=None, camera=c, key=key)
-    try:
-        path = resolve_urdf(r.urdf, sv.product_dir(product))
-        text = path.read_text(encoding="utf-8")
-    except RobotError as exc:
-        raise sv.ServoInputError(str(exc))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise sv.ServoInputError(f"robot.urdf: cannot read {r.urdf}: {exc}")
-    robot_key = [
-        "arm",
-        hashlib.sha256(text.encode("utf-8")).hexdigest(),
-        str(r.tip_frame),
-        [float(a) for a in r.home],
-        _pose_key(r.hand_eye),
-    ]
-    key["robot"] = robot_key
-
-    def build():
-        try:
-            return build_robot(text, r, name=r.urdf, urdf_path=str(path))
-        except RobotError as exc:
-            raise sv.ServoInputError(str(exc))
-
-    model = cache.robot(_digest(robot_key), build) if cache is not None else build()
-    return _Setting(robot=model, camera=c, key=key)
-
-
-def trajectory_key(setting: _Setting, item, tool) -> str:
-    """The cache key of moving ``item`` with ``tool`` (ids excluded: they change no number)."""
-    key = dict(setting.key)
-    key["item"] = [_pose_key(item.pose), item.feature_points().tolist()]
-    key["tool"] = [float(tool.standoff), float(tool.yaw)]
-    return _digest(key)
-
-
-def _digest(obj) -> str:
-    text = json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-# --------------------------------------------------------------------------------------
 # pairs and trajectories
-
-
-def relevant_pairs(product: Product) -> list:
-    """Every (item, tool) planning can need a servo cost for (file order).
-
-    (f, t) for each fastener f with a pose and t in costs(f); (X, t) for each component or
-    subassembly X with a pose and each tool t in the costs of a union with exactly one end in
-    inside(X). Items without a pose are left out (their servo cost is 0).
-    """
-    h = build_hierarchy(product)
-    tools = product.tool_ids()
-    pairs = []
-    for group in (product.components, product.fasteners, product.subassemblies):
-        for x in group:
-            if x.pose is None:
-                continue
-            if group is product.fasteners:
-                usable = set(x.costs)
-            else:
-                inside = set(h.inside(x.id))
-                usable = set()
-                for u in product.unions:
-                    if (u.a in inside) != (u.b in inside):
-                        usable.update(u.costs)
-            pairs.extend((x.id, t) for t in tools if t in usable)
-    return pairs
-
-
-def all_pairs(product: Product) -> list:
-    """Every item with a pose (components, fasteners, subassemblies, file order) × every tool."""
-    pairs = []
-    for group in (product.components, product.fasteners, product.subassemblies):
-        for x in group:
-            if x.pose is not None:
-                pairs.extend((x.id, t.id) for t in product.tools)
-    return pairs
 
 
 def compute_trajectories(product: Product, pairs, state=None, cache: Optional[TrajectoryCache] = None) -> dict:
     """(item, tool) -> Trajectory for the given pairs (items with a pose), batched and cached.
 
-    Raises servo.ServoInputError for an unknown item or tool, an item without a pose, or a
+    Raises tasks.ServoInputError for an unknown item or tool, an item without a pose, or a
     robot or camera that cannot be used. When ``state`` is cancelled, the pairs not computed
     are missing from the result.
     """
     pairs = list(dict.fromkeys(pairs))
     if not pairs:
         return {}
-    setting = _setting(product, cache)
+    setting = tasks.resolve_setting(product, robots=cache)
+    items = tasks.items_by_id(product)
     out = {}
     todo = {}  # key -> (task, [pairs])
     for item_id, tool_id in pairs:
-        item = _item(product, item_id)
-        tool = product.tool(tool_id) if tool_id in product.tool_ids() else None
-        if tool is None:
-            raise sv.ServoInputError(f"unknown tool '{tool_id}'")
-        if item.pose is None:
-            raise sv.ServoInputError(f"item '{item_id}' has no pose; a servo trajectory needs one")
-        key = trajectory_key(setting, item, tool)
+        item, tool = tasks.lookup(product, items, item_id, tool_id)
+        key = tasks.trajectory_key(setting, item, tool)
         hit = cache.get(key) if cache is not None else None
         if hit is not None:
             out[(item_id, tool_id)] = sv.relabel(hit, item_id, tool_id)
         elif key in todo:
             todo[key][1].append((item_id, tool_id))
         else:
-            task = sv.make_task(product, item_id, tool_id, robot=setting.robot, camera=setting.camera)
-            todo[key] = (task, [(item_id, tool_id)])
+            todo[key] = (tasks.make_task_for(setting, item, tool), [(item_id, tool_id)])
     if todo:
         keys = list(todo)
         results = sv.simulate([todo[k][0] for k in keys], state)
@@ -219,14 +107,6 @@ def compute_trajectories(product: Product, pairs, state=None, cache: Optional[Tr
             for item_id, tool_id in todo[key][1]:
                 out[(item_id, tool_id)] = sv.relabel(traj, item_id, tool_id)
     return out
-
-
-def _item(product: Product, item_id: str):
-    for group in (product.components, product.fasteners, product.subassemblies):
-        for x in group:
-            if x.id == item_id:
-                return x
-    raise sv.ServoInputError(f"unknown item '{item_id}' (not a component, fastener or subassembly)")
 
 
 def servo_cost_table(product: Product, pairs=None, state=None, cache: Optional[TrajectoryCache] = None) -> dict:
@@ -243,10 +123,14 @@ def servo_cost_table(product: Product, pairs=None, state=None, cache: Optional[T
     settings = product.servo
     if not settings.enabled:
         return {p: 0.0 for p in pairs}
+    items = tasks.items_by_id(product)
     table = {}
     posed = []
     for item_id, tool_id in pairs:
-        if _item(product, item_id).pose is None:
+        item = items.get(item_id)
+        if item is None:
+            raise tasks.ServoInputError(f"unknown item '{item_id}' (not a component, fastener or subassembly)")
+        if item.pose is None:
             table[(item_id, tool_id)] = 0.0
         else:
             posed.append((item_id, tool_id))

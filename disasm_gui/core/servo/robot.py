@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from . import paths
-from .model import Robot
+from ..product import paths
+from ..product.model import FREE_CAMERA, Robot
+from ..product.problems import Problem
 
 CAMERA_FRAME = "camera"
 
@@ -177,3 +178,19 @@ def build_robot(urdf_text: str, robot: Robot, name: str = "robot", urdf_path: st
 def _first_line(exc) -> str:
     text = str(exc).strip()
     return text.splitlines()[0] if text else type(exc).__name__
+
+
+def robot_problems(product, base_dir=None) -> list:
+    """What only loading the arm shows (a tip frame the URDF lacks, a home of the wrong
+    length, a URDF Pinocchio cannot read), as located problems."""
+    if product.robot.type == FREE_CAMERA:
+        return []
+    try:
+        load_robot(product.robot, base_dir)
+    except RobotError as exc:
+        text = str(exc)
+        head, sep, rest = text.partition(": ")
+        if sep and head.startswith("robot.") and " " not in head:
+            return [Problem(rest, head)]
+        return [Problem(text, "robot.urdf")]
+    return []

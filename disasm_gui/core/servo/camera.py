@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from .calibration import read_calibration, write_calibration  # noqa: F401  (one reader, shared)
-from .model import Camera
+from ..product.calibration import read_calibration, write_calibration  # noqa: F401  (one reader, shared)
+from ..product.model import Camera
 
 
 def load_camera(path) -> Camera:

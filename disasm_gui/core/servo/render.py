@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from .camera import to_camera_frame
-from .model import Camera, Product
+from ..product.model import Camera, Product
 
 # BGR colours
 BACKGROUND_TOP = (58, 52, 46)

@@ -32,8 +32,8 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 
-from .hierarchy import build_hierarchy
-from .model import CLOSURE, Product
+from ..product.hierarchy import build_hierarchy
+from ..product.model import CLOSURE, Product
 from .plan import EXTRACT, SEPARATE, UNFASTEN, PlanState, Step
 
 INF = math.inf

@@ -37,17 +37,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Optional
 
 import cv2
 import numpy as np
 import pinocchio as pin
 
+from ..product.model import Camera, ServoSettings
+from ..progress import TaskState
 from . import camera as cam
-from .model import FREE_CAMERA, INTERACTION_MODES, Camera, Product, ServoSettings
-from .progress import TaskState
-from .robot import RobotError, RobotModel, load_robot
+from .tasks import ServoTask
 
 FORMAT = "disasm-servo/1"
 SINGULAR_THRESHOLD = 1e-9
@@ -87,22 +86,8 @@ except (ImportError, AttributeError):  # another numpy layout: the public functi
 _CONDITION_LIMIT = 1e12
 
 
-class ServoInputError(Exception):
-    """Bad input for a servo run (unknown item or tool, no pose, unusable robot or camera)."""
-
-
 # --------------------------------------------------------------------------------------
 # geometry
-
-
-def goal_pose(item_pose: np.ndarray, standoff: float, yaw: float) -> np.ndarray:
-    """wMc* = wMx · Tz(standoff) · Rx(π) · Rz(yaw)."""
-    tz = np.eye(4)
-    tz[2, 3] = standoff
-    rx = np.diag([1.0, -1.0, -1.0, 1.0])  # Rx(π), written exactly
-    c, s = math.cos(yaw), math.sin(yaw)
-    rz = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-    return np.asarray(item_pose, dtype=float) @ tz @ rx @ rz
 
 
 def interaction_matrix(x, y, Z) -> np.ndarray:
@@ -160,20 +145,6 @@ def _fast_interaction(xy: np.ndarray, Z: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class ServoTask:
-    """Everything one trajectory depends on, resolved."""
-
-    item: str
-    tool: str
-    points_w: np.ndarray  # (N, 3) feature points in the world frame
-    goal: np.ndarray  # 4×4 wMc*
-    camera: Camera
-    settings: ServoSettings
-    robot: Optional[RobotModel] = None  # None: free-flying camera
-    start: Optional[np.ndarray] = None  # arm: q0 (n,); free camera: wMc0 4×4; None: no start
-
-
-@dataclass
 class Trajectory:
     item: str
     tool: str
@@ -204,92 +175,6 @@ def servo_cost(traj: Optional[Trajectory], settings: ServoSettings) -> float:
     if traj is None or not traj.converged or traj.c_r is None or not traj.c_r > 0:
         return math.inf
     return float(settings.weight) / traj.c_r
-
-
-def product_dir(product: Product) -> Optional[Path]:
-    """The folder relative paths of the product (URDF, calibration) are taken from."""
-    return Path(product.source).resolve().parent if product.source else None
-
-
-def resolve_robot(product: Product) -> Optional[RobotModel]:
-    """The product's arm loaded with Pinocchio, or None for a free camera."""
-    if product.robot.type == FREE_CAMERA:
-        return None
-    try:
-        return load_robot(product.robot, product_dir(product))
-    except RobotError as exc:
-        raise ServoInputError(str(exc))
-
-
-def resolve_camera(product: Product) -> Camera:
-    """The product's camera, checked (a calibration file was read into it when loading)."""
-    camera = product.camera
-    problems = cam.check_camera(camera)
-    if problems:
-        raise ServoInputError("; ".join(problems))
-    return camera
-
-
-def check_settings(settings: ServoSettings) -> None:
-    if settings.interaction not in INTERACTION_MODES:
-        raise ServoInputError(
-            f"servo.interaction: '{settings.interaction}' is not one of {', '.join(INTERACTION_MODES)}"
-        )
-    for name in ("gain", "dt", "tolerance", "k_r", "k_v", "weight"):
-        value = getattr(settings, name)
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ServoInputError(f"servo.{name} must be a finite number")
-    if not isinstance(settings.max_iterations, int) or settings.max_iterations < 0:
-        raise ServoInputError("servo.max_iterations must be an integer >= 0")
-
-
-def make_task(
-    product: Product,
-    item_id: str,
-    tool_id: str,
-    robot: Optional[RobotModel] = None,
-    camera: Optional[Camera] = None,
-) -> ServoTask:
-    """The servo problem of moving item_id with tool_id (robot and camera resolved if not given)."""
-    item = None
-    for group in (product.components, product.fasteners, product.subassemblies):
-        for it in group:
-            if it.id == item_id:
-                item = it
-    if item is None:
-        raise ServoInputError(f"unknown item '{item_id}' (not a component, fastener or subassembly)")
-    tool = next((t for t in product.tools if t.id == tool_id), None)
-    if tool is None:
-        raise ServoInputError(f"unknown tool '{tool_id}'")
-    if item.pose is None:
-        raise ServoInputError(f"item '{item_id}' has no pose; a servo trajectory needs one")
-    check_settings(product.servo)
-    if camera is None:
-        camera = resolve_camera(product)
-    if robot is None and product.robot.type != FREE_CAMERA:
-        robot = resolve_robot(product)
-    wMx = item.pose.matrix()
-    points = item.feature_points()
-    if points.shape[0] == 0:
-        raise ServoInputError(f"item '{item_id}' has no feature points")
-    points_w = points @ wMx[:3, :3].T + wMx[:3, 3]
-    goal = goal_pose(wMx, float(tool.standoff), float(tool.yaw))
-    if robot is not None:
-        start = np.array(robot.home, dtype=float)
-    elif product.robot.start is not None:
-        start = product.robot.start.matrix()
-    else:
-        start = None
-    return ServoTask(
-        item=item_id,
-        tool=tool_id,
-        points_w=points_w,
-        goal=goal,
-        camera=camera,
-        settings=product.servo,
-        robot=robot,
-        start=start,
-    )
 
 
 # --------------------------------------------------------------------------------------

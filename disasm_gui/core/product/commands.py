@@ -20,7 +20,7 @@ import copy
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Optional
 
 from .model import CLOSURE, CONTACT, Component, Fastener, Pose, Product, Subassembly, Tool, Union

@@ -51,7 +51,8 @@ import time
 import numpy as np
 
 from .plan import Plan, PlanState
-from .progress import Cancelled
+from ..product.moves import relevant_pairs as planning_pairs
+from ..progress import Cancelled
 from .rules import (
     INF,
     ROOT,
@@ -97,9 +98,7 @@ def relevant(rules: Rules, target: int):
 
 def relevant_pairs(product, target: str, exclude_tools=(), exclude_items=()) -> list:
     """The (item id, tool id) servo pairs planning for ``target`` can use: the product's
-    planning pairs (``costs.relevant_pairs``) of the items and fasteners that can matter."""
-    from .costs import relevant_pairs as planning_pairs
-
+    planning pairs (``product.moves.relevant_pairs``) of the items and fasteners that can matter."""
     rules = Rules(product, None, exclude_tools, exclude_items)
     items, fasteners = relevant(rules, rules.target_index(target))
     keep = {rules.items[x] for x in bits(items)} | {rules.fasteners[j] for j in bits(fasteners)}

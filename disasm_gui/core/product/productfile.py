@@ -483,8 +483,11 @@ def _read_servo(r, value):
 # --------------------------------------------------------------------------------------------
 # Public loading API
 # --------------------------------------------------------------------------------------------
-def read_product(text, file=None, base_dir=None):
-    """Text → (Product or None, every problem located with file and line). Never raises."""
+def read_product(text, file=None, base_dir=None, checks=()):
+    """Text → (Product or None, every problem located with file and line). Never raises.
+
+    ``checks``: functions (product, base_dir) -> problems run when the product is otherwise
+    valid (``core.loading`` passes the arm check, which needs the servo's robot loader)."""
     try:
         data, lines, problems = parse_yaml(text, file)
         if data is None and problems:
@@ -493,30 +496,12 @@ def read_product(text, file=None, base_dir=None):
         problems = problems + structural
         if product is not None:
             problems += validate_product(product, base_dir=base_dir, index=index)
-            if not problems:
-                problems += robot_problems(product, base_dir)
+            for check in checks if not problems else ():
+                problems += check(product, base_dir)
         problems = [p.located(file, lines) for p in problems]
         return product, _unique(problems)
     except (RecursionError, MemoryError) as exc:  # pathological input: still a located problem
         return None, [Problem(f"the document cannot be read ({type(exc).__name__})", "", file)]
-
-
-def robot_problems(product, base_dir=None) -> list:
-    """What only loading the arm shows (a tip frame the URDF lacks, a home of the wrong
-    length, a URDF Pinocchio cannot read), as located problems."""
-    if product.robot.type == FREE_CAMERA:
-        return []
-    from .robot import RobotError, load_robot
-
-    try:
-        load_robot(product.robot, base_dir)
-    except RobotError as exc:
-        text = str(exc)
-        head, sep, rest = text.partition(": ")
-        if sep and head.startswith("robot.") and " " not in head:
-            return [Problem(rest, head)]
-        return [Problem(text, "robot.urdf")]
-    return []
 
 
 def _unique(problems):
@@ -529,30 +514,30 @@ def _unique(problems):
     return out
 
 
-def product_from_text(text, source=None, base_dir=None) -> Product:
+def product_from_text(text, source=None, base_dir=None, checks=()) -> Product:
     """Parse and validate; raise ProductError listing every problem."""
     if base_dir is None and source is not None:
         base_dir = str(Path(source).parent)
-    product, problems = read_product(text, source, base_dir)
+    product, problems = read_product(text, source, base_dir, checks)
     if problems or product is None:
         raise ProductError(problems or [Problem("no product in the document", "", source)])
     return product
 
 
-def load_product(path) -> Product:
+def load_product(path, checks=()) -> Product:
     """Load and validate a product file; raise ProductError (with located problems) on failure."""
     path = Path(path)
     try:
         raw = path.read_bytes()
     except OSError as exc:
         raise ProductError([Problem(f"cannot read the file: {exc.strerror or exc}", "", str(path))]) from None
-    return product_from_text(raw, str(path), str(path.parent))
+    return product_from_text(raw, str(path), str(path.parent), checks)
 
 
-def check_file(path):
+def check_file(path, checks=()):
     """Every problem of a product file (empty list when it is valid)."""
     try:
-        load_product(path)
+        load_product(path, checks)
     except ProductError as exc:
         return exc.problems
     return []
