@@ -70,12 +70,52 @@ class Tool:
             self.name = self.id
 
 
+BOX = "box"
+CYLINDER = "cylinder"
+SPHERE = "sphere"
+MESH = "mesh"
+SHAPE_KINDS = (BOX, CYLINDER, SPHERE, MESH)
+DEFAULT_EXTRACT = {"z": (0.0, 0.0, 1.0)}  # SPEC §6: item +z, the side the camera looks from
+
+
+@dataclass
+class Shape:
+    """An item's solid (SPEC §6), in the item frame: a box (sx, sy, sz) centred on the
+    origin, a cylinder along z (radius, length) centred, a sphere (radius), or a triangle
+    mesh file (relative to the product file) times ``scale``."""
+
+    kind: str = BOX
+    size: tuple = (0.0, 0.0, 0.0)  # box
+    radius: float = 0.0  # cylinder, sphere
+    length: float = 0.0  # cylinder
+    mesh: str = ""  # mesh file as written
+    scale: float = 1.0  # mesh
+
+
+@dataclass
+class GeometrySettings:
+    tolerance: float = 0.001  # T (m), SPEC §6
+
+
 @dataclass
 class Component:
     id: str
     name: str = ""
     pose: Optional[Pose] = None
     features: Optional[list] = None  # list of [x, y, z]; None means the default square
+    shape: Optional[Shape] = None
+    extract: Optional[dict] = None  # label -> (x, y, z) as written; None means DEFAULT_EXTRACT
+
+    def extract_directions(self) -> dict:
+        """label -> unit direction in the item frame (SPEC §6; zero vectors are a validation
+        problem and are left out here)."""
+        out = {}
+        for label, d in (self.extract if self.extract is not None else DEFAULT_EXTRACT).items():
+            v = np.asarray(d, dtype=float)
+            n = float(np.linalg.norm(v))
+            if n > 0:
+                out[label] = v / n
+        return out
 
     def __post_init__(self):
         if not self.name:
@@ -93,6 +133,7 @@ class Fastener:
     costs: dict = field(default_factory=dict)  # tool id -> base cost
     pose: Optional[Pose] = None
     features: Optional[list] = None
+    shape: Optional[Shape] = None
 
     def __post_init__(self):
         if not self.name:
@@ -130,7 +171,15 @@ class Union:
     between: tuple  # (component id, component id), as written in the file
     kind: str = CONTACT
     costs: dict = field(default_factory=dict)  # tool id -> base cost
-    route: Optional[str] = None
+    route: Optional[object] = None  # None, one label (str) or a list of labels, as written
+
+    def route_labels(self) -> tuple:
+        """The route labels of this closure (SPEC §6: one label or a list), () without route."""
+        if self.route is None:
+            return ()
+        if isinstance(self.route, (list, tuple)):
+            return tuple(self.route)
+        return (self.route,)
 
     @property
     def a(self) -> str:
@@ -188,6 +237,7 @@ class ServoSettings:
     k_r: float = 0.5
     k_v: float = 0.5
     weight: float = 1.0
+    geometry: bool = True  # SPEC §7: occlusion and collision checks when the product has shapes
 
 
 @dataclass
@@ -207,6 +257,7 @@ class Product:
     camera: Camera = field(default_factory=Camera)
     servo: ServoSettings = field(default_factory=ServoSettings)
     planner: PlannerSettings = field(default_factory=PlannerSettings)
+    geometry: GeometrySettings = field(default_factory=GeometrySettings)
     source: Optional[str] = field(default=None, compare=False)  # file it was loaded from
     # Which optional sections the file spelled out, so a save writes them back as they were.
     explicit_sections: set = field(default_factory=set, compare=False)

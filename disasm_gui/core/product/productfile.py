@@ -23,7 +23,14 @@ import yaml
 
 from .model import (
     ARM,
+    BOX,
+    CYLINDER,
     FREE_CAMERA,
+    MESH,
+    SHAPE_KINDS,
+    SPHERE,
+    GeometrySettings,
+    Shape,
     Camera,
     Component,
     Fastener,
@@ -44,11 +51,11 @@ MAX_DEPTH = 64
 
 TOP_KEYS = (
     "format", "name", "tools", "components", "fasteners", "subassemblies", "unions",
-    "robot", "camera", "servo", "planner",
+    "robot", "camera", "servo", "planner", "geometry",
 )
 TOOL_KEYS = ("id", "name", "change_cost", "standoff", "yaw")
-COMPONENT_KEYS = ("id", "name", "pose", "features")
-FASTENER_KEYS = ("id", "name", "fastens", "costs", "pose", "features")
+COMPONENT_KEYS = ("id", "name", "pose", "features", "shape", "extract")
+FASTENER_KEYS = ("id", "name", "fastens", "costs", "pose", "features", "shape")
 SUBASSEMBLY_KEYS = ("id", "name", "members", "pose", "features")
 UNION_KEYS = ("between", "kind", "costs", "route")
 ARM_KEYS = ("type", "urdf", "tip_frame", "home", "hand_eye")
@@ -56,7 +63,10 @@ FREE_CAMERA_KEYS = ("type", "start")
 CAMERA_KEYS = ("fx", "fy", "cx", "cy", "width", "height")
 SERVO_KEYS = (
     "enabled", "gain", "dt", "max_iterations", "tolerance", "interaction", "k_r", "k_v", "weight",
+    "geometry",
 )
+GEOMETRY_KEYS = ("tolerance",)
+CYLINDER_KEYS = ("radius", "length")
 PLANNER_KEYS = ("initial_tool",)
 POSE_KEYS = ("xyz", "rpy")
 
@@ -265,6 +275,63 @@ class _Reader:
             return None
         return [list(p) for p in points]
 
+    def shape(self, value, path):
+        """SPEC §6: {box: [sx, sy, sz]}, {cylinder: {radius, length}}, {sphere: r},
+        {mesh: FILE, scale: s}."""
+        if value is None:
+            return None
+        if not isinstance(value, dict):
+            self.problem(path, f"shape must be a mapping such as {{box: [sx, sy, sz]}}, not {_type_name(value)}")
+            return None
+        kinds = [k for k in value if k in SHAPE_KINDS]
+        if len(kinds) != 1:
+            self.problem(path, "shape must have exactly one of box, cylinder, sphere, mesh")
+            return None
+        kind = kinds[0]
+        allowed = (kind, "scale") if kind == MESH else (kind,)
+        if self.mapping(value, path, allowed, f"a {kind} shape") is None:
+            return None
+        v = value[kind]
+        where = _join(path, kind)
+        if kind == BOX:
+            size = self.vector(v, where, "box size", 3)
+            return Shape(kind=BOX, size=size) if size is not None else None
+        if kind == SPHERE:
+            radius = self.number(v, where, "sphere radius")
+            return Shape(kind=SPHERE, radius=radius) if radius is not None else None
+        if kind == CYLINDER:
+            if self.mapping(v, where, CYLINDER_KEYS, "a cylinder") is None:
+                return None
+            radius = self.number(v.get("radius"), _join(where, "radius"), "cylinder radius")
+            length = self.number(v.get("length"), _join(where, "length"), "cylinder length")
+            for key in CYLINDER_KEYS:
+                if key not in v:
+                    self.problem(_join(where, key), f"a cylinder needs its {key}")
+            if radius is None or length is None:
+                return None
+            return Shape(kind=CYLINDER, radius=radius, length=length)
+        name = self.string(v, where, "mesh file")
+        scale = self.number(value.get("scale"), _join(path, "scale"), "mesh scale", 1.0)
+        if not name:
+            if v is not None and name == "":
+                self.problem(where, "mesh file name is empty")
+            return None
+        return Shape(kind=MESH, mesh=name, scale=scale if scale is not None else 1.0)
+
+    def extract(self, value, path):
+        """label -> direction (x, y, z) in the item frame."""
+        if value is None:
+            return None
+        if not isinstance(value, dict) or not value:
+            self.problem(path, "extract must be a non-empty mapping of label to direction [x, y, z]")
+            return None
+        out = {}
+        for label, d in value.items():
+            v = self.vector(d, _join(path, label), f"extract direction '{label}'", 3)
+            if v is not None:
+                out[str(label)] = v
+        return out
+
     def costs(self, value, path):
         if value is None:
             return {}
@@ -307,7 +374,7 @@ def product_from_data(data, file=None, base_dir=None):
     product = Product(name=r.string(data.get("name"), "name", "name", default="Untitled product"))
     index = {"tools": [], "components": [], "fasteners": [], "subassemblies": [], "unions": []}
     product.source = file
-    product.explicit_sections = {k for k in ("robot", "camera", "servo", "planner") if k in data}
+    product.explicit_sections = {k for k in ("robot", "camera", "servo", "planner", "geometry") if k in data}
     if "tools" not in data:
         r.problem("tools", "tools is missing (a list of tools, may be empty)")
     if "components" not in data:
@@ -333,7 +400,13 @@ def product_from_data(data, file=None, base_dir=None):
         if r.mapping(c, p, COMPONENT_KEYS, "a component") is None:
             continue
         index["components"].append(i)
-        product.components.append(Component(**_item_fields(r, c, p, "component")))
+        product.components.append(
+            Component(
+                shape=r.shape(c.get("shape"), f"{p}.shape"),
+                extract=r.extract(c.get("extract"), f"{p}.extract"),
+                **_item_fields(r, c, p, "component"),
+            )
+        )
     for i, f in enumerate(r.sequence(data.get("fasteners"), "fasteners", "fasteners")):
         p = f"fasteners[{i}]"
         if r.mapping(f, p, FASTENER_KEYS, "a fastener") is None:
@@ -343,6 +416,7 @@ def product_from_data(data, file=None, base_dir=None):
             Fastener(
                 fastens=_id_list(r, f, p, "fastens", "a fastened component id"),
                 costs=r.costs(f.get("costs"), f"{p}.costs"),
+                shape=r.shape(f.get("shape"), f"{p}.shape"),
                 **_item_fields(r, f, p, "fastener"),
             )
         )
@@ -365,13 +439,7 @@ def product_from_data(data, file=None, base_dir=None):
             r.string(x, f"{p}.between[{j}]", "a component id", default="") for j, x in enumerate(between)
         )
         kind = r.string(u.get("kind"), f"{p}.kind", "kind", default="contact")
-        route = u.get("route")
-        if route is not None and not isinstance(route, str):
-            if isinstance(route, (int, float)) and not isinstance(route, bool):
-                route = str(route)
-            else:
-                r.problem(f"{p}.route", f"route must be a label, not {_type_name(route)}")
-                route = None
+        route = _read_route(r, u.get("route"), f"{p}.route")
         index["unions"].append(i)
         product.unions.append(Union(between=ends, kind=kind, costs=r.costs(u.get("costs"), f"{p}.costs"), route=route))
 
@@ -383,7 +451,31 @@ def product_from_data(data, file=None, base_dir=None):
         product.planner = PlannerSettings(
             initial_tool=r.string(pl.get("initial_tool"), "planner.initial_tool", "initial_tool", allow_none=True)
         )
+    g = data.get("geometry")
+    if g is not None and r.mapping(g, "geometry", GEOMETRY_KEYS, "geometry settings") is not None:
+        t = r.number(g.get("tolerance"), "geometry.tolerance", "tolerance", 0.001)
+        product.geometry = GeometrySettings(tolerance=t if t is not None else 0.001)
     return product, r.problems, index
+
+
+def _read_route(r, route, path):
+    """A closure's route: one label or a list of labels (SPEC §6); numbers become labels."""
+    if route is None:
+        return None
+    def label(v, where):
+        if isinstance(v, str):
+            return v
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return str(v)
+        r.problem(where, f"route must be a label or a list of labels, not {_type_name(v)}")
+        return None
+    if isinstance(route, list):
+        labels = [label(v, f"{path}[{i}]") for i, v in enumerate(route)]
+        if not labels:
+            r.problem(path, "route must be a label or a non-empty list of labels")
+            return None
+        return None if any(x is None for x in labels) else labels
+    return label(route, path)
 
 
 def _item_fields(r, d, p, kind):
@@ -469,6 +561,7 @@ def _read_servo(r, value):
     if value is None or r.mapping(value, "servo", SERVO_KEYS, "servo settings") is None:
         return servo
     servo.enabled = r.boolean(value.get("enabled"), "servo.enabled", "enabled", True)
+    servo.geometry = r.boolean(value.get("geometry"), "servo.geometry", "geometry", True)
     for key in ("gain", "dt", "tolerance", "k_r", "k_v", "weight"):
         v = r.number(value.get(key), f"servo.{key}", key, getattr(servo, key))
         if v is not None:
@@ -579,7 +672,24 @@ def _item_common(item, out):
         out["pose"] = _FlowMap(_pose_dict(item.pose))
     if item.features is not None:
         out["features"] = [_Flow(_num(v) for v in p) for p in item.features]
+    if getattr(item, "shape", None) is not None:
+        out["shape"] = _shape_dict(item.shape)
+    if getattr(item, "extract", None) is not None:
+        out["extract"] = _FlowMap({k: _Flow(_num(v) for v in d) for k, d in item.extract.items()})
     return out
+
+
+def _shape_dict(shape: Shape):
+    if shape.kind == BOX:
+        return _FlowMap({BOX: _Flow(_num(v) for v in shape.size)})
+    if shape.kind == SPHERE:
+        return _FlowMap({SPHERE: _num(shape.radius)})
+    if shape.kind == CYLINDER:
+        return _FlowMap({CYLINDER: _FlowMap({"radius": _num(shape.radius), "length": _num(shape.length)})})
+    d = {MESH: shape.mesh}
+    if shape.scale != 1.0:
+        d["scale"] = _num(shape.scale)
+    return _FlowMap(d)
 
 
 def product_to_dict(product: Product) -> dict:
@@ -611,6 +721,8 @@ def product_to_dict(product: Product) -> dict:
                 d["pose"] = _FlowMap(_pose_dict(f.pose))
             if f.features is not None:
                 d["features"] = [_Flow(_num(v) for v in p) for p in f.features]
+            if f.shape is not None:
+                d["shape"] = _shape_dict(f.shape)
             fs.append(d)
         doc["fasteners"] = fs
     if product.subassemblies:
@@ -622,7 +734,7 @@ def product_to_dict(product: Product) -> dict:
         for u in product.unions:
             d = {"between": _Flow(u.between), "kind": u.kind}
             if u.route is not None:
-                d["route"] = u.route
+                d["route"] = _Flow(u.route) if isinstance(u.route, (list, tuple)) else u.route
             d["costs"] = _FlowMap({k: _num(v) for k, v in u.costs.items()})
             us.append(_FlowMap(d))
         doc["unions"] = us
@@ -656,8 +768,12 @@ def product_to_dict(product: Product) -> dict:
             "interaction": servo.interaction, "k_r": _num(servo.k_r), "k_v": _num(servo.k_v),
             "weight": _num(servo.weight),
         }
+        if not servo.geometry:
+            doc["servo"]["geometry"] = False
     if "planner" in sections or product.planner != default.planner:
         doc["planner"] = {"initial_tool": product.planner.initial_tool}
+    if "geometry" in sections or product.geometry != default.geometry:
+        doc["geometry"] = {"tolerance": _num(product.geometry.tolerance)}
     return doc
 
 

@@ -183,8 +183,10 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
         if u.route is not None:
             if u.kind == CONTACT:
                 add(f"{p}.route", "route is only for closures (a contact has no alternatives)")
-            elif not isinstance(u.route, str) or not u.route:
-                add(f"{p}.route", "route must be a non-empty label")
+            elif not u.route_labels() or not all(isinstance(x, str) and x for x in u.route_labels()):
+                add(f"{p}.route", "route must be a non-empty label or a list of them")
+            elif len(set(u.route_labels())) != len(u.route_labels()):
+                add(f"{p}.route", "route lists a label twice")
         check_costs(u.costs, f"{p}.costs")
         if len(u.between) != 2:
             add(f"{p}.between", f"a union is between exactly two components, this lists {len(u.between)}")
