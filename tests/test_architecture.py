@@ -14,7 +14,8 @@ CORE = ROOT / "disasm_gui" / "core"
 ALLOWED = {
     "product": {"product"},
     "planning": {"planning", "product", "progress"},
-    "servo": {"servo", "product", "progress"},
+    "servo": {"servo", "product", "progress", "geometry"},
+    "geometry": {"geometry", "product", "progress"},
 }
 FORBIDDEN_EVERYWHERE = ("PySide6", "shiboken6", "pyqtgraph", "disasm_gui.app")
 
