@@ -9,7 +9,7 @@ Both programs share one COLLECT, so the libraries are in the folder once. Build 
 ``bash packaging/build.sh`` (it installs the pinned PyInstaller and runs this file).
 
 What PyInstaller does not find on its own and this file adds:
-- resources/ and products/ at the bundle's data root (disasm_gui/core/paths.py looks there
+- resources/ and products/ at the bundle's data root (disasm_gui/core/product/paths.py looks there
   through sys._MEIPASS);
 - the package metadata of disasm-gui, so ``--version`` reads the installed version;
 - Pinocchio, eigenpy and coal as hidden imports. They come from cmeel wheels: the Python
