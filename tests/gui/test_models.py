@@ -4,7 +4,7 @@ move, remove and data change the models announce is checked too."""
 import pytest
 from PySide6.QtCore import QModelIndex, Qt
 
-from disasm_gui.app.inspector import CostTableModel
+from disasm_gui.app.costtable import CostTableModel
 from disasm_gui.app.matrixmodels import MATRIX_NAMES, MatrixModel
 from disasm_gui.app.treemodel import ProductTreeModel
 from disasm_gui.core.product.commands import (

@@ -7,8 +7,9 @@ import jsonschema
 import numpy as np
 import pytest
 
-from disasm_gui.app import planview as pv
-from disasm_gui.app.planview import PlanView, failure_prefix
+from disasm_gui.app import planjobs as pv
+from disasm_gui.app.planjobs import failure_prefix
+from disasm_gui.app.planview import PlanView
 from disasm_gui.app.servopanel import ServoPanel
 from disasm_gui.app.undo import Editor
 from disasm_gui.core.servo import servo as core_servo
@@ -46,15 +47,15 @@ def make_view(qtbot):
     yield make
     for view in made:
         view.shutdown()
-        assert view.worker.running() == [] and view.servo_panel.worker.running() == []
-        assert not view.debounce.isActive() and not view.servo_panel.timer.isActive()
+        assert view.controller.worker.running() == [] and view.servo_panel.worker.running() == []
+        assert not view.controller.debounce.isActive() and not view.servo_panel.timer.isActive()
 
 
 def plan_and_wait(qtbot, view, target, timeout=30000):
     with qtbot.waitSignal(view.planned, timeout=timeout):
         task = view.run(target)
     assert task.outcome == "finished", task.error
-    return view.results
+    return view.controller.results
 
 
 def core_plans(product, target):
@@ -96,7 +97,7 @@ def test_a_plan_runs_in_the_background_and_matches_the_core_planners(qtbot, make
 
 def test_servo_costs_can_be_left_out(qtbot, make_view):
     view = make_view()
-    view.servo_check.setChecked(False)
+    view.bar.servo_check.setChecked(False)
     plan_and_wait(qtbot, view, "ram1")
     product = load_product(DESKTOP)
     same_steps(view.plan("optimal").steps, plan_optimal(product, "ram1").steps)
@@ -113,7 +114,7 @@ def test_an_unreachable_target_names_what_blocks_it(qtbot, make_view):
     with pytest.raises(UnreachableTarget) as core:
         plan_optimal(doc.product, "ram1")
     assert view.plan("optimal") is None
-    msg = view.results.errors["optimal"]
+    msg = view.controller.results.errors["optimal"]
     assert all(r in msg for r in core.value.reasons)
     assert "cannot be extracted" in view.panes["optimal"].totals.text()
 
@@ -121,13 +122,13 @@ def test_an_unreachable_target_names_what_blocks_it(qtbot, make_view):
 def test_cancel_stops_a_long_plan(qtbot, make_view):
     product = generate_product(200, 0)  # its target c120 is not proven within 12 s here
     view = make_view(Document(product))
-    view.servo_check.setChecked(False)
-    view.time_limit.setValue(600.0)
+    view.bar.servo_check.setChecked(False)
+    view.bar.time_limit.setValue(600.0)
     view.set_planners(("optimal",))
     task = view.run("c120")
     qtbot.waitUntil(lambda: task.state.partial is not None and task.state.fraction > 0, timeout=20000)
-    assert view.busy() and view.cancel_button.isEnabled()
-    view.cancel_button.click()
+    assert view.busy() and view.bar.cancel_button.isEnabled()
+    view.bar.cancel_button.click()
     qtbot.waitUntil(lambda: not view.busy(), timeout=5000)  # the search checks every 256 states
     assert task.outcome == "cancelled" and not task.thread_running()
     assert task.elapsed_s < 60
@@ -135,7 +136,7 @@ def test_cancel_stops_a_long_plan(qtbot, make_view):
     assert plan is not None and not plan.optimal and plan.removal_order[-1] == "c120"
     assert plan.lower_bound is not None and plan.lower_bound <= plan.total_cost + 1e-9
     assert "Cancelled" in view.status.text()
-    assert not view.cancel_button.isEnabled()
+    assert not view.bar.cancel_button.isEnabled()
 
 
 def test_failure_prefix_keeps_whole_operations():
@@ -181,7 +182,7 @@ def test_a_broken_tool_mid_removal_replans_from_before_the_removal(qtbot, make_v
     before = view.plan("optimal")
     view.select_step("optimal", 3)  # separate top_panel -> ram1 with the gripper
     task = view.mark_failed("tool")
-    view.worker.wait(30)
+    view.controller.worker.wait(30)
     # the core: from the state after steps 1-2, without the gripper, the RAM cannot come out
     product = load_product(DESKTOP)
     table, _o, _p = core_plans(product, "ram1")
@@ -197,7 +198,7 @@ def test_a_broken_tool_mid_removal_replans_from_before_the_removal(qtbot, make_v
 
 def test_a_second_failure_replans_from_the_new_plan(qtbot, make_view):
     view = make_view()
-    view.servo_check.setChecked(False)
+    view.bar.servo_check.setChecked(False)
     plan_and_wait(qtbot, view, "hdd")
     base = view.plan("optimal")
     i = next(k for k, st in enumerate(base.steps) if st.tool == "suction")  # separate hdd -- cage
@@ -233,7 +234,7 @@ def test_selecting_a_step_loads_its_trajectory(qtbot, make_view):
     assert view.graph.selected == "top_panel"
     # an extract step plays the move with the tool its separations left mounted
     view.select_step("optimal", 5)
-    qtbot.waitUntil(lambda: view.worker.task("trajectory").outcome is not None, timeout=10000)
+    qtbot.waitUntil(lambda: view.controller.worker.task("trajectory").outcome is not None, timeout=10000)
     assert (view.servo_panel.traj.item, view.servo_panel.traj.tool) == ("top_panel", "gripper")
     # playback advances
     view.servo_panel.set_speed(8.0)
@@ -267,7 +268,7 @@ def test_export_refuses_a_plan_the_schema_rejects(qtbot, make_view, tmp_path):
     view.ask_path = lambda *_a: str(path)
     assert view.export_dialog() is None
     assert not path.exists()
-    assert "steps[0].tool" in view.messages[-1]
+    assert "steps[0].tool" in view.controller.messages[-1]
 
 
 def test_a_cost_edit_replans_without_recomputing_trajectories(qtbot, make_view, monkeypatch):
@@ -278,10 +279,10 @@ def test_a_cost_edit_replans_without_recomputing_trajectories(qtbot, make_view, 
     real = core_servo.simulate
     monkeypatch.setattr(core_servo, "simulate", lambda tasks, state=None: simulated.extend(
         (t.item, t.tool) for t in tasks) or real(tasks, state))
-    cached = len(view.cache)
+    cached = len(view.controller.cache)
     with qtbot.waitSignal(view.planned, timeout=30000):
         view.editor.push(SetFastenerCost("top_screw1", "screwdriver", 80.0))  # debounced replan
-    assert simulated == [] and len(view.cache) == cached
+    assert simulated == [] and len(view.controller.cache) == cached
     product = view.editor.product.copy()
     table, optimal, _p = core_plans(product, "ram1")
     same_steps(view.plan("optimal").steps, optimal.steps)
@@ -311,9 +312,9 @@ def test_edits_in_a_burst_replan_once(qtbot, make_view):
     view.planned.connect(lambda: planned.append(1))
     for value in (5.0, 6.0, 7.0):
         view.editor.push(SetFastenerCost("top_screw1", "screwdriver", value))
-    assert view.debounce.isActive() and not view.busy()  # nothing started yet
+    assert view.controller.debounce.isActive() and not view.busy()  # nothing started yet
     qtbot.waitUntil(lambda: bool(planned), timeout=10000)
-    view.worker.wait(10)
+    view.controller.worker.wait(10)
     assert len(planned) == 1
     assert view.editor.product.item("top_screw1").costs["screwdriver"] == 7.0
     _table, optimal, _p = core_plans(view.editor.product.copy(), "ram1")  # the plan of the last edit
@@ -323,10 +324,10 @@ def test_edits_in_a_burst_replan_once(qtbot, make_view):
 def test_the_target_comes_from_the_selection(qtbot, make_view):
     view = make_view()
     view.set_selection("top_screw1")  # a fastener is no target
-    assert not view.from_selection.isEnabled()
+    assert not view.bar.from_selection.isEnabled()
     assert not view.use_selection()
     view.set_selection("drive_cage_asm")
-    assert view.use_selection() and view.target_combo.currentData() == "drive_cage_asm"
+    assert view.use_selection() and view.bar.target_combo.currentData() == "drive_cage_asm"
     plan_and_wait(qtbot, view, None)
     assert view.plan("optimal").removal_order[-1] == "drive_cage_asm"
 
@@ -354,7 +355,7 @@ def test_in_the_window_an_engineer_plans_the_ram_plays_replans_and_exports(qtbot
     window.select("ram1")  # the tree selection gives the target
     assert view.selection == "ram1" and view.use_selection()
     with qtbot.waitSignal(view.planned, timeout=30000):
-        view.plan_button.click()
+        view.bar.plan_button.click()
     assert view.plan("optimal") is not None and view.plan("paper") is not None
     order = view.plan("optimal").removal_order
     # the tree paints the removal order
@@ -460,7 +461,7 @@ def test_plan_menu_runs_plans_from_the_keyboard(qtbot, make_window):
     act = next(a for a in window.plan_menu.actions() if a.objectName() == "plan-run")
     assert act.shortcut().toString() == "F5"
     view = window.plan_panels.view
-    view.target_combo.setCurrentIndex(view.target_combo.findData("ram1"))
+    view.bar.target_combo.setCurrentIndex(view.bar.target_combo.findData("ram1"))
     window.tabs.setCurrentIndex(0)
     with qtbot.waitSignal(view.planned, timeout=30000):
         act.trigger()

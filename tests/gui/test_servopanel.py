@@ -57,40 +57,40 @@ def test_the_image_plane_shows_the_frame_and_the_features_of_the_sample(panel, p
     panel.seek(17)
     assert panel.k == 17
     # current, desired features and traces are the trajectory's numbers
-    np.testing.assert_allclose(scatter_xy(panel.current_item), ram_traj.features_px[17])
-    np.testing.assert_allclose(scatter_xy(panel.desired_item), ram_traj.desired_px)
+    np.testing.assert_allclose(scatter_xy(panel.image.current_item), ram_traj.features_px[17])
+    np.testing.assert_allclose(scatter_xy(panel.image.desired_item), ram_traj.desired_px)
     for j in range(ram_traj.features_px.shape[1]):
-        x, y = panel.trace_items[j].getData()
+        x, y = panel.image.trace_items[j].getData()
         np.testing.assert_allclose(x, ram_traj.features_px[:18, j, 0])
         np.testing.assert_allclose(y, ram_traj.features_px[:18, j, 1])
     # the image behind them is OpenCV's frame at that camera pose, RGB, the camera's size
     expected = render.render_frame(product.camera, ram_traj.camera_poses[17], render.scene_items(product), "ram1")
-    np.testing.assert_array_equal(panel.frame_item.image, expected[:, :, ::-1])
-    assert panel.frame_item.image.shape == (product.camera.height, product.camera.width, 3)
+    np.testing.assert_array_equal(panel.image.frame_item.image, expected[:, :, ::-1])
+    assert panel.image.frame_item.image.shape == (product.camera.height, product.camera.width, 3)
     # pixel (u, v) is centred on (u, v): the image spans [-0.5, W-0.5] × [-0.5, H-0.5], y down
-    rect = panel.frame_item.mapRectToParent(panel.frame_item.boundingRect())
+    rect = panel.image.frame_item.mapRectToParent(panel.image.frame_item.boundingRect())
     assert (rect.left(), rect.top(), rect.width(), rect.height()) == (-0.5, -0.5, 640.0, 480.0)
-    assert panel.image_widget.getPlotItem().getViewBox().yInverted()
-    assert not panel.fail_text.isVisible()
+    assert panel.image.getPlotItem().getViewBox().yInverted()
+    assert not panel.image.fail_text.isVisible()
 
 
 def test_the_omega_plot_marks_c_r_and_follows_the_cursor(panel, product, ram_traj):
     panel.show_trajectory(ram_traj)
-    x, y = panel.omega_curves["omega"].getOriginalDataset()
+    x, y = panel.plots.omega_curves["omega"].getOriginalDataset()
     np.testing.assert_allclose(y, ram_traj.omega)
-    np.testing.assert_allclose(panel.omega_curves["omega_r"].getOriginalDataset()[1], ram_traj.omega_r)
-    np.testing.assert_allclose(panel.omega_curves["omega_v"].getOriginalDataset()[1], ram_traj.omega_v)
+    np.testing.assert_allclose(panel.plots.omega_curves["omega_r"].getOriginalDataset()[1], ram_traj.omega_r)
+    np.testing.assert_allclose(panel.plots.omega_curves["omega_v"].getOriginalDataset()[1], ram_traj.omega_v)
     # C_r = min over the samples of k_r·ω_r + k_v·ω_v, computed here from the two terms
     s = product.servo
     c_r = float(np.min(s.k_r * ram_traj.omega_r + s.k_v * ram_traj.omega_v))
     assert math.isclose(ram_traj.c_r, c_r, rel_tol=1e-9)
-    assert panel.cr_line.isVisible()
-    assert math.isclose(panel.cr_line.value(), math.log10(c_r), rel_tol=1e-9)  # log axis
-    assert "C_r" in panel.cr_line.label.toPlainText() and f"{c_r:.4g}" in panel.cr_line.label.toPlainText()
+    assert panel.plots.cr_line.isVisible()
+    assert math.isclose(panel.plots.cr_line.value(), math.log10(c_r), rel_tol=1e-9)  # log axis
+    assert "C_r" in panel.plots.cr_line.label.toPlainText() and f"{c_r:.4g}" in panel.plots.cr_line.label.toPlainText()
     panel.seek(33)
-    assert [c.value() for c in panel.cursors] == [33, 33, 33]
-    np.testing.assert_allclose(panel.joint_curves[2].getData()[1], ram_traj.q[:, 2])
-    np.testing.assert_allclose(panel.velocity_curves[0].getData()[1], ram_traj.camera_velocity[:, 0])
+    assert [c.value() for c in panel.plots.cursors] == [33, 33, 33]
+    np.testing.assert_allclose(panel.plots.joint_curves[2].getData()[1], ram_traj.q[:, 2])
+    np.testing.assert_allclose(panel.plots.velocity_curves[0].getData()[1], ram_traj.camera_velocity[:, 0])
 
 
 def test_playback_advances_frames_and_stops_at_the_end(qtbot, panel, ram_traj):
@@ -102,8 +102,8 @@ def test_playback_advances_frames_and_stops_at_the_end(qtbot, panel, ram_traj):
     assert panel.is_playing()
     qtbot.waitUntil(lambda: panel.k >= 10, timeout=5000)
     assert seen == sorted(seen) and seen[0] > 0  # forward only
-    np.testing.assert_allclose(scatter_xy(panel.current_item), ram_traj.features_px[panel.k])
-    assert panel.slider.value() == panel.k
+    np.testing.assert_allclose(scatter_xy(panel.image.current_item), ram_traj.features_px[panel.k])
+    assert panel.transport.slider.value() == panel.k
     qtbot.waitUntil(lambda: not panel.is_playing(), timeout=10000)
     assert panel.k == ram_traj.samples - 1  # played to the last sample, then paused
 
@@ -127,7 +127,7 @@ def test_step_and_slider(panel, ram_traj):
     assert panel.k == 3
     panel.step(-5)
     assert panel.k == 0
-    panel.slider.setValue(25)
+    panel.transport.slider.setValue(25)
     assert panel.k == 25
     panel.seek(10**6)
     assert panel.k == ram_traj.samples - 1
@@ -135,17 +135,17 @@ def test_step_and_slider(panel, ram_traj):
 
 def test_a_failed_trajectory_shows_its_reason_where_it_failed(panel, failed_traj):
     panel.show_trajectory(failed_traj, math.inf)
-    assert not panel.fail_text.isVisible()
+    assert not panel.image.fail_text.isVisible()
     assert "FAILED" in panel.summary.text() and "max_iterations" in panel.summary.text()
     panel.seek(panel.last())
-    assert panel.fail_text.isVisible()
-    assert "max_iterations" in panel.fail_text.toPlainText()
-    assert failed_traj.failure_message in panel.fail_text.toPlainText()
+    assert panel.image.fail_text.isVisible()
+    assert "max_iterations" in panel.image.fail_text.toPlainText()
+    assert failed_traj.failure_message in panel.image.fail_text.toPlainText()
     # placed just above where the features stopped
     last = failed_traj.features_px[-1]
-    pos = panel.fail_text.pos()
+    pos = panel.image.fail_text.pos()
     assert abs(pos.x() - last[:, 0].mean()) < 1e-6 and pos.y() < last[:, 1].min()
-    assert all(line.isVisible() and line.value() == failed_traj.samples - 1 for line in panel.fail_lines)
+    assert all(line.isVisible() and line.value() == failed_traj.samples - 1 for line in panel.plots.fail_lines)
 
 
 def test_a_trajectory_without_samples(panel, product):
@@ -154,8 +154,8 @@ def test_a_trajectory_without_samples(panel, product):
     traj = servo.run_servo(servo_tasks.make_task(p, p.components[0].id, "gripper"))
     assert traj.samples == 0 and not traj.converged
     panel.show_trajectory(traj, math.inf)
-    assert panel.fail_text.isVisible() and traj.failure in panel.fail_text.toPlainText()
-    assert not panel.play_button.isEnabled()
+    assert panel.image.fail_text.isVisible() and traj.failure in panel.image.fail_text.toPlainText()
+    assert not panel.transport.play_button.isEnabled()
     panel.play()
     assert not panel.is_playing()
 

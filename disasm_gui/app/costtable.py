@@ -1,0 +1,135 @@
+"""The inspector's table of base costs per tool of what an item takes part in: a fastener's
+removal, or every union of a component (one row each), with each closure's route label."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import QAbstractTableModel, QModelIndex
+
+from ..core.product.commands import CommandRefused, SetFastenerCost, SetUnionCost, SetUnionRoute, parse_cost
+from .matrixmodels import format_number
+from .roles import (
+    ALIGN_CENTER, ALIGNMENT, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL, TOOLTIP,
+)
+
+ROUTE = ("route",)  # the route column's key (a tuple: never a tool id)
+
+
+class CostTableModel(QAbstractTableModel):
+    """Base costs per tool of what the item takes part in: a fastener's removal, or every
+    union of a component (one row each). Columns are the tools; for a component a last
+    column holds each closure's route label."""
+
+    def __init__(self, editor, parent=None):
+        super().__init__(parent)
+        self.editor = editor
+        self.item_id = None
+        self._rows = []  # ("fastener", id) or (kind, a, b) of a union
+        self._cols = []  # tool ids, then "route" for a component
+
+    def _compute(self):
+        p = self.editor.product
+        rows, cols = [], p.tool_ids()
+        kind = p.kind_of(self.item_id) if self.item_id else None
+        if kind == "fastener":
+            rows = [("fastener", self.item_id)]
+        elif kind == "component":
+            rows = [(u.kind, u.a, u.b) for u in p.unions if self.item_id in u.between]
+            cols = cols + [ROUTE]
+        return rows, cols
+
+    def set_item(self, item_id):
+        self.beginResetModel()
+        self.item_id = item_id
+        self._rows, self._cols = self._compute()
+        self.endResetModel()
+
+    def refresh(self):
+        rows, cols = self._compute()
+        if rows != self._rows or cols != self._cols:
+            self.beginResetModel()
+            self._rows, self._cols = rows, cols
+            self.endResetModel()
+        elif rows and cols:
+            self.dataChanged.emit(self.index(0, 0), self.index(len(rows) - 1, len(cols) - 1))
+
+    def _union(self, r):
+        row = self._rows[r]
+        for u in self.editor.product.unions:
+            if u.kind == row[0] and tuple(u.between) == (row[1], row[2]):
+                return u
+        return None
+
+    def _costs(self, r):
+        row = self._rows[r]
+        if row[0] == "fastener":
+            return self.editor.product.fastener(row[1]).costs
+        u = self._union(r)
+        return u.costs if u is not None else {}
+
+    def rowCount(self, parent=QModelIndex()):
+        return 0 if parent.isValid() else len(self._rows)
+
+    def columnCount(self, parent=QModelIndex()):
+        return 0 if parent.isValid() else len(self._cols)
+
+    def headerData(self, section, orientation, role=DISPLAY):
+        if role != DISPLAY:
+            return None
+        if orientation == HORIZONTAL:
+            if not 0 <= section < len(self._cols):
+                return None
+            return "route" if self._cols[section] == ROUTE else self._cols[section]
+        if not 0 <= section < len(self._rows):
+            return None
+        row = self._rows[section]
+        if row[0] == "fastener":
+            return f"remove {row[1]}"
+        kind, a, b = row
+        if kind == "contact":
+            return f"– {b if a == self.item_id else a}"
+        return f"closes {b}" if a == self.item_id else f"closed by {a}"
+
+    def data(self, index, role=DISPLAY):
+        if not index.isValid():
+            return None
+        if role == ALIGNMENT:
+            return ALIGN_CENTER
+        r, col = index.row(), self._cols[index.column()]
+        row = self._rows[r]
+        if col == ROUTE:
+            if role in (DISPLAY, EDIT):
+                u = self._union(r)
+                return (u.route or "") if u is not None and u.kind == "closure" else ""
+            if role == TOOLTIP:
+                return ("route label of this closure: closers sharing a label are alternatives (SPEC §2)"
+                        if row[0] == "closure" else "a contact has no route")
+            return None
+        if role in (DISPLAY, EDIT):
+            v = self._costs(r).get(col)
+            return "" if v is None else format_number(v)
+        if role == TOOLTIP:
+            what = f"removing {row[1]}" if row[0] == "fastener" else f"the {row[0]} {row[1]}–{row[2]}"
+            return f"base cost of {what} with {col}; empty: the tool cannot do it"
+        return None
+
+    def flags(self, index):
+        if not index.isValid():
+            return NO_FLAGS
+        if self._cols[index.column()] == ROUTE and self._rows[index.row()][0] != "closure":
+            return READ_ONLY_CELL
+        return EDITABLE_CELL
+
+    def setData(self, index, value, role=EDIT):
+        if role != EDIT or not index.isValid() or not (self.flags(index) & EDITABLE):
+            return False
+        row, col = self._rows[index.row()], self._cols[index.column()]
+        if col == ROUTE:
+            return self.editor.push(SetUnionRoute(row[1], row[2], "" if value is None else str(value)))
+        try:
+            cost = parse_cost(value)
+        except CommandRefused as exc:
+            self.editor.refuse(exc.message)
+            return False
+        if row[0] == "fastener":
+            return self.editor.push(SetFastenerCost(row[1], col, cost))
+        return self.editor.push(SetUnionCost(row[1], row[2], row[0], col, cost))

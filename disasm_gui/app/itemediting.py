@@ -1,0 +1,48 @@
+"""The core commands behind the window's item actions (add, delete), as data: which command an
+action makes from the product and the selection, or why it cannot. No Qt."""
+
+from __future__ import annotations
+
+from ..core.product.commands import AddItem, Macro, group_items, new_item, parent_of, unique_id
+from ..core.product.model import Component, Subassembly
+
+PLACED = ("component", "fastener", "subassembly")
+
+
+def target_parent(product, kind, item_id):
+    """The subassembly new items go into when ``item_id`` (of ``kind``) is current: the
+    subassembly itself, or the item's parent (None: the product)."""
+    if kind == "subassembly":
+        return item_id
+    if kind in ("component", "fastener"):
+        par = parent_of(product, item_id)
+        return par.id if par is not None else None
+    return None
+
+
+def same_parent(product, ids) -> bool:
+    return len({getattr(parent_of(product, i), "id", None) for i in ids}) == 1
+
+
+def add_command(product, kind: str, selected_ids, parent):
+    """(command, None) adding a new ``kind`` item, or (None, why not).
+
+    A subassembly groups the selected placed items (all in one subassembly), or else starts
+    with a new component; other kinds go into ``parent``."""
+    if kind == "tool":
+        return new_item(product, "tool"), None
+    if kind == "subassembly":
+        chosen = [i for i in selected_ids if product.kind_of(i) in PLACED]
+        if chosen:
+            if not same_parent(product, chosen):
+                return None, "the items to group must all be in the same subassembly"
+            return group_items(product, chosen), None
+        sub = Subassembly(unique_id(product, "subassembly1"))
+        comp = Component(unique_id(product, "component1"))
+        return Macro(f"Add subassembly {sub.id}", [AddItem(sub, parent), AddItem(comp, sub.id)]), None
+    return new_item(product, kind, parent), None
+
+
+def added_id(command) -> str:
+    """The id of the item an add command makes (a subassembly's, for a Macro)."""
+    return command.commands[0].item.id if isinstance(command, Macro) else command.item.id

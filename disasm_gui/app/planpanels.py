@@ -1,0 +1,136 @@
+"""The plan panels in the main window: the plan view (a tab beside the matrices), the servo
+playback (a dock), the removal order painted over the product tree, and the Plan menu.
+
+``install_plan_panels(window)`` is the one place these are created and wired to the
+window's selection.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from PySide6.QtCore import QRect, Qt
+from PySide6.QtGui import QBrush, QColor, QPen
+from PySide6.QtWidgets import QMenu, QStyledItemDelegate
+
+from .graphview import ProductGraph
+from .planview import PlanView
+from .servopanel import ServoPanel
+
+class OrderDelegate(QStyledItemDelegate):
+    """Paints the active plan's highlight on the tree's first column: a tinted background and,
+    at the right, the item's place in the removal order."""
+
+    def __init__(self, id_role, parent=None):
+        super().__init__(parent)
+        self.id_role = id_role
+        self.marks = {}
+        self.target = None
+
+    def set_marks(self, marks: dict, target=None) -> None:
+        self.marks = dict(marks or {})
+        self.target = target
+
+    def paint(self, painter, option, index):
+        item_id = index.data(self.id_role)
+        mark = self.marks.get(item_id)
+        if mark is not None:
+            place, colour = mark
+            tint = QColor(colour)
+            tint.setAlpha(70)
+            painter.fillRect(option.rect, tint)
+        super().paint(painter, option, index)
+        if mark is None:
+            return
+        place, colour = mark
+        painter.save()
+        r = option.rect
+        if place is not None:
+            text = str(place)
+            w = max(18, painter.fontMetrics().horizontalAdvance(text) + 8)
+            badge = QRect(r.right() - w - 2, r.top() + 2, w, r.height() - 4)
+            painter.setRenderHint(painter.RenderHint.Antialiasing)
+            painter.setBrush(QBrush(colour))
+            painter.setPen(QPen(QColor(60, 60, 60)) if item_id != self.target else QPen(QColor(210, 20, 20), 2))
+            painter.drawRoundedRect(badge, 5, 5)
+            painter.setPen(QColor(255, 255, 255))
+            painter.drawText(badge, Qt.AlignCenter, text)
+        else:  # a fastener the plan undoes
+            painter.setPen(QColor(90, 90, 90))
+            painter.drawText(QRect(r.right() - 22, r.top(), 18, r.height()), Qt.AlignCenter, "✓")
+        painter.restore()
+
+
+@dataclass
+class PlanPanels:
+    view: PlanView
+    servo: ServoPanel
+    graph: ProductGraph
+    delegate: OrderDelegate
+
+
+def install_plan_panels(window) -> PlanPanels:
+    """Put the plan view (a tab next to the matrices) and the servo panel (a dock at the
+    bottom) into a MainWindow, and wire them to its selection and its product tree."""
+    from .treemodel import ItemIdRole
+
+    servo = ServoPanel()
+    graph = ProductGraph()
+    view = PlanView(window.editor, servo, graph)
+    window.add_panel(view, "Plan", area=None, name="plan")
+    dock = window.add_panel(servo, "Servo playback", Qt.BottomDockWidgetArea, name="servo")
+    window.resizeDocks([dock], [int(window.height() * 0.42)], Qt.Vertical)
+    delegate = OrderDelegate(ItemIdRole, window.tree)
+    window.tree.setItemDelegateForColumn(0, delegate)
+
+    def on_highlight(marks):
+        plan = view.active_plan()
+        delegate.set_marks(marks, plan.target if plan is not None else None)
+        window.tree.viewport().update()
+
+    view.highlightChanged.connect(on_highlight)
+    view.itemSelected.connect(lambda item_id: window.select(item_id))
+
+    def on_current(current, _previous):
+        view.set_selection(window.tree_model.id_at(current))
+
+    window.tree.selectionModel().currentChanged.connect(on_current)
+    _add_plan_menu(window, view, servo)
+    return PlanPanels(view, servo, graph, delegate)
+
+
+def _add_plan_menu(window, view, servo) -> None:
+    """A Plan menu (before Help) with the plan view's actions and their shortcuts."""
+    from PySide6.QtGui import QKeySequence
+
+    def show_plan_tab():
+        window.tabs.setCurrentWidget(view)
+
+    def plan_now():
+        show_plan_tab()
+        view.run(reason="user")
+
+    menu = QMenu("&Plan", window)
+    act_plan = menu.addAction("&Plan the target", plan_now)
+    act_plan.setObjectName("plan-run")
+    act_plan.setShortcut(QKeySequence("F5"))
+    act_cancel = menu.addAction("&Cancel planning", lambda: view.cancel() if view.busy() else None)
+    act_cancel.setShortcut(QKeySequence("Shift+F5"))
+    menu.addSeparator()
+    menu.addAction(view.act_fail_tool)
+    menu.addAction(view.act_fail_item)
+    menu.addAction("&Undo replan", view.undo_replan)
+    menu.addSeparator()
+    act_export = menu.addAction("&Export plan…", view.export_dialog)
+    act_export.setShortcut(QKeySequence("Ctrl+E"))
+    menu.addAction("Export product &graph as PNG…", view.export_graph_dialog)
+    menu.addSeparator()
+    act_play = menu.addAction("Play / pause the &trajectory", servo.toggle)
+    act_play.setShortcut(QKeySequence("Ctrl+Space"))
+    menu.addAction("Show the plan &view", show_plan_tab)
+    help_action = next((a for a in window.menuBar().actions() if a.text() == "&Help"), None)
+    if help_action is not None:
+        window.menuBar().insertMenu(help_action, menu)
+    else:
+        window.menuBar().addMenu(menu)
+    window.plan_menu = menu
