@@ -56,15 +56,15 @@ def test_save_is_atomic_and_keeps_the_old_file_on_failure(tmp_path, monkeypatch)
     p = load_product(ROOT / "products" / "minimal.yaml")
     target = tmp_path / "box.yaml"
     target.write_text("old content")
-    import disasm_gui.core.product.productfile as pf
+    import disasm_gui.core.product.files as files
 
     def boom(*a, **k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(pf.os, "replace", boom)
+    monkeypatch.setattr(files.os, "replace", boom)
     with pytest.raises(ProductError) as err:
         save_product(p, target)
-    assert "No space left" in str(err.value)
+    assert "no space left" in str(err.value)
     assert target.read_text() == "old content"
     assert [f.name for f in tmp_path.iterdir()] == ["box.yaml"]  # no temporary left behind
 

@@ -13,10 +13,8 @@ Saving writes a temporary file next to the target and renames it over (atomic).
 
 from __future__ import annotations
 
+import gc
 import math
-import os
-import re
-import tempfile
 from pathlib import Path
 
 import yaml
@@ -44,10 +42,12 @@ from .model import (
     Union,
 )
 from .problems import Problem, ProductError
+from . import files, yamlnodes
 from .validation import validate_product
 
 FORMAT = "disasm-product/1"
-MAX_DEPTH = 64
+MAX_DEPTH = yamlnodes.MAX_DEPTH
+MAX_FILE_BYTES = 16 * 1024 * 1024  # a 1000-component product is about 0.3 MB
 
 TOP_KEYS = (
     "format", "name", "tools", "components", "fasteners", "subassemblies", "unions",
@@ -74,88 +74,23 @@ POSE_KEYS = ("xyz", "rpy")
 # --------------------------------------------------------------------------------------------
 # Stage 1: YAML text -> data + line map
 # --------------------------------------------------------------------------------------------
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads YAML 1.2 numbers such as ``1e-3`` (PyYAML wants ``1.0e-3``)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
 def parse_yaml(text, file=None):
-    """Parse YAML text. Returns (data, lines, problems); data is None when it cannot be read."""
-    if isinstance(text, bytes):
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            return None, {}, [Problem(f"not a text file (UTF-8 decoding failed at byte {exc.start})", "", file)]
-    if "\x00" in text:
-        return None, {}, [Problem("not a text file (it contains NUL bytes)", "", file)]
-    try:
-        nodes = list(yaml.compose_all(text, Loader=_Loader))
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
-        what = exc.problem or exc.context or "unreadable YAML"
-        return None, {}, [Problem(f"not valid YAML: {what}", "", file, line)]
-    except (yaml.YAMLError, RecursionError, ValueError) as exc:
-        return None, {}, [Problem(f"not valid YAML: {exc}", "", file)]
-    nodes = [n for n in nodes if n is not None]
-    if not nodes:
-        return None, {}, [Problem("the file is empty; a product needs at least format, tools and components", "", file)]
-    if len(nodes) > 1:
-        return None, {}, [Problem("the file holds several YAML documents; a product is one document", "", file, nodes[1].start_mark.line + 1)]
-    lines = {}
-    problems = []
-    constructor = _Loader("")
-    try:
-        data = _node_to_data(nodes[0], "", lines, problems, constructor, file, 0)
-    except RecursionError:
-        return None, {}, [Problem("the document is nested too deeply", "", file)]
-    return data, lines, problems
+    """Parse YAML text. Returns (data, lines, problems); data is None when it cannot be read.
+
+    Tags, merge keys, alias bombs and deep nesting are refused (``yamlnodes``)."""
+    root, problems = yamlnodes.compose(text, file)
+    if root is None:
+        return None, {}, problems
+    return yamlnodes.to_data(root, file)
 
 
-def _node_to_data(node, path, lines, problems, constructor, file, depth):
-    lines.setdefault(path, node.start_mark.line + 1)
-    if depth > MAX_DEPTH:
-        problems.append(Problem("nested too deeply", path, file, node.start_mark.line + 1))
-        return None
-    if isinstance(node, yaml.MappingNode):
-        out = {}
-        for key_node, value_node in node.value:
-            if not isinstance(key_node, yaml.ScalarNode):
-                problems.append(Problem("a key must be a plain name", path, file, key_node.start_mark.line + 1))
-                continue
-            key = _scalar(key_node, constructor)
-            if not isinstance(key, str):
-                key = str(key)
-            sub = f"{path}.{key}" if path else key
-            if key in out:
-                problems.append(Problem(f"key '{key}' appears twice", sub, file, key_node.start_mark.line + 1))
-                continue
-            out[key] = _node_to_data(value_node, sub, lines, problems, constructor, file, depth + 1)
-        return out
-    if isinstance(node, yaml.SequenceNode):
-        return [
-            _node_to_data(item, f"{path}[{i}]", lines, problems, constructor, file, depth + 1)
-            for i, item in enumerate(node.value)
-        ]
-    try:
-        return _scalar(node, constructor)
-    except (yaml.YAMLError, ValueError, OverflowError) as exc:
-        problems.append(Problem(f"unreadable value: {exc}", path, file, node.start_mark.line + 1))
-        return None
-
-
-def _scalar(node, constructor):
-    value = constructor.construct_object(node, deep=True)
-    # Dates, binary and other exotic YAML scalars are kept as text so the checks name them.
-    if isinstance(value, (str, int, float, bool)) or value is None:
-        return value
-    return str(node.value)
+def _parse(text, file):
+    """(data, problems, lines()) where lines() builds the {path: line} map on demand."""
+    root, problems = yamlnodes.compose(text, file)
+    if root is None:
+        return None, problems, dict
+    data, problems = yamlnodes.plain_data(root, file)
+    return data, problems, lambda: yamlnodes.line_map(root)
 
 
 # --------------------------------------------------------------------------------------------
@@ -580,9 +515,23 @@ def read_product(text, file=None, base_dir=None, checks=()):
     """Text → (Product or None, every problem located with file and line). Never raises.
 
     ``checks``: functions (product, base_dir) -> problems run when the product is otherwise
-    valid (``core.loading`` passes the arm check, which needs the servo's robot loader)."""
+    valid (``core.loading`` passes the arm check, which needs the servo's robot loader).
+
+    The garbage collector is paused while the node tree and the model are built: they
+    are tens of thousands of new objects and no cycles, and its passes over them were
+    half the time of a large load."""
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
     try:
-        data, lines, problems = parse_yaml(text, file)
+        return _read_product(text, file, base_dir, checks)
+    finally:
+        if gc_was_enabled:
+            gc.enable()
+
+
+def _read_product(text, file, base_dir, checks):
+    try:
+        data, problems, lines = _parse(text, file)
         if data is None and problems:
             return None, problems
         product, structural, index = product_from_data(data, file, base_dir)
@@ -591,7 +540,9 @@ def read_product(text, file=None, base_dir=None, checks=()):
             problems += validate_product(product, base_dir=base_dir, index=index)
             for check in checks if not problems else ():
                 problems += check(product, base_dir)
-        problems = [p.located(file, lines) for p in problems]
+        if problems:
+            line_of_path = lines()
+            problems = [p.located(file, line_of_path) for p in problems]
         return product, _unique(problems)
     except (RecursionError, MemoryError) as exc:  # pathological input: still a located problem
         return None, [Problem(f"the document cannot be read ({type(exc).__name__})", "", file)]
@@ -621,9 +572,9 @@ def load_product(path, checks=()) -> Product:
     """Load and validate a product file; raise ProductError (with located problems) on failure."""
     path = Path(path)
     try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ProductError([Problem(f"cannot read the file: {exc.strerror or exc}", "", str(path))]) from None
+        raw = files.read_bytes(path, MAX_FILE_BYTES, "product file")
+    except files.InputFileError as exc:
+        raise ProductError([Problem(str(exc), "", str(path))]) from None
     return product_from_text(raw, str(path), str(path.parent), checks)
 
 
@@ -785,21 +736,9 @@ def dump_product_text(product: Product) -> str:
 
 
 def atomic_write_text(path, text: str) -> None:
-    """Write text to path through a temporary file in the same folder and a rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent or "."))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """Write text to path safely (``files.write_text``: atomic for regular files, a symlink
+    followed, the mode kept; a device or FIFO written directly). Raises OSError."""
+    files.write_text(path, text)
 
 
 def save_product(product: Product, path) -> None:
@@ -807,4 +746,5 @@ def save_product(product: Product, path) -> None:
     try:
         atomic_write_text(path, dump_product_text(product))
     except OSError as exc:
-        raise ProductError([Problem(f"cannot write the file: {exc.strerror or exc}", "", str(path))]) from None
+        why = getattr(exc, "why", None) or exc.strerror or str(exc)
+        raise ProductError([Problem(f"cannot write the file: {why}", "", str(path))]) from None
