@@ -1,8 +1,5 @@
 """disasm-gui: robotic disassembly planning with visual-servoing costs."""
 
-from importlib import metadata as _metadata
-
-try:
-    __version__ = _metadata.version("disasm-gui")
-except _metadata.PackageNotFoundError:  # running from a source tree
-    __version__ = "0.1.0"
+# The one place the version is written: pyproject.toml reads it (``[tool.setuptools.dynamic]``),
+# so that ``disasm --version`` need not import importlib.metadata (a tenth of a start-up).
+__version__ = "0.1.0"

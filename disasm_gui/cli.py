@@ -8,13 +8,13 @@ Each subcommand is a function ``cmd_<name>(args) -> int`` with its parser block 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from . import __version__
-from .core.product.problems import ProductError
-from .core.loading import load_product
+
+# What a command needs is imported inside it (``disasm validate`` must not pay for numpy,
+# OpenCV or Pinocchio), and ``main`` runs every import under its KeyboardInterrupt guard.
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -25,11 +25,79 @@ class UsageError(Exception):
     """Bad command-line input found after parsing (an unknown item id, an unwritable file)."""
 
 
+def load_product(path):
+    from .core.loading import load_product as load
+
+    return load(path)
+
+
+def plural(n: int, one: str, many: str = None) -> str:
+    """'1 fastener', '2 fasteners', '1 subassembly', '3 subassemblies'."""
+    return f"{n} {one if n == 1 else (many or one + 's')}"
+
+
+def did_you_mean(name, known) -> str:
+    """' (did you mean 'ram1'?)' for the nearest known id, or ''."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
+    return f" (did you mean '{printable(close[0])}'?)" if close else ""
+
+
+def printable(text) -> str:
+    from .core.product.problems import printable as esc
+
+    return esc(text)
+
+
+def check_ids(product, items=(), tools=(), what="item", kinds=None):
+    """UsageError for the first unknown id among ``items`` (of ``kinds``: component,
+    fastener, subassembly) and ``tools``, naming the nearest known one; an unknown tool
+    also lists the tools."""
+    kinds = kinds or ("component", "fastener", "subassembly")
+    known = [x.id for kind in kinds for x in getattr(product, {"component": "components", "fastener": "fasteners",
+                                                                 "subassembly": "subassemblies"}[kind])]
+    for x in items:
+        if x not in known:
+            raise UsageError(f"{what} '{printable(x)}': no {' or '.join(kinds)} with that id" + did_you_mean(x, known))
+    tool_ids = [t.id for t in product.tools]
+    for t in tools:
+        if t not in tool_ids:
+            listed = ", ".join(printable(x) for x in tool_ids) or "none"
+            raise UsageError(f"unknown tool '{printable(t)}'{did_you_mean(t, tool_ids)}; the tools are: {listed}")
+
+
+def check_output(dest) -> None:
+    """Fail now (before the work) when the output file ``dest`` cannot be written."""
+    if not dest or dest == "-":
+        return
+    from .core.product import files
+
+    try:
+        files.check_writable(dest)
+    except OSError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def write_file(dest, text: str) -> None:
+    """Write text to a file safely (``core.product.files``), or to stdout for '-'."""
+    from .core.product import files
+
+    try:
+        files.write_text(dest, text)
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise UsageError(str(exc)) from None
+
+
 # --------------------------------------------------------------------------------------------
 # Shared helpers
 # --------------------------------------------------------------------------------------------
 def load_or_report(path):
     """Load a product, or print its problems (one a line) on stderr and return None."""
+    from .core.product.problems import ProductError
+
     try:
         return load_product(path)
     except ProductError as exc:
@@ -40,28 +108,23 @@ def load_or_report(path):
 
 def write_json(doc, dest) -> None:
     """Write a JSON document to a file path (atomically) or to stdout for '-'."""
-    text = json.dumps(doc, indent=2, allow_nan=False) + "\n"
-    if dest == "-":
-        sys.stdout.write(text)
-        return
-    from .core.product.productfile import atomic_write_text
+    import json
 
-    try:
-        atomic_write_text(dest, text)
-    except OSError as exc:
-        raise UsageError(f"cannot write '{dest}': {exc.strerror or exc}") from None
+    write_file(dest, json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
 def report(doc, text: str, dest) -> None:
     """A result: its JSON alone on stdout for ``--json -``; else the readable text, and the
-    JSON written to the file ``dest`` when one is given."""
+    JSON written to the file ``dest`` when one is given: the file first, so that a reader
+    of the text that stops early (``| head -1``) cannot lose it."""
     if dest == "-":
         write_json(doc, "-")
         return
-    print(text)
     if dest:
         write_json(doc, dest)
-        print(f"wrote {dest}")
+    print(text)
+    if dest:
+        print(f"wrote {printable(dest)}")
 
 
 def servo_table_for(product, enabled=True, state=None, pairs=None):
@@ -83,22 +146,23 @@ def servo_table_for(product, enabled=True, state=None, pairs=None):
 # validate
 # --------------------------------------------------------------------------------------------
 def cmd_validate(args) -> int:
-    from .core.loading import check_file
+    from .core.product.problems import ProductError
 
     status = EXIT_OK
     for path in args.files:
-        problems = check_file(path)
-        if problems:
-            status = EXIT_USAGE
-            for p in problems:
-                print(p)
-        else:
+        try:
             product = load_product(path)
-            print(
-                f"{path}: valid ({len(product.components)} components, {len(product.fasteners)} fasteners, "
-                f"{len(product.subassemblies)} subassemblies, {len(product.unions)} unions, "
-                f"{len(product.tools)} tools)"
-            )
+        except ProductError as exc:
+            status = EXIT_USAGE
+            for p in exc.problems:
+                print(p)
+            continue
+        print(
+            f"{printable(path)}: valid ({plural(len(product.components), 'component')}, "
+            f"{plural(len(product.fasteners), 'fastener')}, "
+            f"{plural(len(product.subassemblies), 'subassembly', 'subassemblies')}, "
+            f"{plural(len(product.unions), 'union')}, {plural(len(product.tools), 'tool')})"
+        )
     return status
 
 
@@ -111,47 +175,43 @@ def cmd_matrices(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
+    out = _out_dir(args.out) if args.out else None  # checked before the work
     mx = mxmod.compute_matrices(product, servo_table_for(product, not args.no_servo))
     if args.format == "json":
         doc = mxmod.matrices_to_json(mx)
-        if args.out:
-            out = _out_dir(args.out)
+        if out is not None:
             write_json(doc, str(out / "matrices.json"))
-            print(f"wrote {out / 'matrices.json'}")
+            print(f"wrote {printable(out / 'matrices.json')}")
         else:
             write_json(doc, "-")
         return EXIT_OK
     if args.format == "csv":
-        if args.out:
-            out = _out_dir(args.out)
-            from .core.product.productfile import atomic_write_text
-
+        if out is not None:
             for name, _ in mx.named():
                 target = out / mxmod.csv_file_name(name)
-                atomic_write_text(target, mxmod.matrix_csv(mx, name))
-                print(f"wrote {target}")
+                write_file(target, mxmod.matrix_csv(mx, name))
+                print(f"wrote {printable(target)}")
         else:
             for name, _ in mx.named():
                 sys.stdout.write(f"# {name}\n{mxmod.matrix_csv(mx, name)}\n")
         return EXIT_OK
     text = "\n".join(mxmod.matrix_text(mx, name) for name, _ in mx.named())
-    if args.out:
-        out = _out_dir(args.out)
-        from .core.product.productfile import atomic_write_text
-
-        atomic_write_text(out / "matrices.txt", text)
-        print(f"wrote {out / 'matrices.txt'}")
+    if out is not None:
+        write_file(out / "matrices.txt", text)
+        print(f"wrote {printable(out / 'matrices.txt')}")
     else:
         sys.stdout.write(text)
     return EXIT_OK
 
 
 def _out_dir(path) -> Path:
+    """The output folder, made if missing; UsageError when it cannot be made or written."""
     out = Path(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise UsageError(f"cannot create the output folder '{out}': {exc.strerror or exc}") from None
+        raise UsageError(f"cannot create the output folder '{printable(out)}': {exc.strerror or exc}") from None
+    check_output(out / "matrices.txt")
     return out
 
 
@@ -180,6 +240,9 @@ def cmd_plan(args) -> int:
         return EXIT_USAGE
     if args.time_limit is not None and not args.time_limit > 0:
         raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
+    check_ids(product, [args.target], what="target", kinds=("component", "subassembly"))
+    check_ids(product, args.exclude_item, args.exclude_tool, what="--exclude-item")
+    check_output(args.json)
     try:
         start = load_state(args.start) if args.start else None
         servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
@@ -192,15 +255,50 @@ def cmd_plan(args) -> int:
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
-        print(f"disasm: target {exc.target} is unreachable:", file=sys.stderr)
-        for reason in exc.reasons:
-            print(f"  {reason}", file=sys.stderr)
+        print(f"disasm: target {printable(exc.target)} is unreachable:", file=sys.stderr)
+        for line in blocking_lines(exc.reasons):
+            print(f"  {line}", file=sys.stderr)
         return EXIT_UNREACHABLE
     report(plan_to_json(plan), plan_to_text(plan), args.json)
     if not plan.feasible:
         for reason in plan.reasons:
             print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)
     return EXIT_OK
+
+
+_BLOCKING = (
+    # (pattern of a planning rule's reason, the line: what blocks first, then why)
+    (r"(?P<name>\S+): fastener (?P<f>\S+) holding it is excluded", "fastener {f} (holds {name}): excluded"),
+    (r"(?P<name>\S+): no tool can undo fastener (?P<f>\S+): (?P<why>.*)",
+     "fastener {f} (holds {name}): no tool can undo it: {why}"),
+    (r"(?P<what>(?:component|subassembly) \S+) cannot come out: (?P<a>\S+) closes (?P<b>\S+)"
+     r"(?P<route> \(route [^)]*\))? and (?P=a) is still in (?P<w>.*)",
+     "closure {a} closes {b}{route}: {a} is still in {w}, so {what} cannot come out"),
+    (r"(?P<name>\S+): no tool can separate (?P<unions>.*) when removing (?P=name): (?P<why>.*)",
+     "{unions}: no tool can separate {them} when removing {name}: {why}"),
+    (r"(?P<name>\S+) lies in (?P<what>.*), which cannot be taken out", "{what}: holds {name} and cannot be taken out"),
+)
+
+
+def blocking_lines(reasons) -> list:
+    """The planning rules' reasons, one line each, what blocks (a union, a fastener) first
+    and then why; the rules' indentation (a reason below the one it explains) is kept."""
+    import re
+
+    out = []
+    for reason in reasons:
+        text = printable(reason)
+        body = text.lstrip(" ")
+        pad = text[: len(text) - len(body)]
+        for pattern, line in _BLOCKING:
+            m = re.fullmatch(pattern, body)
+            if m:
+                fields = {k: v or "" for k, v in m.groupdict().items()}
+                fields["them"] = "them" if ", union " in fields.get("unions", "") else "it"
+                body = line.format(**fields)
+                break
+        out.append(pad + body)
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -213,6 +311,8 @@ def cmd_servo(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
+    check_ids(product, [args.item], [args.tool])
+    check_output(args.json)
     try:
         task = servo_tasks.make_task(product, args.item, args.tool)
     except servo_tasks.ServoInputError as exc:
@@ -230,6 +330,7 @@ def cmd_costs(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
+    check_output(args.json)
     try:
         run = costs.run_all(product)
     except ServoInputError as exc:
@@ -296,22 +397,52 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run one command. Every failure is a message on stderr and an exit code: 2 for bad
+    input, an unwritable output or a standard output that is closed or full; 130 for
+    Ctrl+C, whenever it comes (imports included)."""
+    try:
+        if sys.stdout is None:  # started with stdout closed (>&-): nothing could be shown
+            print("disasm: standard output is closed", file=sys.stderr)
+            return EXIT_USAGE
+        args = build_parser().parse_args(argv)
+        status = _run(args)
+        sys.stdout.flush()  # a full disk shows here, not after the exit status is decided
+        return status
+    except KeyboardInterrupt:
+        print("disasm: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # the reader went away (| head): quietly stop, as cat does
+        _silence_stdout()
+        return EXIT_OK
+    except OSError as exc:  # standard output on a full disk, a closed descriptor
+        _silence_stdout()
+        print(f"disasm: cannot write to standard output: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+def _run(args) -> int:
+    from .core.product.problems import ProductError
+
     try:
         return args.func(args)
     except UsageError as exc:
-        print(f"disasm: {exc}", file=sys.stderr)
+        print(f"disasm: {printable(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except ProductError as exc:
         for p in exc.problems:
             print(p, file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("disasm: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        return EXIT_OK
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's last flush cannot fail again."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, AttributeError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ a file in the app.
 from __future__ import annotations
 
 from .product import productfile
-from .servo.robot import robot_problems
+from .servo.urdfcheck import robot_problems  # Pinocchio only for URDFs not bundled
 
 CHECKS = (robot_problems,)
 

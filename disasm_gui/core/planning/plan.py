@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from typing import Optional
+
+from ..product import files
+from ..product.problems import printable
 
 PLAN_FORMAT = "disasm-plan/1"
 STATE_FORMAT = "disasm-plan-state/1"
@@ -226,7 +227,8 @@ def plan_from_json(data: dict) -> Plan:
 
 def plan_to_text(plan: Plan) -> str:
     """A readable step table with the totals."""
-    lines = [f"{plan.planner} plan for {plan.target} ({plan.product})"]
+    esc = printable  # ids, names and route labels come from the file: one line each, no escapes
+    lines = [f"{plan.planner} plan for {esc(plan.target)} ({esc(plan.product)})"]
     header = f"{'#':>3}  {'action':<9} {'item':<18} {'union':<28} {'tool':<14} {'base':>8} {'servo':>8} {'change':>8}"
     lines.append(header)
     lines.append("-" * len(header))
@@ -234,16 +236,16 @@ def plan_to_text(plan: Plan) -> str:
         union = ""
         if s.union is not None:
             sign = "->" if s.kind == "closure" else "--"
-            union = f"{s.union[0]} {sign} {s.union[1]}" + (f" [{s.route}]" if s.route else "")
+            union = f"{esc(s.union[0])} {sign} {esc(s.union[1])}" + (f" [{esc(s.route)}]" if s.route else "")
         lines.append(
-            f"{i:>3}  {s.action:<9} {s.item:<18} {union:<28} {s.tool or '-':<14} "
+            f"{i:>3}  {s.action:<9} {esc(s.item):<18} {union:<28} {esc(s.tool or '-'):<14} "
             f"{s.base_cost:>8.3f} {s.servo_cost:>8.3f} {s.tool_change_cost:>8.3f}"
         )
     lines.append("-" * len(header))
     lines.append(f"operations cost   {plan.operations_cost:.4f}  (servo {plan.servo_cost:.4f})")
     lines.append(f"tool change cost  {plan.tool_change_cost:.4f}")
     lines.append(f"total cost        {plan.total_cost:.4f}")
-    lines.append(f"removal order     {' '.join(plan.removal_order)}")
+    lines.append(f"removal order     {' '.join(esc(x) for x in plan.removal_order)}")
     if plan.planner == "optimal":
         if plan.optimal:
             proof = "proven optimal"
@@ -254,7 +256,7 @@ def plan_to_text(plan: Plan) -> str:
         lines.append(f"search            {proof}, {plan.states_expanded} states expanded, {plan.elapsed_s:.3f} s")
     if not plan.feasible:
         lines.append("NOT FEASIBLE:")
-        lines.extend(f"  {r}" for r in plan.reasons)
+        lines.extend(f"  {esc(r)}" for r in plan.reasons)
     return "\n".join(lines)
 
 
@@ -286,29 +288,31 @@ def state_from_json(data, where: str = "state") -> PlanState:
     return PlanState(lists["extracted"], lists["removed"], tool)
 
 
+MAX_STATE_BYTES = 16 * 1024 * 1024
+
+
 def load_state(path) -> PlanState:
+    """Read a state file; PlanStateError (never anything else) when it cannot be used:
+    not a regular file, too large, not UTF-8, not JSON, nested or numbered absurdly."""
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as exc:
-        raise PlanStateError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raw = files.read_bytes(path, MAX_STATE_BYTES, "state file")
+    except files.InputFileError as exc:
+        raise PlanStateError(f"{path}: {exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlanStateError(f"{path}: not a UTF-8 text file (byte {exc.start} cannot be read)") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise PlanStateError(f"{path}:{exc.lineno}: not valid JSON: {exc.msg}") from None
+    except RecursionError:
+        raise PlanStateError(f"{path}: not a state file (the JSON is nested too deeply)") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise PlanStateError(f"{path}: not a state file ({' '.join(str(exc).split())})") from None
     return state_from_json(data, where=str(path))
 
 
 def save_state(state: PlanState, path, order=None) -> None:
-    """Write a state file atomically."""
-    text = json.dumps(state_to_json(state, order), indent=2) + "\n"
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".state-", suffix=".json")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write a state file safely (``files.write_text``: atomic for a regular file)."""
+    files.write_text(path, json.dumps(state_to_json(state, order), indent=2) + "\n")

@@ -375,7 +375,26 @@ class Rules:
                     f"start state: fastener {self.fasteners[j]} is removed but its subassembly "
                     f"{self.items[self.fparent[j]]} is not extracted"
                 )
+        self._check_closures_in_state(E)
         return E, Fr, m
+
+    def _check_closures_in_state(self, E: int) -> None:
+        """Some order must take the extracted items out with every closure on each opened
+        first: extract, among them, whatever the closures allow until nothing changes."""
+        done = 0
+        changed = True
+        while changed:
+            changed = False
+            for i in _bits(E & ~done):
+                if self.is_free(done, self.parent[i]) and self.closure_ok(i, done):
+                    done |= 1 << i
+                    changed = True
+        if done != E:
+            stuck = [self.items[i] for i in _bits(E & ~done)]
+            raise PlanningError(
+                f"start state: {', '.join(stuck)} extracted, but a closure on "
+                f"{'it' if len(stuck) == 1 else 'them'} is still in place (no plan reaches this state)"
+            )
 
     # --- steps -----------------------------------------------------------------------------
     def make_steps(self, actions, mounted: int) -> list:

@@ -2,8 +2,24 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Optional
+
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+_NAMED = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def _escape(m) -> str:
+    ch = m.group()
+    return _NAMED.get(ch) or (f"\\x{ord(ch):02x}" if ord(ch) < 0x100 else f"\\u{ord(ch):04x}")
+
+
+def printable(text) -> str:
+    """``text`` with control characters escaped (a newline as \\n, ESC as \\x1b), so that an
+    id, a name or a label from a file is always one line of plain text when printed."""
+    text = str(text)
+    return _CONTROL.sub(_escape, text) if _CONTROL.search(text) else text
 
 
 @dataclass(frozen=True)
@@ -16,12 +32,13 @@ class Problem:
     line: Optional[int] = None  # 1-based, where YAML knows it
 
     def __str__(self) -> str:
+        """One line, ``file:line: path: message``, control characters escaped."""
         where = self.file or "<product>"
         if self.line is not None:
             where += f":{self.line}"
         if self.path:
             where += f": {self.path}"
-        return f"{where}: {self.message}"
+        return printable(f"{where}: {self.message}")
 
     def located(self, file=None, lines=None) -> "Problem":
         """This problem with the file and the line of its path (or of the nearest parent)."""

@@ -24,6 +24,7 @@ import pinocchio as pin
 from ..product import paths
 from ..product.model import FREE_CAMERA, Robot
 from ..product.problems import Problem
+from .urdfcheck import zero_axis_problem
 
 CAMERA_FRAME = "camera"
 
@@ -130,6 +131,9 @@ def build_robot(urdf_text: str, robot: Robot, name: str = "robot", urdf_path: st
         model = pin.buildModelFromXML(urdf_text)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError on bad XML
         raise RobotError(f"{where}: not a usable URDF ({_first_line(exc)})")
+    zero_axis = zero_axis_problem(urdf_text)
+    if zero_axis:
+        raise RobotError(f"{where}: {zero_axis}")
     if model.nq != model.nv:
         raise RobotError(
             f"{where}: only revolute and prismatic joints are supported "
