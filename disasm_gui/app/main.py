@@ -53,7 +53,7 @@ def recovery_dir() -> Path:
 def offer_recovery(window, store) -> bool:
     """Offer autosaves left by a crash; True when one was opened."""
     from ..core.document import Document
-    from ..core.product.problems import ProductError
+    from ..core.product.problems import Problem, ProductError
     from ..core.loading import product_from_text
 
     for rec in store.pending():
@@ -63,12 +63,17 @@ def offer_recovery(window, store) -> bool:
             continue
         if answer != "recover":
             continue
+        base_dir = os.path.dirname(rec.original) if rec.original else None
         try:
-            product = product_from_text(rec.text(), source=rec.original)
-        except (ProductError, OSError) as exc:
-            problems = getattr(exc, "problems", [])
-            window.prompter.problems("Cannot recover", "The autosave cannot be read:", problems)
+            product = product_from_text(rec.raw(), source=str(rec.text_path), base_dir=base_dir)
+        except (ProductError, OSError, ValueError) as exc:
+            problems = getattr(exc, "problems", None) or [Problem(str(exc), "", str(rec.text_path))]
+            kept = store.set_aside(rec)  # shown once: not offered again at the next start
+            where = f"It is kept as {kept} and will not be offered again." if kept else ""
+            window.prompter.problems("Cannot recover",
+                                     f"The autosave {rec.text_path} cannot be read. {where}", problems)
             continue
+        product.source = rec.original
         doc = Document(product, rec.original)
         doc.mark_modified()
         window.open_document(doc)
@@ -79,6 +84,16 @@ def offer_recovery(window, store) -> bool:
 
 
 def main(argv=None) -> int:
+    """The app; Ctrl+C while it starts (the Qt imports take a while) ends it with
+    'disasm-gui: interrupted' and exit 130, as the command line does, not a traceback."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("disasm-gui: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if args.screenshot:
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")

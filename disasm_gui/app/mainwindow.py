@@ -427,6 +427,11 @@ class MainWindow(QMainWindow):
         if self.recovery is None or not self.document.modified:
             return None
         path = self.recovery.write(self.document.product, self.document.path)
+        if path is None:  # a read-only or full folder: said once, in the status bar
+            failure = self.recovery.take_failure()
+            if failure:
+                self.statusBar().showMessage(failure)
+            return None
         self._autosaved_path = self.document.path
         return path
 

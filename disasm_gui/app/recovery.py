@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-from ..core.product.productfile import atomic_write_text, dump_product_text
+from ..core.product import files
+from ..core.product.productfile import MAX_FILE_BYTES, atomic_write_text, dump_product_text
 
 
 @dataclass
@@ -33,6 +34,10 @@ class Recovery:
 
     def text(self) -> str:
         return self.text_path.read_text(encoding="utf-8")
+
+    def raw(self) -> bytes:
+        """The autosave's bytes (at most a product file's size limit); OSError/ValueError."""
+        return files.read_bytes(self.text_path, MAX_FILE_BYTES, "autosave")
 
 
 def _alive(pid: int) -> bool:
@@ -50,6 +55,8 @@ def _alive(pid: int) -> bool:
 class RecoveryStore:
     def __init__(self, directory):
         self.directory = Path(directory)
+        self.failure = None  # why the last autosave failed (None after a success)
+        self._failure_told = False
 
     def _key(self, original: Optional[str]) -> str:
         """One autosave per file and process (two windows on one file do not collide)."""
@@ -58,15 +65,45 @@ class RecoveryStore:
             return f"{Path(original).stem}-{digest}-{os.getpid()}"
         return f"untitled-{os.getpid()}"
 
-    def write(self, product, original: Optional[str]) -> Path:
-        """Autosave a product; returns the file written."""
-        self.directory.mkdir(parents=True, exist_ok=True)
+    def write(self, product, original: Optional[str]):
+        """Autosave a product; returns the file written, or None when it cannot be written
+        (a read-only or full folder): ``failure`` then says why, and ``take_failure`` hands
+        that message out once until an autosave succeeds again."""
         key = self._key(original)
         text_path = self.directory / f"{key}.yaml"
-        atomic_write_text(text_path, dump_product_text(product))
-        meta = {"original": original, "written": time.time(), "pid": os.getpid()}
-        atomic_write_text(self.directory / f"{key}.json", json.dumps(meta))
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(text_path, dump_product_text(product))
+            meta = {"original": original, "written": time.time(), "pid": os.getpid()}
+            atomic_write_text(self.directory / f"{key}.json", json.dumps(meta))
+        except OSError as exc:
+            why = getattr(exc, "why", None) or exc.strerror or str(exc)
+            self.failure = f"Autosave is not working: cannot write into {self.directory}: {why}"
+            return None
+        self.failure = None
+        self._failure_told = False
         return text_path
+
+    def take_failure(self) -> Optional[str]:
+        """The autosave failure message the first time it is asked for, then None."""
+        if self.failure is None or self._failure_told:
+            return None
+        self._failure_told = True
+        return self.failure
+
+    def set_aside(self, rec: "Recovery") -> Optional[Path]:
+        """Keep an autosave that cannot be read as ``<name>.unreadable`` (never offered
+        again) and drop its record; returns where it is kept (None if it is gone)."""
+        kept = rec.text_path.with_suffix(".yaml.unreadable")
+        try:
+            os.replace(rec.text_path, kept)
+        except OSError:
+            kept = None
+        try:
+            rec.meta_path.unlink()
+        except OSError:
+            pass
+        return kept
 
     def remove(self, original: Optional[str]) -> None:
         key = self._key(original)

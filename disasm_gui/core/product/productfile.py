@@ -466,7 +466,9 @@ def _read_camera(r, value, base_dir):
     if isinstance(value, dict) and "calibration" in value:
         r.mapping(value, "camera", ("calibration",), "camera settings with a calibration file")
         name = r.string(value.get("calibration"), "camera.calibration", "calibration")
-        if not name:
+        if name is not None and not name.strip():
+            r.problem("camera.calibration", "the calibration file name is empty")
+        if not name or not name.strip():
             return camera
         from .calibration import read_calibration
 
@@ -546,6 +548,9 @@ def _read_product(text, file, base_dir, checks):
         return product, _unique(problems)
     except (RecursionError, MemoryError) as exc:  # pathological input: still a located problem
         return None, [Problem(f"the document cannot be read ({type(exc).__name__})", "", file)]
+    except Exception as exc:  # noqa: BLE001 - the promise: a bad file is problems, never a traceback
+        return None, [Problem(f"the document cannot be read ({type(exc).__name__}: {yamlnodes.one_line(exc)})",
+                              "", file)]
 
 
 def _unique(problems):

@@ -21,12 +21,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..product import paths
+from ..product import files, paths
 from ..product.model import FREE_CAMERA, Robot
 from ..product.problems import Problem
 from .urdfcheck import zero_axis_problem
 
 CAMERA_FRAME = "camera"
+MAX_URDF_BYTES = 16 * 1024 * 1024
 
 
 class RobotError(Exception):
@@ -118,9 +119,11 @@ def load_robot(robot: Robot, base_dir=None) -> RobotModel:
     """Load ``robot`` (an arm) with Pinocchio and add the camera frame from hand_eye."""
     path = resolve_urdf(robot.urdf, base_dir)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotError(f"robot.urdf: cannot read {path}: {exc}")
+        text = files.read_bytes(path, MAX_URDF_BYTES, "URDF").decode("utf-8")
+    except files.InputFileError as exc:
+        raise RobotError(f"robot.urdf: {path}: {exc}") from None
+    except UnicodeDecodeError:
+        raise RobotError(f"robot.urdf: cannot read {path}: not a UTF-8 text file") from None
     return build_robot(text, robot, name=robot.urdf, urdf_path=str(path))
 
 
