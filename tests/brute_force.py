@@ -81,7 +81,10 @@ class World:
             routed = {}
             for u in self.unions:
                 if u.kind == "closure" and u.b == b and u.a not in ins and u.route is not None:
-                    routed.setdefault(u.route, []).append(u.a)
+                    # SPEC §6: a route is one label or a list; the closer is in each route
+                    labels = [u.route] if isinstance(u.route, str) else list(u.route)
+                    for label in labels:
+                        routed.setdefault(label, []).append(u.a)
             for a in plain:
                 if self.workpiece(a, extracted) == wb:
                     out.append((a, b))

@@ -156,12 +156,13 @@ def paper_by_the_words(product, target, servo, tool):
     return steps, math.fsum(costs), breaks
 
 
-@pytest.mark.parametrize("seed", range(200))
+@pytest.mark.parametrize("seed", range(260))
 def test_paper_planner_follows_the_words_and_never_beats_the_optimum(seed):
     rng = random.Random(seed)
     product = generate_product(rng.randint(3, 9), seed, n_tools=rng.randint(1, 4),
                                n_subassemblies=rng.randint(0, 3), n_fasteners=rng.randint(0, 5),
-                               closure_share=0.4, route_share=0.4)
+                               closure_share=0.4, route_share=0.4,
+                               list_route_share=0.0 if seed < 200 else 0.6)  # SPEC §6 lists
     servo = random_servo_table(product, seed, inf_share=0.05)
     for target in product.component_ids() + product.subassembly_ids():
         want = paper_by_the_words(product, target, servo, product.planner.initial_tool)

@@ -108,6 +108,31 @@ def test_optimal_equals_brute_force_many_closures_and_routes(seed):
         check_against_brute_force(product, target, servo)
 
 
+def route_list_product(seed):
+    rng = random.Random(seed)
+    product = generate_product(rng.randint(5, 9), seed, n_tools=rng.randint(2, 3),
+                               n_subassemblies=rng.randint(0, 3), n_fasteners=rng.randint(1, 4),
+                               closure_share=0.7, route_share=0.8, list_route_share=0.6,
+                               nested_closures=rng.random() < 0.5)
+    return rng, product
+
+
+@pytest.mark.parametrize("seed", range(6500, 6620))
+def test_optimal_equals_brute_force_with_route_lists(seed):
+    """SPEC §6: closers whose route is a list of labels belong to each of those routes."""
+    rng, product = route_list_product(seed)
+    assert not validate_product(product)
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    for target in rng.sample(targets(product), 3):
+        check_against_brute_force(product, target, servo)
+
+
+def test_route_lists_occur_in_the_random_products():
+    lists = sum(isinstance(u.route, list) and len(u.route) > 1
+                for seed in range(6500, 6620) for u in route_list_product(seed)[1].unions)
+    assert lists > 50
+
+
 def random_start(product, rng, steps):
     """A reachable state: random enabled steps, judged by the independent World."""
     w = World(product)
@@ -402,3 +427,19 @@ def test_cli_plan_unreachable_and_bad_input(tmp_path):
     ]:
         bad = run_cli("plan", "products/desktop_pc.yaml", "--no-servo", *args)
         assert bad.returncode == 2 and words in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_route_lists_pass_the_product_schema_and_bad_routes_do_not():
+    import yaml
+    from disasm_gui.core.product.productfile import dump_product_text
+
+    schema = json.loads((ROOT / "resources" / "schemas" / "product.schema.json").read_text())
+    _rng, product = route_list_product(6501)
+    doc = yaml.safe_load(dump_product_text(product))
+    assert any(isinstance(u.get("route"), list) for u in doc["unions"])
+    jsonschema.validate(doc, schema)
+    closure = next(u for u in doc["unions"] if u.get("kind") == "closure")
+    for bad in ([], [""], ["a", "a"], [3], ""):
+        closure["route"] = bad
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(doc, schema)

@@ -163,6 +163,33 @@ def test_route_needs_all_closers_of_one_label():
     assert r.closure_ok(x, E_of(r, "b1"))
 
 
+def test_route_list_puts_the_closer_in_each_route():
+    # SPEC §6: lid closes x along routes up and side; wall only along side; top only up.
+    p = Product(
+        name="route lists",
+        tools=[Tool("g")],
+        components=[Component(c) for c in ("lid", "wall", "top", "x")],
+        unions=[
+            Union(("lid", "x"), "closure", {"g": 1.0}, route=["up", "side"]),
+            Union(("wall", "x"), "closure", {"g": 1.0}, route="side"),
+            Union(("top", "x"), "closure", {"g": 1.0}, route=["up"]),
+        ],
+    )
+    r = Rules(p)
+    x = r.item_index["x"]
+    # by hand: route up = {lid, top}, route side = {lid, wall}
+    assert not r.closure_ok(x, 0)
+    assert not r.closure_ok(x, E_of(r, "lid"))  # top blocks up, wall blocks side
+    assert not r.closure_ok(x, E_of(r, "top", "wall"))  # lid is in both routes
+    assert r.closure_ok(x, E_of(r, "lid", "top"))
+    assert r.closure_ok(x, E_of(r, "lid", "wall"))
+    blocks = {(r.items[a], route) for a, _b, route, _k in r.closure_blocks(x, E_of(r, "lid"))}
+    assert blocks == {("top", "up"), ("wall", "side")}
+    reasons = explain_unreachable(r, x, 0, 0)
+    assert reasons == []  # lid and top can come out first
+    assert "(routes up, side)" in r.describe_union(0)
+
+
 def test_exclusions_and_servo_make_operations_impossible():
     p = pc_like()
     servo = {("cover", "gr"): math.inf, ("cover", "su"): 0.25, ("s1", "sd"): 0.5}

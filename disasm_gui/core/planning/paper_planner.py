@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 
 from .plan import Plan, PlanState
-from .rules import INF, Rules, UnreachableTarget, tool_troubles
+from .rules import INF, Rules, UnreachableTarget, route_note, tool_troubles
 
 
 def cheapest_tool(costs: dict) -> int:
@@ -64,7 +64,7 @@ def plan_paper(product, target: str, servo=None, start: PlanState | None = None,
         for a, b, route, _k in rules.closure_blocks(x, E):
             reasons.append(
                 f"remove({name}) breaks a closure: {rules.items[a]} closes {rules.items[b]}"
-                + (f" (route {route})" if route else "")
+                + route_note(route)
                 + f" and {rules.items[a]} is still in {rules.describe_workpiece(w)}"
             )
         seps = []

@@ -55,7 +55,7 @@ class Step:
     tool_change_cost: float = 0.0  # paid before this step
     union: Optional[tuple] = None  # separate: the union's two components as in the file
     kind: Optional[str] = None  # separate: "contact" | "closure"
-    route: Optional[str] = None  # separate: the closure's route label, if any
+    route: Optional[object] = None  # separate: the closure's route (a label or a list), if any
 
     @property
     def cost(self) -> float:
@@ -130,7 +130,7 @@ def step_to_json(step: Step, index: int) -> dict:
         "item": step.item,
         "union": list(step.union) if step.union is not None else None,
         "kind": step.kind,
-        "route": step.route,
+        "route": list(step.route) if isinstance(step.route, (list, tuple)) else step.route,
         "tool": step.tool,
         "cost": step.cost,
         "base_cost": step.base_cost,
@@ -224,6 +224,13 @@ def plan_from_json(data: dict) -> Plan:
     )
 
 
+def route_text(route) -> str:
+    """A step's route as text: the label, or the labels of a list joined by commas."""
+    if isinstance(route, (list, tuple)):
+        return ", ".join(str(x) for x in route)
+    return "" if route is None else str(route)
+
+
 def plan_to_text(plan: Plan) -> str:
     """A readable step table with the totals."""
     lines = [f"{plan.planner} plan for {plan.target} ({plan.product})"]
@@ -234,7 +241,7 @@ def plan_to_text(plan: Plan) -> str:
         union = ""
         if s.union is not None:
             sign = "->" if s.kind == "closure" else "--"
-            union = f"{s.union[0]} {sign} {s.union[1]}" + (f" [{s.route}]" if s.route else "")
+            union = f"{s.union[0]} {sign} {s.union[1]}" + (f" [{route_text(s.route)}]" if s.route else "")
         lines.append(
             f"{i:>3}  {s.action:<9} {s.item:<18} {union:<28} {s.tool or '-':<14} "
             f"{s.base_cost:>8.3f} {s.servo_cost:>8.3f} {s.tool_change_cost:>8.3f}"

@@ -138,8 +138,8 @@ class Search:
         for b in range(len(r.items)):
             rows = []
             if b < r.n_components:
-                for a, route, _k in r.closers[b]:
-                    if route is None:
+                for a, labels, _k in r.closers[b]:
+                    if not labels:
                         rows.append((a, self._split_item(a, b)))
             self.must_split.append(tuple(rows))
         # routed closers, per item y and component b inside it: for each route label of the
@@ -151,11 +151,12 @@ class Search:
             rows = []
             for b in r.inside_list[y]:
                 groups = {}
-                for a, route, _k in r.closers[b]:
-                    if route is None or r.inside[y] >> a & 1:
+                for a, labels, _k in r.closers[b]:
+                    if not labels or r.inside[y] >> a & 1:
                         continue
                     own = self._split_item(b, a) == y
-                    groups.setdefault(route, []).append((a, self._split_item(a, b), own))
+                    for label in labels:  # a closer with a list of labels is in each route
+                        groups.setdefault(label, []).append((a, self._split_item(a, b), own))
                 if groups:
                     rows.append((b, tuple((lab, tuple(v)) for lab, v in groups.items())))
             self.route_groups.append(tuple(rows))

@@ -144,12 +144,13 @@ class Rules:
                 elif qin and not pin:
                     row.append((k, p))
             self.touching.append(tuple(row))
-        # closers of each component: (closer, route, union index)
+        # closers of each component: (closer, route labels (() without route), union index);
+        # a closer with a list of labels belongs to each of those routes (SPEC §6)
         closers = defaultdict(list)
         for k, u in enumerate(self.unions):
             if u.kind == CLOSURE:
                 a, b = self.uend[k]
-                closers[b].append((a, u.route, k))
+                closers[b].append((a, tuple(u.route_labels()), k))
         self.closers = [tuple(closers.get(c, ())) for c in range(n)]
         # closure constraints of removing X: per b in inside(X), closers outside inside(X):
         # (b, unrouted ((a, k), ...), routes ((label, ((a, k), ...)), ...))
@@ -158,13 +159,13 @@ class Rules:
             rows = []
             for b in self.inside_list[i]:
                 plain, routes = [], {}
-                for a, route, k in self.closers[b]:
+                for a, labels, k in self.closers[b]:
                     if self.inside[i] >> a & 1:
                         continue
-                    if route is None:
+                    if not labels:
                         plain.append((a, k))
-                    else:
-                        routes.setdefault(route, []).append((a, k))
+                    for label in labels:
+                        routes.setdefault(label, []).append((a, k))
                 if plain or routes:
                     rows.append(
                         (b, tuple(plain), tuple((lab, tuple(v)) for lab, v in routes.items()))
@@ -409,7 +410,7 @@ class Rules:
     def describe_union(self, k: int) -> str:
         u = self.unions[k]
         if u.kind == CLOSURE:
-            text = f"closure {u.a} closes {u.b}" + (f" (route {u.route})" if u.route else "")
+            text = f"closure {u.a} closes {u.b}" + route_note(u.route_labels())
         else:
             text = f"contact {u.a}–{u.b}"
         return "union " + text
@@ -504,7 +505,7 @@ def _explain_item(rules: Rules, x: int, E: int, Fr: int, out: list, stack: list,
         return
     w = rules.workpiece_above(E, x)
     for a, b, route, _k in rules.closure_blocks(x, E):
-        why = f"{rules.items[a]} closes {rules.items[b]}" + (f" (route {route})" if route else "")
+        why = f"{rules.items[a]} closes {rules.items[b]}" + route_note(route)
         out.append(f"{pad}{rules.describe_item(x)} cannot come out: {why} and {rules.items[a]} "
                    f"is still in {rules.describe_workpiece(w)}")
         z = rules.top_container(a, w)
@@ -596,6 +597,16 @@ def separation_cost(order, options, mounted: int, change) -> float:
             parts.append(change[t])
             mounted = t
     return math.fsum(parts)
+
+
+def route_note(labels) -> str:
+    """" (route a)" / " (routes a, b)" for messages; "" without route."""
+    if isinstance(labels, str):
+        labels = (labels,)
+    labels = tuple(labels or ())
+    if not labels:
+        return ""
+    return (" (route " if len(labels) == 1 else " (routes ") + ", ".join(labels) + ")"
 
 
 def _sorted_dict(d: dict) -> dict:

@@ -46,6 +46,7 @@ def generate_product(
     poses: bool = True,
     initial_tool: str | None = "random",
     nested_closures: bool = True,
+    list_route_share: float = 0.0,
 ) -> Product:
     """A random valid product with ``n_components`` components (>= 1)."""
     rng = random.Random(seed)
@@ -126,6 +127,8 @@ def generate_product(
         route = None
         if kind == CLOSURE and rng.random() < route_share:
             route = rng.choice(("left", "right"))
+            if list_route_share > 0.0 and rng.random() < list_route_share:
+                route = rng.sample(("left", "right", "top"), rng.randint(1, 2))  # SPEC §6 list
         k = rng.randint(1, min(3, n_tools))
         costs = {t: _cost(rng) for t in rng.sample(tool_ids, k)}
         unions.append(Union(between=(a, b), kind=kind, costs=costs, route=route))
