@@ -18,8 +18,9 @@ ROOT = "<root>"
 
 
 class World:
-    def __init__(self, product, servo=None, exclude_tools=(), exclude_items=()):
+    def __init__(self, product, servo=None, exclude_tools=(), exclude_items=(), offenders=None):
         self.product = product
+        self.offenders = {key: dict(v) for key, v in (offenders or {}).items()}
         self.servo = dict(servo or {})
         self.bad_tools = set(exclude_tools)
         self.bad_items = set(exclude_items)
@@ -96,15 +97,30 @@ class World:
                         out.extend((a, b) for a in group if self.workpiece(a, extracted) == wb)
         return out
 
+    def present(self, o, extracted, removed):
+        """SPEC §7: an offender is present while it (a fastener: removed) and every
+        subassembly above it are not extracted."""
+        if o in self.fasteners and o in removed:
+            return False
+        return o not in extracted and not any(a in extracted for a in self.ancestors(o))
+
+    def in_the_way(self, mover, t, extracted, removed):
+        """The offenders of (mover, t) present in the state."""
+        return [o for o in self.offenders.get((mover, t), {})
+                if self.present(o, extracted, removed)]
+
     def servo_of(self, x, t):
         v = self.servo.get((x, t), 0.0)
         return math.inf if (v != v or v == math.inf) else float(v)
 
-    def tool_costs(self, costs, mover):
-        """{tool: base + servo} usable for an operation moving ``mover``."""
+    def tool_costs(self, costs, mover, state=None):
+        """{tool: base + servo} usable for an operation moving ``mover``; with ``state``
+        (extracted, removed) also leaving out tools with an offender present."""
         out = {}
         for t, base in costs.items():
             if t in self.bad_tools or t not in self.change:
+                continue
+            if state is not None and self.in_the_way(mover, t, *state):
                 continue
             s = self.servo_of(mover, t)
             if s == math.inf:
@@ -143,13 +159,14 @@ def _removal_by_end_tool(world, options, tool):
     return best
 
 
-def brute_force_cost(product, target, servo=None, start=None, exclude_tools=(), exclude_items=()):
+def brute_force_cost(product, target, servo=None, start=None, exclude_tools=(), exclude_items=(),
+                     offenders=None):
     """The least total cost that extracts ``target``, or None when no plan does.
 
     ``start``: (extracted ids, removed fastener ids, mounted tool) or None for the
     initial state with ``planner.initial_tool``.
     """
-    world = World(product, servo, exclude_tools, exclude_items)
+    world = World(product, servo, exclude_tools, exclude_items, offenders)
     if start is None:
         s0 = (frozenset(), frozenset(), product.planner.initial_tool)
     else:
@@ -168,17 +185,17 @@ def brute_force_cost(product, target, servo=None, start=None, exclude_tools=(), 
         moves = []
         for f, fa in world.fasteners.items():
             if world.can_unfasten(f, extracted, removed):
-                for t, c in world.tool_costs(fa.costs, f).items():
+                for t, c in world.tool_costs(fa.costs, f, (extracted, removed)).items():
                     moves.append((c + (world.change[t] if t != tool else 0.0),
                                   (extracted, removed | {f}, t)))
         for x in world.removables:
             if not world.can_remove(x, extracted, removed):
                 continue
             opened = world.open_unions(x, extracted)
-            options = [world.tool_costs(u.costs, x) for u in opened]
+            options = [world.tool_costs(u.costs, x, (extracted, removed)) for u in opened]
             if any(not o for o in options):
                 continue
-            key = (x, tuple(id(u) for u in opened), tool)
+            key = (x, tuple(id(u) for u in opened), tool, tuple(tuple(sorted(o)) for o in options))
             if key not in memo:
                 memo[key] = _removal_by_end_tool(world, options, tool)
             for end, c in memo[key].items():
@@ -197,13 +214,23 @@ class ReplayError(AssertionError):
 
 
 def replay(product, plan, servo=None, start=None, exclude_tools=(), exclude_items=(),
-           allow_closure_breaks=False):
-    """Re-execute the plan JSON ``plan`` under SPEC §2; raise ReplayError on any rule
-    broken or number wrong. Returns {"total_cost", "tool_change_cost", ..., "breaks"}.
+           allow_closure_breaks=False, offenders=None):
+    """Re-execute the plan JSON ``plan`` under SPEC §2 (and §7 with ``offenders``); raise
+    ReplayError on any rule broken or number wrong. Returns {"total_cost",
+    "tool_change_cost", ..., "breaks", "offender_breaks"}.
 
-    ``allow_closure_breaks``: record closure violations in "breaks" instead of failing.
+    ``allow_closure_breaks``: record closure violations in "breaks" and steps taken while an
+    offender is present in "offender_breaks" [(step action, item, tool, offender)] instead
+    of failing.
     """
-    world = World(product, servo, exclude_tools, exclude_items)
+    world = World(product, servo, exclude_tools, exclude_items, offenders)
+    offender_breaks = []
+
+    def check_offenders(i, action, mover, t):
+        for o in world.in_the_way(mover, t, extracted, removed):
+            if not allow_closure_breaks:
+                fail(f"step {i+1}: {action} {mover} with {t} while offender {o} is present")
+            offender_breaks.append((action, mover, t, o))
     if start is None:
         extracted, removed, tool = set(), set(), product.planner.initial_tool
     else:
@@ -235,6 +262,7 @@ def replay(product, plan, servo=None, start=None, exclude_tools=(), exclude_item
             usable = world.tool_costs(world.fasteners[f].costs, f)
             if t not in usable:
                 fail(f"step {i+1}: tool {t} cannot unfasten {f}")
+            check_offenders(i, "unfasten", f, t)
             change = world.change[t] if t != tool else 0.0
             if not close(st["cost"], usable[t]) or not close(st["tool_change_cost"], change):
                 fail(f"step {i+1}: cost {st['cost']}/{st['tool_change_cost']} expected {usable[t]}/{change}")
@@ -282,6 +310,7 @@ def replay(product, plan, servo=None, start=None, exclude_tools=(), exclude_item
             t = sp["tool"]
             if t not in usable:
                 fail(f"step {s+1}: tool {t} cannot separate {u.between} moving {x}")
+            check_offenders(s, "separate", x, t)
             change = world.change[t] if t != tool else 0.0
             if not close(sp["cost"], usable[t]) or not close(sp["tool_change_cost"], change):
                 fail(f"step {s+1}: cost {sp['cost']}/{sp['tool_change_cost']} expected {usable[t]}/{change}")
@@ -308,6 +337,7 @@ def replay(product, plan, servo=None, start=None, exclude_tools=(), exclude_item
         "tool_change_cost": math.fsum(changes),
         "servo_cost": math.fsum(servo_sum),
         "breaks": breaks,
+        "offender_breaks": offender_breaks,
     }
     for key in ("total_cost", "operations_cost", "tool_change_cost", "servo_cost"):
         if not close(plan[key], result[key]):

@@ -10,7 +10,7 @@ import jsonschema
 import pytest
 
 from brute_force import ReplayError, World, replay
-from disasm_gui.core.product.generate import generate_product, random_servo_table
+from disasm_gui.core.product.generate import generate_product, random_offenders, random_servo_table
 from disasm_gui.core.product.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
 from disasm_gui.core.planning.paper_planner import plan_paper
 from disasm_gui.core.planning.plan import PlanState, plan_to_json
@@ -112,10 +112,11 @@ def test_unreachable_for_the_paper_planner_names_the_operation():
         plan_paper(hand_product(), "ram", SERVO, exclude_items=["s3"])
 
 
-def paper_by_the_words(product, target, servo, tool):
+def paper_by_the_words(product, target, servo, tool, offenders=None):
     """SPEC §2's paper algorithm written again from its wording, with the test World.
-    Returns ([(action, item, tool)], total cost, closure breaks) or None (no tool)."""
-    w = World(product, servo)
+    Returns ([(action, item, tool)], total cost, closure breaks + offender breaks) or None
+    (no tool)."""
+    w = World(product, servo, offenders=offenders)
     chain = list(reversed(w.ancestors(target))) + [target]
     extracted, removed = set(), set()
     steps, costs, breaks = [], [], []
@@ -140,6 +141,7 @@ def paper_by_the_words(product, target, servo, tool):
                     return None
                 pay(t)
                 costs.append(opts[t])
+                breaks.extend(("offender", f, t, o) for o in w.in_the_way(f, t, extracted, removed))
                 steps.append(("unfasten", f, t))
                 removed.add(f)
         breaks.extend(w.closure_breaks(x, extracted))
@@ -150,6 +152,7 @@ def paper_by_the_words(product, target, servo, tool):
                 return None
             pay(t)
             costs.append(opts[t])
+            breaks.extend(("offender", x, t, o) for o in w.in_the_way(x, t, extracted, removed))
             steps.append(("separate", x, t))
         steps.append(("extract", x, None))
         extracted.add(x)
@@ -164,10 +167,11 @@ def test_paper_planner_follows_the_words_and_never_beats_the_optimum(seed):
                                closure_share=0.4, route_share=0.4,
                                list_route_share=0.0 if seed < 200 else 0.6)  # SPEC §6 lists
     servo = random_servo_table(product, seed, inf_share=0.05)
+    offenders = random_offenders(product, seed, share=0.3) if seed >= 230 else None
     for target in product.component_ids() + product.subassembly_ids():
-        want = paper_by_the_words(product, target, servo, product.planner.initial_tool)
+        want = paper_by_the_words(product, target, servo, product.planner.initial_tool, offenders)
         try:
-            plan = plan_paper(product, target, servo)
+            plan = plan_paper(product, target, servo, offenders=offenders)
         except UnreachableTarget as exc:
             assert want is None and exc.reasons
             continue
@@ -179,18 +183,24 @@ def test_paper_planner_follows_the_words_and_never_beats_the_optimum(seed):
         doc = plan_to_json(plan)
         PLAN_SCHEMA.validate(doc)
         if plan.feasible:
-            result = replay(product, doc, servo)
+            result = replay(product, doc, servo, offenders=offenders)
             assert close(result["total_cost"], plan.total_cost)
             try:
-                best = plan_optimal(product, target, servo)
+                best = plan_optimal(product, target, servo, offenders=offenders)
             except UnreachableTarget:
                 raise AssertionError("a feasible paper plan exists, so the target is reachable")
             assert best.total_cost <= plan.total_cost + 1e-9
         else:
-            result = replay(product, doc, servo, allow_closure_breaks=True)
-            assert result["breaks"]
+            result = replay(product, doc, servo, allow_closure_breaks=True, offenders=offenders)
+            assert result["breaks"] or result["offender_breaks"]
+            assert len(result["offender_breaks"]) == sum(b[0] == "offender" for b in breaks)
             # every reason names a real break, and every removal that breaks one has a reason
             for r in plan.reasons:
-                assert any(f"remove({x})" in r and f"{a} closes {b}" in r for x, a, b in result["breaks"])
+                assert (any(f"remove({x})" in r and f"{a} closes {b}" in r for x, a, b in result["breaks"])
+                        or any(f"{'unfasten' if a == 'unfasten' else 'remove'}({x}) " in r
+                               and f" with {t} while {o} is present: " in r
+                               for a, x, t, o in result["offender_breaks"]))
             for x, _a, _b in result["breaks"]:
                 assert any(f"remove({x})" in r for r in plan.reasons)
+            for _a, x, t, o in result["offender_breaks"]:
+                assert any(f"({x}) " in r and f"{t} while {o} is present" in r for r in plan.reasons)

@@ -15,7 +15,7 @@ import jsonschema
 import pytest
 
 from brute_force import World, brute_force_cost, replay
-from disasm_gui.core.product.generate import generate_product, random_servo_table
+from disasm_gui.core.product.generate import generate_product, random_offenders, random_servo_table
 from disasm_gui.core.product.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
 from disasm_gui.core.planning.plan import (
     PlanState,
@@ -58,12 +58,13 @@ def targets(product):
     return product.component_ids() + product.subassembly_ids()
 
 
-def check_against_brute_force(product, target, servo, start=None, ex_tools=(), ex_items=()):
+def check_against_brute_force(product, target, servo, start=None, ex_tools=(), ex_items=(),
+                              offenders=None):
     """Plan, replay, schema, and compare with the brute-force optimum. Returns the plan."""
     bf_start = None if start is None else (start.extracted, start.removed, start.tool)
-    want = brute_force_cost(product, target, servo, bf_start, ex_tools, ex_items)
+    want = brute_force_cost(product, target, servo, bf_start, ex_tools, ex_items, offenders)
     try:
-        plan = plan_optimal(product, target, servo, start, ex_tools, ex_items)
+        plan = plan_optimal(product, target, servo, start, ex_tools, ex_items, offenders=offenders)
     except UnreachableTarget as exc:
         assert want is None, f"{target}: planner says unreachable ({exc.reasons}), brute force {want}"
         assert exc.reasons and all(isinstance(r, str) and r for r in exc.reasons)
@@ -71,7 +72,7 @@ def check_against_brute_force(product, target, servo, start=None, ex_tools=(), e
     assert want is not None, f"{target}: brute force finds no plan, planner {plan.total_cost}"
     doc = plan_to_json(plan)
     PLAN_SCHEMA.validate(doc)
-    got = replay(product, doc, servo, bf_start, ex_tools, ex_items)
+    got = replay(product, doc, servo, bf_start, ex_tools, ex_items, offenders=offenders)
     assert close(got["total_cost"], plan.total_cost)
     assert plan.optimal
     assert close(plan.total_cost, want), f"{target}: planner {plan.total_cost}, brute force {want}"
@@ -443,3 +444,90 @@ def test_route_lists_pass_the_product_schema_and_bad_routes_do_not():
         closure["route"] = bad
         with pytest.raises(jsonschema.ValidationError):
             jsonschema.validate(doc, schema)
+
+
+# --- offenders (SPEC §7) -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(7000, 7200))
+def test_optimal_equals_brute_force_with_offenders(seed):
+    rng = random.Random(seed)
+    product = generate_product(rng.randint(4, 8), seed, n_tools=rng.randint(1, 3),
+                               n_subassemblies=rng.randint(0, 3), n_fasteners=rng.randint(0, 4),
+                               closure_share=rng.choice([0.2, 0.5]), route_share=0.5,
+                               list_route_share=0.3, nested_closures=rng.random() < 0.5)
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    offenders = random_offenders(product, seed, share=rng.choice([0.1, 0.3, 0.6]))
+    start = random_start(product, rng, rng.randint(0, 2)) if seed % 3 == 0 else None
+    for target in rng.sample(targets(product), min(3, len(targets(product)))):
+        check_against_brute_force(product, target, servo, start, offenders=offenders)
+
+
+def test_offenders_change_the_plan_and_are_named_when_unreachable():
+    # ram1 sits under side_cover; with the gripper the camera sees ram1 only once the cover
+    # is out, the suction cup is blocked by fan (which stays).
+    product = Product(
+        name="offenders",
+        tools=[Tool("gripper", change_cost=1.0), Tool("suction", change_cost=1.0)],
+        components=[Component(c) for c in ("side_cover", "ram1", "board", "fan", "case")],
+        fasteners=[Fastener("s1", fastens=["side_cover", "case"], costs={"gripper": 1.0})],
+        unions=[
+            Union(("ram1", "board"), "contact", {"gripper": 1.0, "suction": 5.0}),
+            Union(("side_cover", "case"), "contact", {"gripper": 2.0}),
+            Union(("fan", "board"), "contact", {"gripper": 9.0}),
+        ],
+        planner=PlannerSettings(initial_tool="gripper"),
+    )
+    offenders = {("ram1", "gripper"): {"side_cover": "side_cover occludes feature 0 at sample 0"},
+                 ("ram1", "suction"): {"fan": "fan collides with link wrist_3 at sample 12"}}
+    # without offenders: ram1 with the gripper, 1.0
+    assert close(plan_optimal(product, "ram1").total_cost, 1.0)
+    # with them: suction is blocked for good (fan stays unless moved, 9.0 + change), so
+    # s1 (1.0), side_cover (2.0), then ram1 with the gripper (1.0): 4.0 < 9 + 5 + 1 + ...
+    plan = plan_optimal(product, "ram1", offenders=offenders)
+    assert plan.removal_order == ["side_cover", "ram1"] and close(plan.total_cost, 4.0)
+    assert close(plan.total_cost, brute_force_cost(product, "ram1", offenders=offenders))
+    replay(product, plan_to_json(plan), offenders=offenders)
+    with pytest.raises(Exception):
+        replay(product, plan_to_json(plan_optimal(product, "ram1")), offenders=offenders)
+    # an offender that cannot leave (its screw cannot be undone); board stays too (taking
+    # it out first would leave ram1 with nothing to separate, so no tool needed)
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "ram1", offenders=offenders, exclude_items=["s1", "fan", "board"])
+    reasons = info.value.reasons
+    assert "ram1 with gripper: side_cover occludes feature 0 at sample 0" in reasons
+    assert "ram1 with suction: fan collides with link wrist_3 at sample 12" in reasons
+    text = "\n".join(reasons)
+    assert "fastener s1 holding it is excluded" in text and "component fan is excluded" in text
+    # two moves waiting on each other
+    cyc = {("ram1", "gripper"): {"side_cover": "side_cover occludes ram1"},
+           ("side_cover", "gripper"): {"ram1": "ram1 collides"},
+           ("ram1", "suction"): {"fan": "fan in the way"}}
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "ram1", offenders=cyc, exclude_items=["fan", "board", "case"])
+    assert any("block each other" in r for r in info.value.reasons)
+    assert brute_force_cost(product, "ram1", offenders=cyc, exclude_items=["fan", "board", "case"]) is None
+    with pytest.raises(PlanningError, match="nope"):
+        plan_optimal(product, "ram1", offenders={("ram1", "gripper"): {"nope": "x"}})
+    with pytest.raises(PlanningError, match="hammer"):
+        plan_optimal(product, "ram1", offenders={("ram1", "hammer"): {"fan": "x"}})
+
+
+def test_relevant_pairs_follow_the_offenders():
+    from disasm_gui.core.planning.planner import relevant_pairs
+
+    product = Product(
+        name="far",
+        tools=[Tool("g")],
+        components=[Component(c, pose=None) for c in ("x", "base", "far", "far_base")],
+        fasteners=[Fastener("s", fastens=["far", "far_base"], costs={"g": 1.0})],
+        unions=[Union(("x", "base"), "contact", {"g": 1.0}),
+                Union(("far", "far_base"), "contact", {"g": 1.0})],
+    )
+    rules = Rules(product)
+    items, fasteners = relevant(rules, rules.item_index["x"])
+    assert items == (1 << rules.item_index["x"]) | (1 << rules.item_index["base"]) and fasteners == 0
+    rules = Rules(product, offenders={("x", "g"): {"far": "far occludes x"}})
+    items, fasteners = relevant(rules, rules.item_index["x"])
+    assert items >> rules.item_index["far"] & 1 and fasteners == 1
+    assert relevant_pairs(product, "x") == relevant_pairs(product, "x", offenders={})

@@ -306,3 +306,31 @@ def test_best_separations_matches_every_order(seed):
             total += options[i][t] + (change[t] if t != m else 0.0)
             m = t
         assert math.isclose(total, cost, abs_tol=1e-9) and m == e
+
+
+def test_offenders_are_present_until_they_or_an_ancestor_leave():
+    r = Rules(pc_like(), offenders={
+        ("hdd", "su"): {"fan": "fan occludes hdd", "s1": "s1 collides with the camera"},
+        ("clip", "gr"): {"cover": "cover occludes clip"},
+    })
+    i, t = r.item_index, r.tool_index
+    hdd, su, gr = i["hdd"], t["su"], t["gr"]
+    j = r.fastener_index["clip"]
+    assert r.blocked_tools(hdd, 0, 0) == 1 << su
+    assert r.blocked_tools(hdd, E_of(r, "fan"), 0) == 1 << su  # s1 still in
+    assert r.blocked_tools(hdd, E_of(r, "fan"), F_of(r, "s1")) == 0
+    assert r.blocked_tools(hdd, E_of(r, "M"), F_of(r, "s1")) == 0  # fan inside extracted M
+    assert r.blocked_tools(hdd, 0, F_of(r, "s1")) == 1 << su
+    assert [o for o, _ in r.present_offenders(r.item_offenders[hdd], su, E_of(r, "M"), 0)] == ["s1"]
+    # clip with gr blocked while cover is in; sd is still usable
+    assert set(r.fastener_tools(j, E_of(r, "M"), 0)) == {t["sd"]}
+    assert set(r.fastener_tools(j, E_of(r, "M", "cover"), 0)) == {gr, t["sd"]}
+    # hdd's only union tools are su (hdd–cage) and gr (hdd–board): out of extracted D with
+    # su blocked, hdd cannot come out; once s1 is out and fan gone it can
+    E = E_of(r, "D")
+    assert r.removal(hdd, E, -1, r.blocked_tools(hdd, E, 0))[1] == "offenders"
+    assert r.removal(hdd, E_of(r, "D", "fan"), F_of(r, "s1"))[1] is None
+    with pytest.raises(PlanningError, match="nope"):
+        Rules(pc_like(), offenders={("hdd", "su"): {"nope": "?"}})
+    with pytest.raises(PlanningError):
+        Rules(pc_like(), offenders={"hdd": {"fan": "?"}})

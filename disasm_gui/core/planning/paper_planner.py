@@ -5,10 +5,12 @@ unfasten each holding fastener of X not yet removed (file order), each with its 
 tool (cost including servo; ties: the first tool in file order); then separate the open
 unions of X (file order, cheapest tool each) and extract X.
 
-It ignores closures and tool changes when choosing. The plan reports the tool-change cost
-of executing it in that order from the start tool, and ``feasible: false`` with the
-reason (closer, closed component) when a removal breaks a closure condition. An
-operation with no usable tool at all makes the target unreachable for this planner.
+It ignores closures, tool changes and offenders (SPEC §7) when choosing. The plan reports
+the tool-change cost of executing it in that order from the start tool, and
+``feasible: false`` with the reasons when a removal breaks a closure condition (closer,
+closed component) or a step uses a tool while one of its offenders is present (the
+offender and the servo's reason). An operation with no usable tool at all makes the
+target unreachable for this planner.
 """
 
 from __future__ import annotations
@@ -30,10 +32,11 @@ def cheapest_tool(costs: dict) -> int:
 
 
 def plan_paper(product, target: str, servo=None, start: PlanState | None = None,
-               exclude_tools=(), exclude_items=()) -> Plan:
-    """The paper planner's plan for ``target``; ``optimal`` is always false."""
+               exclude_tools=(), exclude_items=(), offenders=None) -> Plan:
+    """The paper planner's plan for ``target``; ``optimal`` is always false.
+    ``offenders``: as for ``plan_optimal``; a step taken while one is present is a break."""
     began = time.monotonic()
-    rules = Rules(product, servo, exclude_tools, exclude_items)
+    rules = Rules(product, servo, exclude_tools, exclude_items, offenders)
     t = rules.target_index(target)
     E, Fr, m0 = rules.state_bits(start)
     start_state = start if start is not None else PlanState(tool=product.planner.initial_tool)
@@ -58,7 +61,10 @@ def plan_paper(product, target: str, servo=None, start: PlanState | None = None,
                     [f"no tool can undo fastener {f.id} (holding {name}): "
                      + tool_troubles(rules, f.costs, f.id)],
                 )
-            actions.append(("unfasten", j, cheapest_tool(rules.fcosts[j])))
+            tool = cheapest_tool(rules.fcosts[j])
+            for oid, why in rules.present_offenders(rules.fastener_offenders[j], tool, E, Fr):
+                reasons.append(f"unfasten({f.id}) with {rules.tools[tool]} while {oid} is present: {why}")
+            actions.append(("unfasten", j, tool))
             Fr |= 1 << j
         w = rules.workpiece_above(E, x)
         for a, b, route, _k in rules.closure_blocks(x, E):
@@ -78,6 +84,10 @@ def plan_paper(product, target: str, servo=None, start: PlanState | None = None,
                      + tool_troubles(rules, u.costs, name)],
                 )
             seps.append((k, cheapest_tool(costs)))
+        for tool in dict.fromkeys(tool for _k, tool in seps):
+            for oid, why in rules.present_offenders(rules.item_offenders[x], tool, E, Fr):
+                reasons.append(f"remove({name}) separates with {rules.tools[tool]} while {oid} "
+                               f"is present: {why}")
         actions.append(("remove", x, tuple(seps)))
         E |= 1 << x
     return Plan(

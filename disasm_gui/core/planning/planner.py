@@ -78,7 +78,26 @@ def relevant(rules: Rules, target: int):
     fasteners = 0
     below_target = rules.below[target]
     todo = [target, *rules.anc[target]]
-    while todo:
+    ftodo = []
+
+    def offenders_of(table):  # items and fasteners whose presence blocks a tool (SPEC §7)
+        for recs in table.values():
+            for _em, _fm, oid, _why in recs:
+                if oid in rules.item_index:
+                    todo.append(rules.item_index[oid])
+                else:
+                    ftodo.append(rules.fastener_index[oid])
+
+    while todo or ftodo:
+        if ftodo:
+            j = ftodo.pop()
+            if fasteners >> j & 1:
+                continue
+            fasteners |= 1 << j
+            if rules.fparent[j] != ROOT:
+                todo.append(rules.fparent[j])
+            offenders_of(rules.fastener_offenders[j])
+            continue
         x = todo.pop()
         if items >> x & 1 or below_target >> x & 1:
             continue
@@ -89,17 +108,19 @@ def relevant(rules: Rules, target: int):
             todo.extend(a for a, _k in plain)
             for _label, group in routes:
                 todo.extend(a for a, _k in group)
-        for j in rules.holding_list[x]:
-            fasteners |= 1 << j
-            if rules.fparent[j] != ROOT:
-                todo.append(rules.fparent[j])
+        ftodo.extend(rules.holding_list[x])
+        offenders_of(rules.item_offenders[x])
     return items, fasteners
 
 
-def relevant_pairs(product, target: str, exclude_tools=(), exclude_items=()) -> list:
+def relevant_pairs(product, target: str, exclude_tools=(), exclude_items=(), offenders=None) -> list:
     """The (item id, tool id) servo pairs planning for ``target`` can use: the product's
-    planning pairs (``product.moves.relevant_pairs``) of the items and fasteners that can matter."""
-    rules = Rules(product, None, exclude_tools, exclude_items)
+    planning pairs (``product.moves.relevant_pairs``) of the items and fasteners that can matter.
+
+    ``offenders`` (SPEC §7, as for ``plan_optimal``) make the offenders of relevant pairs
+    relevant too: a caller that computes offenders pair by pair calls this again with what
+    it found until no new pair appears."""
+    rules = Rules(product, None, exclude_tools, exclude_items, offenders)
     items, fasteners = relevant(rules, rules.target_index(target))
     keep = {rules.items[x] for x in bits(items)} | {rules.fasteners[j] for j in bits(fasteners)}
     return [pair for pair in planning_pairs(product) if pair[0] in keep]
@@ -365,19 +386,20 @@ class Search:
         return h
 
     # --- transitions ------------------------------------------------------------------------
-    def _removal_options(self, x: int, E: int):
+    def _removal_options(self, x: int, E: int, blocked: int = 0):
         """Separations of remove(x) in E as cost options, or None when not enabled
-        (fasteners not considered)."""
-        key = (x, E & self.rules.dep[x])
+        (fasteners not considered). ``blocked``: tools an offender keeps from moving x."""
+        key = (x, E & self.rules.dep[x], blocked)
         got = self.removal_memo.get(key, False)
         if got is False:
             r = self.rules
-            opened, _why = r.removal(x, E, -1)
+            opened, _why = r.removal(x, E, -1, blocked)
             if opened is None:
                 got = None
             else:
                 got = (opened, tuple(
-                    {t: b + s for t, (b, s) in r.union_costs(k, x).items()} for k in opened
+                    {t: b + s for t, (b, s) in r.union_costs(k, x).items() if not blocked >> t & 1}
+                    for k in opened
                 ))
             self.removal_memo[key] = got
         return got
@@ -396,7 +418,8 @@ class Search:
         if m >= 0:
             for j in bits(fmask & ~Fr):
                 costs = r.fcosts[j]
-                if m in costs and r.is_free(E, r.fparent[j]):
+                if (m in costs and r.is_free(E, r.fparent[j])
+                        and not r.fastener_blocked(j, E, Fr) >> m & 1):
                     b, s = costs[m]
                     if all(b + s <= b2 + s2 for b2, s2 in costs.values()):
                         return (b + s, E, Fr | (1 << j), m, ("unfasten", j, m))
@@ -416,18 +439,18 @@ class Search:
             return [forced]
         out = []
         change = r.change
-        fasteners, removals = self._enabled(E)
+        fasteners, removals = self._enabled(E, Fr)
         for j in fasteners:
             if Fr >> j & 1:
                 continue
             nFr = Fr | (1 << j)
-            for t, (b, s) in r.fcosts[j].items():
+            for t, (b, s) in r.fastener_tools(j, E, Fr).items():
                 cost = b + s + (change[t] if t != m else 0.0)
                 out.append((cost, E, nFr, t, ("unfasten", j, t)))
-        for x, holding, opened, options in removals:
+        for x, holding, opened, options, blocked in removals:
             if holding & ~Fr:
                 continue
-            skey = (x, opened, m)
+            skey = (x, opened, m, blocked)
             seps = self.sep_memo.get(skey)
             if seps is None:
                 seps = best_separations(list(options), m, change)
@@ -440,22 +463,25 @@ class Search:
                 out.append((cost, nE, Fr, e, ("remove", x, order)))
         return out
 
-    def _enabled(self, E: int):
-        """For extraction state E: the relevant fasteners whose parent is free, and the
-        relevant removals enabled as far as E goes (holding fasteners aside):
-        (item, holding fasteners mask, open unions, cost options)."""
-        got = self.enabled_memo.get(E)
+    def _enabled(self, E: int, Fr: int):
+        """For extraction state E (and, with offenders, the removed offender fasteners):
+        the relevant fasteners whose parent is free, and the relevant removals enabled as
+        far as E goes (holding fasteners aside): (item, holding fasteners mask, open unions,
+        cost options, tools blocked by offenders)."""
+        r = self.rules
+        key = (E, Fr & r.offender_fasteners) if r.has_offenders else E
+        got = self.enabled_memo.get(key)
         if got is None:
-            r = self.rules
             fasteners = tuple(j for j in self.fastener_list if r.is_free(E, r.fparent[j]))
             removals = []
             for x in self.item_list:
                 if E >> x & 1:
                     continue
-                opt = self._removal_options(x, E)
+                blocked = r.blocked_tools(x, E, Fr) if r.item_offenders[x] else 0
+                opt = self._removal_options(x, E, blocked)
                 if opt is not None:
-                    removals.append((x, r.holding[x], opt[0], opt[1]))
-            got = self.enabled_memo[E] = (fasteners, tuple(removals))
+                    removals.append((x, r.holding[x], opt[0], opt[1], blocked))
+            got = self.enabled_memo[key] = (fasteners, tuple(removals))
         return got
 
     # --- search ------------------------------------------------------------------------------
@@ -615,17 +641,19 @@ class Search:
 
 def plan_optimal(product, target: str, servo=None, start: PlanState | None = None,
                  exclude_tools=(), exclude_items=(), time_limit: float = 10.0, state=None,
-                 max_expansions=None) -> Plan:
+                 max_expansions=None, offenders=None) -> Plan:
     """The least-cost plan that extracts ``target`` (SPEC §2).
 
     ``servo``: {(item id, tool id): servo cost} (missing pairs cost 0; inf = unusable).
+    ``offenders`` (SPEC §7): {(item id, tool id): {offender id: reason text}}; that tool
+    cannot move that item (unfasten / separate) while an offender is present.
     ``start``: where to start (default: nothing extracted, ``planner.initial_tool``).
     Raises ``UnreachableTarget`` (with reasons) when no plan exists, ``PlanningError`` on
     bad ids or an impossible start state, ``progress.Cancelled`` when cancelled before any
     plan was found.
     """
     began = time.monotonic()
-    rules = Rules(product, servo, exclude_tools, exclude_items)
+    rules = Rules(product, servo, exclude_tools, exclude_items, offenders)
     t = rules.target_index(target)
     E0, Fr0, m0 = rules.state_bits(start)
     start_state = start if start is not None else PlanState(tool=product.planner.initial_tool)

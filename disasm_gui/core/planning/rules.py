@@ -66,7 +66,8 @@ def _finite_servo(value) -> float:
 class Rules:
     """A product compiled for planning: indices, bitmasks, costs and the SPEC §2 tests."""
 
-    def __init__(self, product: Product, servo=None, exclude_tools=(), exclude_items=()):
+    def __init__(self, product: Product, servo=None, exclude_tools=(), exclude_items=(),
+                 offenders=None):
         self.product = product
         self.hierarchy = h = build_hierarchy(product)
         self.servo_table = dict(servo or {})
@@ -199,6 +200,88 @@ class Rules:
                         row[ti] = (float(base), s)
             self.fcosts.append(_sorted_dict(row))
         self._ucost_memo = {}
+        self._setup_offenders(offenders)
+
+    # --- offenders (SPEC §7) ----------------------------------------------------------------
+    def _setup_offenders(self, offenders):
+        """Compile ``offenders`` {(item id, tool id): {offender id: reason text}}.
+
+        An offender is *present* while neither it nor an ancestor is extracted (a fastener
+        offender: also while it is not removed). Per moved item / fastener and tool, the
+        offenders are kept as (E mask, Fr mask, offender id, reason): the offender is gone
+        once E shares a bit with the E mask or Fr with the Fr mask.
+        """
+        self.offenders = {}
+        self.item_offenders = [{} for _ in self.items]  # per item: {tool index: (rec, ...)}
+        self.fastener_offenders = [{} for _ in self.fasteners]
+        self.offender_fasteners = 0  # fasteners that are an offender somewhere
+        if not offenders:
+            self.has_offenders = False
+            return
+        fanc = [(self.fparent[j], *self.anc[self.fparent[j]]) if self.fparent[j] != ROOT else ()
+                for j in range(len(self.fasteners))]
+        for key, found in dict(offenders).items():
+            if not isinstance(key, tuple) or len(key) != 2:
+                raise PlanningError(f"offenders: key {key!r} is not an (item id, tool id) pair")
+            item_id, tool_id = key
+            if tool_id not in self.tool_index:
+                raise PlanningError(f"offenders of ({item_id}, {tool_id}): no tool {tool_id!r}")
+            if item_id in self.item_index:
+                table = self.item_offenders[self.item_index[item_id]]
+            elif item_id in self.fastener_index:
+                table = self.fastener_offenders[self.fastener_index[item_id]]
+            else:
+                raise PlanningError(f"offenders of ({item_id}, {tool_id}): no item {item_id!r}")
+            recs = []
+            for oid, reason in dict(found or {}).items():
+                if oid in self.item_index:
+                    o = self.item_index[oid]
+                    recs.append((_mask((o, *self.anc[o])), 0, oid, str(reason)))
+                elif oid in self.fastener_index:
+                    j = self.fastener_index[oid]
+                    self.offender_fasteners |= 1 << j
+                    recs.append((_mask(fanc[j]), 1 << j, oid, str(reason)))
+                else:
+                    raise PlanningError(
+                        f"offenders of ({item_id}, {tool_id}): no item {oid!r} in {self.product.name}")
+            if recs:
+                ti = self.tool_index[tool_id]
+                table[ti] = table.get(ti, ()) + tuple(recs)
+                self.offenders[(item_id, tool_id)] = {r[2]: r[3] for r in table[ti]}
+        self.has_offenders = bool(self.offenders)
+
+    @staticmethod
+    def _blocked(table: dict, E: int, Fr: int) -> int:
+        mask = 0
+        for t, recs in table.items():
+            for em, fm, _oid, _why in recs:
+                if not (E & em) and not (Fr & fm):
+                    mask |= 1 << t
+                    break
+        return mask
+
+    def blocked_tools(self, x: int, E: int, Fr: int) -> int:
+        """Mask of the tools that cannot move item x in (E, Fr): an offender is present."""
+        table = self.item_offenders[x]
+        return self._blocked(table, E, Fr) if table else 0
+
+    def fastener_blocked(self, j: int, E: int, Fr: int) -> int:
+        """Mask of the tools that cannot unfasten fastener j in (E, Fr)."""
+        table = self.fastener_offenders[j]
+        return self._blocked(table, E, Fr) if table else 0
+
+    def present_offenders(self, table: dict, t: int, E: int, Fr: int) -> list:
+        """[(offender id, reason)] of tool t in an offender table, present in (E, Fr)."""
+        return [(oid, why) for em, fm, oid, why in table.get(t, ())
+                if not (E & em) and not (Fr & fm)]
+
+    def fastener_tools(self, j: int, E: int, Fr: int) -> dict:
+        """{tool index: (base, servo)} usable for unfasten(j) in (E, Fr)."""
+        costs = self.fcosts[j]
+        blocked = self.fastener_blocked(j, E, Fr) if self.fastener_offenders[j] else 0
+        if not blocked:
+            return costs
+        return {t: c for t, c in costs.items() if not blocked >> t & 1}
 
     # --- costs ------------------------------------------------------------------------------
     def servo(self, item_id: str, tool_id: str) -> float:
@@ -283,10 +366,12 @@ class Rules:
                     return False
         return True
 
-    def removal(self, x: int, E: int, Fr: int):
+    def removal(self, x: int, E: int, Fr: int, blocked=None):
         """Whether remove(x) is enabled: (open unions tuple, None) or (None, why).
 
-        ``why`` is one of "extracted", "excluded", "parent", "fasteners", "closure", "tools".
+        ``why`` is one of "extracted", "excluded", "parent", "fasteners", "closure", "tools",
+        "offenders" (every usable tool of an open union has an offender present).
+        ``blocked``: the mask of tools blocked by offenders (default: from E and Fr).
         """
         if E >> x & 1:
             return None, "extracted"
@@ -302,6 +387,13 @@ class Rules:
         for k in opened:
             if not self.union_costs(k, x):
                 return None, "tools"
+        if opened:
+            if blocked is None:
+                blocked = self.blocked_tools(x, E, Fr)
+            if blocked:
+                for k in opened:
+                    if all(blocked >> t & 1 for t in self.union_costs(k, x)):
+                        return None, "offenders"
         return opened, None
 
     def can_unfasten(self, j: int, E: int, Fr: int) -> bool:
@@ -309,6 +401,7 @@ class Rules:
             not (Fr >> j & 1)
             and bool(self.fcosts[j])
             and self.is_free(E, self.fparent[j])
+            and bool(self.fastener_tools(j, E, Fr))
         )
 
     # --- reachability ----------------------------------------------------------------------
@@ -481,7 +574,8 @@ def _explain_item(rules: Rules, x: int, E: int, Fr: int, out: list, stack: list,
         cycle = stack[names.index(x):]
         items = " and ".join(rules.describe_item(i) for i, _ in cycle)
         edges = "; ".join(why for _, why in cycle)
-        out.append(f"{pad}{items} block each other through closures: {edges}")
+        how = " through closures" if all(" closes " in why for _, why in cycle) else ""
+        out.append(f"{pad}{items} block each other{how}: {edges}")
         return
     if x in seen or depth > 8:
         return
@@ -494,13 +588,8 @@ def _explain_item(rules: Rules, x: int, E: int, Fr: int, out: list, stack: list,
         _explain_item(rules, rules.parent[x], E, Fr, out, stack, seen, depth)
         return
     for j in bits(rules.holding[x] & ~Fr):
-        f = rules.product.fasteners[j]
-        if rules.fastener_excluded[j]:
-            out.append(f"{pad}{name}: fastener {f.id} holding it is excluded")
-        elif not rules.is_free(E, rules.fparent[j]):
-            _explain_item(rules, rules.fparent[j], E, Fr, out, stack, seen, depth)
-        else:
-            out.append(f"{pad}{name}: no tool can undo fastener {f.id}: " + tool_troubles(rules, f.costs, f.id))
+        _explain_fastener(rules, j, f"{name}: fastener {rules.fasteners[j]} holding it", x,
+                          E, Fr, out, stack, seen, depth)
     if rules.holding[x] & ~Fr:
         return
     w = rules.workpiece_above(E, x)
@@ -513,12 +602,59 @@ def _explain_item(rules: Rules, x: int, E: int, Fr: int, out: list, stack: list,
     if not rules.closure_ok(x, E):
         return
     troubles = {}
+    blocked = rules.blocked_tools(x, E, Fr)
+    in_the_way = set()
     for k in rules.open_unions(x, E):
-        if not rules.union_costs(k, x):
+        usable = rules.union_costs(k, x)
+        if not usable:
             text = tool_troubles(rules, rules.unions[k].costs, name)
             troubles.setdefault(text, []).append(rules.describe_union(k))
+        elif all(blocked >> t & 1 for t in usable):
+            in_the_way.update(usable)
     for text, unions in troubles.items():
         out.append(f"{pad}{name}: no tool can separate {', '.join(unions)} when removing {name}: {text}")
+    if in_the_way:
+        _explain_offenders(rules, rules.item_offenders[x], sorted(in_the_way), name, x,
+                           E, Fr, out, stack, seen, depth)
+
+
+def _explain_fastener(rules: Rules, j: int, head: str, x: int, E: int, Fr: int, out: list,
+                      stack: list, seen: set, depth: int):
+    """Append why fastener j cannot be unfastened at the fixpoint; ``head`` starts the line
+    ("ram: fastener s2 holding it"); x is the item waiting on it."""
+    pad = "  " * depth
+    f = rules.product.fasteners[j]
+    if ("fastener", j) in seen:
+        return
+    seen.add(("fastener", j))
+    if rules.fastener_excluded[j]:
+        out.append(f"{pad}{head} is excluded")
+    elif not rules.is_free(E, rules.fparent[j]):
+        _explain_item(rules, rules.fparent[j], E, Fr, out, stack, seen, depth)
+    elif not rules.fcosts[j]:
+        out.append(f"{pad}{head}: no tool can undo it: " + tool_troubles(rules, f.costs, f.id))
+    else:
+        out.append(f"{pad}{head} cannot be undone: something is in the way of every tool")
+        _explain_offenders(rules, rules.fastener_offenders[j], sorted(rules.fcosts[j]), f.id, x,
+                           E, Fr, out, stack, seen, depth)
+
+
+def _explain_offenders(rules: Rules, table: dict, tools, mover: str, x: int, E: int, Fr: int,
+                       out: list, stack: list, seen: set, depth: int):
+    """One line per offender present for moving ``mover`` with each of ``tools``
+    ("ram1 with gripper: <reason>"), each followed, indented, by why the offender cannot
+    leave. x is the item waiting on the move (for cycles)."""
+    pad = "  " * depth
+    for t in tools:
+        for oid, why in rules.present_offenders(table, t, E, Fr):
+            line = f"{mover} with {rules.tools[t]}: {why}"
+            out.append(f"{pad}{line}")
+            if oid in rules.item_index:
+                _explain_item(rules, rules.item_index[oid], E, Fr, out, stack + [(x, line)], seen,
+                              depth + 1)
+            elif oid in rules.fastener_index:
+                _explain_fastener(rules, rules.fastener_index[oid], f"fastener {oid}", x, E, Fr, out,
+                                  stack + [(x, line)], seen, depth + 1)
 
 
 def best_separations(options, mounted: int, change) -> dict:

@@ -216,3 +216,35 @@ def random_servo_table(product: Product, seed: int = 0, zero_share: float = 0.3,
             else:
                 table[(x, t)] = round(rng.uniform(0.0, 1.0), 2)
     return table
+
+
+def random_offenders(product: Product, seed: int = 0, share: float = 0.2, most: int = 2) -> dict:
+    """A random offender table (SPEC §7) {(item, tool): {offender: reason}} for planning
+    tests: for a ``share`` of the (item, tool) pairs, 1..``most`` offenders among the
+    components, subassemblies and fasteners that are not the item and not below it."""
+    rng = random.Random(seed)
+    parent = {}
+    for s in product.subassemblies:
+        for m in s.members:
+            parent[m] = s.id
+
+    def below(x, y):  # x is y or inside y
+        while x is not None:
+            if x == y:
+                return True
+            x = parent.get(x)
+        return False
+
+    everything = product.component_ids() + product.subassembly_ids() + product.fastener_ids()
+    table = {}
+    for x in everything:
+        for t in product.tool_ids():
+            if rng.random() >= share:
+                continue
+            pool = [o for o in everything if not below(o, x)]
+            if not pool:
+                continue
+            chosen = rng.sample(pool, rng.randint(1, min(most, len(pool))))
+            table[(x, t)] = {o: f"{o} {rng.choice(('occludes', 'collides with'))} the move of {x} "
+                                f"with {t} (sample {rng.randint(0, 40)})" for o in chosen}
+    return table
