@@ -56,7 +56,7 @@ class Step:
     tool_change_cost: float = 0.0  # paid before this step
     union: Optional[tuple] = None  # separate: the union's two components as in the file
     kind: Optional[str] = None  # separate: "contact" | "closure"
-    route: Optional[str] = None  # separate: the closure's route label, if any
+    route: Optional[object] = None  # separate: the closure's route (a label or a list), if any
 
     @property
     def cost(self) -> float:
@@ -131,7 +131,7 @@ def step_to_json(step: Step, index: int) -> dict:
         "item": step.item,
         "union": list(step.union) if step.union is not None else None,
         "kind": step.kind,
-        "route": step.route,
+        "route": list(step.route) if isinstance(step.route, (list, tuple)) else step.route,
         "tool": step.tool,
         "cost": step.cost,
         "base_cost": step.base_cost,
@@ -225,6 +225,13 @@ def plan_from_json(data: dict) -> Plan:
     )
 
 
+def route_text(route) -> str:
+    """A step's route as text: the label, or the labels of a list joined by commas."""
+    if isinstance(route, (list, tuple)):
+        return ", ".join(str(x) for x in route)
+    return "" if route is None else str(route)
+
+
 def plan_to_text(plan: Plan) -> str:
     """A readable step table with the totals."""
     esc = printable  # ids, names and route labels come from the file: one line each, no escapes
@@ -236,7 +243,7 @@ def plan_to_text(plan: Plan) -> str:
         union = ""
         if s.union is not None:
             sign = "->" if s.kind == "closure" else "--"
-            union = f"{esc(s.union[0])} {sign} {esc(s.union[1])}" + (f" [{esc(s.route)}]" if s.route else "")
+            union = f"{esc(s.union[0])} {sign} {esc(s.union[1])}" + (f" [{esc(route_text(s.route))}]" if s.route else "")
         lines.append(
             f"{i:>3}  {s.action:<9} {esc(s.item):<18} {union:<28} {esc(s.tool or '-'):<14} "
             f"{s.base_cost:>8.3f} {s.servo_cost:>8.3f} {s.tool_change_cost:>8.3f}"

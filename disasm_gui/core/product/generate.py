@@ -46,6 +46,7 @@ def generate_product(
     poses: bool = True,
     initial_tool: str | None = "random",
     nested_closures: bool = True,
+    list_route_share: float = 0.0,
 ) -> Product:
     """A random valid product with ``n_components`` components (>= 1)."""
     rng = random.Random(seed)
@@ -126,6 +127,8 @@ def generate_product(
         route = None
         if kind == CLOSURE and rng.random() < route_share:
             route = rng.choice(("left", "right"))
+            if list_route_share > 0.0 and rng.random() < list_route_share:
+                route = rng.sample(("left", "right", "top"), rng.randint(1, 2))  # SPEC §6 list
         k = rng.randint(1, min(3, n_tools))
         costs = {t: _cost(rng) for t in rng.sample(tool_ids, k)}
         unions.append(Union(between=(a, b), kind=kind, costs=costs, route=route))
@@ -212,4 +215,36 @@ def random_servo_table(product: Product, seed: int = 0, zero_share: float = 0.3,
                 table[(x, t)] = math.inf
             else:
                 table[(x, t)] = round(rng.uniform(0.0, 1.0), 2)
+    return table
+
+
+def random_offenders(product: Product, seed: int = 0, share: float = 0.2, most: int = 2) -> dict:
+    """A random offender table (SPEC §7) {(item, tool): {offender: reason}} for planning
+    tests: for a ``share`` of the (item, tool) pairs, 1..``most`` offenders among the
+    components, subassemblies and fasteners that are not the item and not below it."""
+    rng = random.Random(seed)
+    parent = {}
+    for s in product.subassemblies:
+        for m in s.members:
+            parent[m] = s.id
+
+    def below(x, y):  # x is y or inside y
+        while x is not None:
+            if x == y:
+                return True
+            x = parent.get(x)
+        return False
+
+    everything = product.component_ids() + product.subassembly_ids() + product.fastener_ids()
+    table = {}
+    for x in everything:
+        for t in product.tool_ids():
+            if rng.random() >= share:
+                continue
+            pool = [o for o in everything if not below(o, x)]
+            if not pool:
+                continue
+            chosen = rng.sample(pool, rng.randint(1, min(most, len(pool))))
+            table[(x, t)] = {o: f"{o} {rng.choice(('occludes', 'collides with'))} the move of {x} "
+                                f"with {t} (sample {rng.randint(0, 40)})" for o in chosen}
     return table
