@@ -239,6 +239,55 @@ def cmd_costs(args) -> int:
 
 
 # --------------------------------------------------------------------------------------------
+# infer (SPEC §6)
+# --------------------------------------------------------------------------------------------
+def _positive_length(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a length > 0 (m), not {text}")
+    return v
+
+
+def rebase_meshes(product, old_dir, new_dir):
+    """Mesh paths rewritten relative to ``new_dir`` (a product saved elsewhere keeps its meshes)."""
+    import os
+
+    old_dir, new_dir = Path(old_dir).resolve(), Path(new_dir).resolve()
+    if old_dir == new_dir:
+        return
+    for it in list(product.components) + list(product.fasteners):
+        if it.shape is not None and it.shape.kind == "mesh" and not Path(it.shape.mesh).is_absolute():
+            it.shape.mesh = Path(os.path.relpath(old_dir / it.shape.mesh, new_dir)).as_posix()
+
+
+def cmd_infer(args) -> int:
+    from .core.geometry import inference
+    from .core.geometry.meshes import MeshError
+    from .core.product.productfile import save_product
+
+    product = load_or_report(args.file)
+    if product is None:
+        return EXIT_USAGE
+    try:
+        result = inference.infer(product, tolerance=args.tolerance)
+    except (MeshError, ValueError) as exc:  # validation reports these first; belt and braces
+        raise UsageError(f"{args.file}: {exc}") from None
+    report(inference.to_json(product, result, args.file), inference.report_text(product, result), args.json)
+    if args.write:
+        merged = inference.apply(product, result)
+        rebase_meshes(merged, Path(args.file).parent, Path(args.write).parent)
+        save_product(merged, args.write)
+        uncosted = inference.uncosted_unions(merged)
+        out = sys.stderr if args.json == "-" else sys.stdout
+        print(f"wrote {args.write}" + (f" ({len(uncosted)} unions without costs: give them before planning)"
+                                        if uncosted else ""), file=out)
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
 # Parser and entry point
 # --------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
@@ -291,6 +340,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the costs JSON to OUT, or '-' for stdout")
     p.set_defaults(func=cmd_costs)
+
+    p = sub.add_parser("infer", help="unions suggested by the shapes (SPEC §6)")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--tolerance", type=_positive_length, metavar="T",
+                   help="contact tolerance in m (default: the product's geometry.tolerance)")
+    p.add_argument("--json", metavar="OUT", help="write the inference JSON to OUT, or '-' for stdout")
+    p.add_argument("--write", metavar="OUT.yaml",
+                   help="write the product with the suggestions added (nothing deleted; new unions without costs)")
+    p.set_defaults(func=cmd_infer)
 
     return parser
 

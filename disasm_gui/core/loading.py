@@ -4,15 +4,17 @@
 arm shows (a tip frame the URDF lacks, a home of the wrong length, a URDF Pinocchio cannot
 read) needs the servo's robot loader, which the product package may not import. This module
 composes the two, so a bad robot is a located problem of ``disasm validate`` and of opening
-a file in the app.
+a file in the app. Likewise whether a mesh file can be read needs the geometry package
+(``geometry.checks.mesh_problems``).
 """
 
 from __future__ import annotations
 
+from .geometry.checks import mesh_problems
 from .product import productfile
 from .servo.robot import robot_problems
 
-CHECKS = (robot_problems,)
+CHECKS = (robot_problems, mesh_problems)
 
 
 def read_product(text, file=None, base_dir=None):

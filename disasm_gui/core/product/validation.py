@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 from .paths import bundled_robots, find_urdf
-from .model import CLOSURE, CONTACT, FREE_CAMERA, INTERACTION_MODES, UNION_KINDS, Product
+from .model import BOX, CLOSURE, CONTACT, CYLINDER, FREE_CAMERA, INTERACTION_MODES, MESH, SPHERE, UNION_KINDS, Product
 from .problems import Problem
 
 ID_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")
@@ -103,6 +104,11 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
                 for j, pt in enumerate(item.features):
                     if len(pt) != 3 or not all(_finite(v) for v in pt):
                         add(f"{p}.features[{j}]", "a feature point is three finite numbers [x, y, z]")
+
+    # --- shapes and extraction directions (SPEC §6) ----------------------------------------
+    for section in ("components", "fasteners"):
+        for i, item in enumerate(getattr(product, section)):
+            problems.extend(shape_problems(item, at(section, i), base_dir))
 
     # --- subassemblies: members, uniqueness, cycles, emptiness -----------------------------
     parent = {}  # member id -> subassembly id
@@ -252,6 +258,47 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
     if it is not None and it not in tool_ids:
         add("planner.initial_tool", f"unknown tool '{it}'")
     return problems
+
+
+def shape_problems(item, p, base_dir=None) -> list:
+    """SPEC §6 rules on one item's ``shape`` and ``extract`` (``p``: its document path).
+    Whether a mesh file can be read needs the geometry package: ``core.loading`` adds that
+    check (``geometry.checks.mesh_problems``); here only that the file exists."""
+    out = []
+    shape = getattr(item, "shape", None)
+    if shape is not None:
+        if item.pose is None:
+            out.append(Problem(f"'{item.id}' has a shape but no pose: a shape needs a pose to be placed", f"{p}.shape"))
+        if shape.kind == BOX:
+            if len(shape.size) != 3 or not all(_finite(v) and v > 0 for v in shape.size):
+                out.append(Problem(f"box sizes must be three finite lengths > 0 (m), not {list(shape.size)}", f"{p}.shape.box"))
+        elif shape.kind == SPHERE:
+            if not _finite(shape.radius) or shape.radius <= 0:
+                out.append(Problem(f"sphere radius must be a finite length > 0 (m), not {shape.radius!r}", f"{p}.shape.sphere"))
+        elif shape.kind == CYLINDER:
+            for key in ("radius", "length"):
+                v = getattr(shape, key)
+                if not _finite(v) or v <= 0:
+                    out.append(Problem(f"cylinder {key} must be a finite length > 0 (m), not {v!r}", f"{p}.shape.cylinder.{key}"))
+        elif shape.kind == MESH:
+            if not _finite(shape.scale) or shape.scale <= 0:
+                out.append(Problem(f"mesh scale must be a finite number > 0, not {shape.scale!r}", f"{p}.shape.scale"))
+            if not shape.mesh:
+                out.append(Problem("mesh file name is empty", f"{p}.shape.mesh"))
+            else:
+                path = Path(shape.mesh)
+                if not path.is_absolute() and base_dir is not None:
+                    path = Path(base_dir) / path
+                if not path.is_file():
+                    out.append(Problem(f"mesh file not found: {shape.mesh}", f"{p}.shape.mesh"))
+    extract = getattr(item, "extract", None)
+    if extract is not None:
+        for label, d in extract.items():
+            if len(d) != 3 or not all(_finite(v) for v in d):
+                out.append(Problem(f"extract direction '{label}' must be three finite numbers", f"{p}.extract.{label}"))
+            elif not any(v != 0 for v in d):
+                out.append(Problem(f"extract direction '{label}' is the zero vector: it has no direction", f"{p}.extract.{label}"))
+    return out
 
 
 def _closure_cycles(edges):
