@@ -234,7 +234,7 @@ def test_cli_servo_failure_is_exit_0_with_converged_false(tmp_path):
 
 
 @pytest.mark.parametrize("product, args, message", [
-    (PC, ("--item", "nope", "--tool", "gripper"), "unknown item 'nope'"),
+    (PC, ("--item", "nope", "--tool", "gripper"), "item 'nope': no component"),
     (PC, ("--item", "hdd", "--tool", "hammer"), "unknown tool 'hammer'"),
     (PUMP, ("--item", "body", "--tool", "gripper"), "no pose"),
 ])

@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT))
 
 from disasm_gui.core.servo import costs  # noqa: E402
 from disasm_gui.core.servo import servo as sv  # noqa: E402
-from disasm_gui.core.servo import tasks as servo_tasks
+from disasm_gui.core.servo import tasks as servo_tasks  # noqa: E402
 from disasm_gui.core.loading import load_product  # noqa: E402
 
 PAIRS = [("odd_screw", "screwdriver"), ("ram1", "gripper"), ("psu", "gripper"), ("side_cover", "suction")]
