@@ -198,3 +198,52 @@ def test_extracted_items_hidden_or_moved_out_along_their_extraction_direction():
     for i in ("card", "s1"):
         want = meshes[i].pose[:3, 3] + (0.21 + MOVE_MARGIN) * np.array([0, -1.0, 0])
         np.testing.assert_allclose(moved[i][:3, 3], want, atol=1e-12)
+
+
+def _closed_box(item_id, pose, half):
+    """A box as 12 triangles (by hand) at `pose`."""
+    V = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * half
+    F = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    W = V @ pose[:3, :3].T + pose[:3, 3]
+    return ItemMesh(item_id, "component", V, F, pose, W.min(0), W.max(0))
+
+
+def test_pick_returns_the_nearest_present_item_along_the_ray():
+    from disasm_gui.core.servo.scene import pick
+
+    near = np.eye(4)
+    near[:3, 3] = (0, 0, 0.5)
+    far = np.eye(4)
+    far[:3, 3] = (0, 0, 0.1)
+    turned = np.array([[0, -1, 0, 0.5], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])  # Rz(90°) at x = 0.5
+    meshes = {"near": _closed_box("near", near, (0.05, 0.05, 0.05)),
+              "far": _closed_box("far", far, (0.2, 0.2, 0.02)),
+              "side": _closed_box("side", turned, (0.1, 0.01, 0.01))}
+    poses = {i: m.pose for i, m in meshes.items()}
+    # looking straight down from z = 1: the top face of "near" at z = 0.55
+    got = pick((0, 0, 1), (0, 0, -1), meshes, poses)
+    assert got[0] == "near" and got[1] == pytest.approx(0.45)
+    # with "near" hidden, the plate's top at z = 0.12
+    poses["near"] = None
+    got = pick((0, 0, 1), (0, 0, -2), meshes, poses)
+    assert got[0] == "far" and got[1] == pytest.approx(0.88)
+    # "side" is long along world y after its turn: hit at y = 0.08, missed at x = 0.58
+    assert pick((0.5, 0.08, 1), (0, 0, -1), meshes, poses)[0] == "side"
+    assert pick((0.58, 0.0, 1), (0, 0, -1), meshes, poses) is None
+    assert pick((0, 0, 1), (0, 0, 1), meshes, poses) is None  # behind the ray's origin
+
+
+def test_items_without_a_shape_are_drawn_as_their_feature_polygon():
+    from disasm_gui.core.servo.scene import item_markers
+
+    product = load_product(DESKTOP)
+    markers = item_markers(product)
+    assert set(markers) == {x.id for x in product.components + product.fasteners if x.pose is not None}
+    m = markers["ram1"]
+    pts = product.component("ram1").feature_points()
+    np.testing.assert_allclose(m.V, pts)
+    assert m.F.shape == (pts.shape[0] - 2, 3)
+    W = pts @ m.pose[:3, :3].T + m.pose[:3, 3]
+    np.testing.assert_allclose(m.lo, W.min(0))
+    assert set(item_markers(product, skip={"ram1"})) == set(markers) - {"ram1"}

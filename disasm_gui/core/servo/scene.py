@@ -258,3 +258,64 @@ def item_poses(product: Product, meshes: dict, extracted=(), removed=(), mode: s
             T[:3, 3] += s * d
             out[i] = T
     return out
+
+
+def item_markers(product: Product, skip=()) -> dict:
+    """id → ItemMesh for the components and fasteners with a pose that are not in ``skip``
+    (pass the ids that have a shape, ``product_meshes``' keys): the flat polygon of the item's
+    feature points (a fan of triangles in the item frame), so an item without a shape is
+    still seen and picked where the camera looks at it."""
+    out = {}
+    for kind, group in (("component", product.components), ("fastener", product.fasteners)):
+        for it in group:
+            if it.pose is None or it.id in skip:
+                continue
+            V = np.asarray(it.feature_points(), dtype=float)
+            if V.shape[0] < 3:
+                continue
+            n = V.shape[0]
+            F = np.array([[0, i, i + 1] for i in range(1, n - 1)], dtype=np.int64)
+            pose = it.pose.matrix()
+            W = V @ pose[:3, :3].T + pose[:3, 3]
+            out[it.id] = ItemMesh(it.id, kind, V, F, pose, W.min(axis=0), W.max(axis=0))
+    return out
+
+
+def ray_hits(origin, direction, V, F) -> np.ndarray:
+    """Distances t >= 0 along the ray origin + t·direction to each triangle it crosses
+    (Möller–Trumbore, both faces), inf where it misses. V (m, 3), F (k, 3) -> (k,)."""
+    o = np.asarray(origin, dtype=float)
+    d = np.asarray(direction, dtype=float)
+    if F.shape[0] == 0:
+        return np.zeros(0)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    e1, e2 = b - a, c - a
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = np.abs(det) > 1e-15
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = o - a
+    u = np.einsum("ij,ij->i", s, p) * inv
+    qv = np.cross(s, e1)
+    v = (qv @ d) * inv
+    t = np.einsum("ij,ij->i", e2, qv) * inv
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0)
+    return np.where(hit, t, np.inf)
+
+
+def pick(origin, direction, meshes: dict, poses: dict):
+    """(id, distance) of the nearest drawn item the ray origin + t·direction (world) meets,
+    or None. ``poses``: id → 4×4 world pose, None for a hidden item (``item_poses``)."""
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    best = None
+    for i, m in meshes.items():
+        T = poses.get(i)
+        if T is None:
+            continue
+        R, t = T[:3, :3], T[:3, 3]
+        o_local = R.T @ (np.asarray(origin, dtype=float) - t)
+        hits = ray_hits(o_local, R.T @ d, m.V, m.F)  # distances are kept by a rotation
+        if hits.size and np.isfinite(hits.min()) and (best is None or hits.min() < best[1]):
+            best = (i, float(hits.min()))
+    return best
