@@ -9,6 +9,11 @@ tool's standoff and yaw, the robot (its resolved URDF text, tip frame, home, han
 the free camera's start), the camera intrinsics and the servo settings other than
 ``enabled`` and ``weight``. Editing a cost therefore recomputes nothing, and editing one
 pose recomputes only that item's trajectories.
+
+The SPEC §7 offenders of a trajectory (``compute_offenders``) are cached in the same
+``TrajectoryCache`` per (trajectory key, obstacle key, T): the obstacle key hashes the
+other item's shape and pose, so an edited pose recomputes the trajectories of that item
+against every obstacle and every other trajectory against that item alone, nothing else.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from typing import Optional
 
 from ..product.model import Product
 from ..product.moves import all_pairs, relevant_pairs
+from . import offenders as geo
 from . import servo as sv
 from . import tasks
 
@@ -33,6 +39,8 @@ class TrajectoryCache:
     def __init__(self):
         self._trajectories = {}
         self._robots = {}
+        self._checks = {}  # (trajectory key, obstacle key, T) -> (Occlusion | None, Collision | None)
+        self.checks_computed = 0  # (trajectory, obstacle) checks run, for tests and benchmarks
         self._lock = threading.Lock()
 
     def get(self, key: str):
@@ -55,6 +63,17 @@ class TrajectoryCache:
         with self._lock:
             self._trajectories.clear()
             self._robots.clear()
+            self._checks.clear()
+
+    def get_check(self, key):
+        """The SPEC §7 result of one (trajectory, obstacle) pair, or None."""
+        with self._lock:
+            return self._checks.get(key)
+
+    def put_checks(self, results: dict) -> None:
+        with self._lock:
+            self._checks.update(results)
+            self.checks_computed += len(results)
 
     def robot(self, key: str, build):
         """The robot model stored under ``key``, built by ``build()`` the first time."""
@@ -142,6 +161,77 @@ def servo_cost_table(product: Product, pairs=None, state=None, cache: Optional[T
 
 
 # --------------------------------------------------------------------------------------
+# offenders (SPEC §7)
+
+
+def compute_offenders(product: Product, trajectories: dict, cache: Optional[TrajectoryCache] = None,
+                      state=None) -> dict:
+    """(item, tool) -> [Offence] (obstacle file order) for computed trajectories.
+
+    {} when the checks do not apply (``servo.geometry`` false or no shapes). Only the
+    (trajectory, obstacle) pairs missing from ``cache`` are checked. When ``state`` is
+    cancelled the trajectories not reached are missing from the result.
+    """
+    if not trajectories or not geo.geometry_applies(product):
+        return {}
+    setting = tasks.resolve_setting(product, robots=cache)
+    robot = setting.robot
+    if robot is None:
+        links = []
+    elif cache is not None:
+        links = cache.robot("links:" + tasks._digest(setting.key["robot"]), lambda: geo.robot_link_shapes(robot))
+    else:
+        links = geo.robot_link_shapes(robot)
+    obstacles = geo.product_obstacles(product, tasks.product_dir(product))
+    T = float(product.geometry.tolerance)
+    items = tasks.items_by_id(product)
+    out = {}
+    for (item_id, tool_id), traj in trajectories.items():
+        if state is not None and state.cancelled:
+            break
+        item, tool = tasks.lookup(product, items, item_id, tool_id)
+        tkey = tasks.trajectory_key(setting, item, tool)
+        moving = geo.moving_ids(product, item_id)
+        mine = [o for o in obstacles if o.id not in moving]
+        checks = {}
+        missing = []
+        for o in mine:
+            hit = cache.get_check((tkey, o.key, T)) if cache is not None else None
+            if hit is None:
+                missing.append(o)
+            else:
+                checks[o.id] = hit
+        if missing:
+            task = tasks.make_task_for(setting, item, tool)
+            sweep = geo.sweep_of(traj, task.points_w, links, robot)
+            fresh = geo.check_sweep(sweep, links, missing, T)
+            checks.update(fresh)
+            if cache is not None:
+                cache.put_checks({(tkey, o.key, T): fresh[o.id] for o in missing})
+        out[(item_id, tool_id)] = geo.offences_from(checks, [o.id for o in mine])
+    return out
+
+
+def planning_tables(product: Product, pairs=None, state=None, cache: Optional[TrajectoryCache] = None) -> tuple:
+    """(servo cost table, offenders table) for planning, from one batch of trajectories.
+
+    The servo table is ``servo_cost_table``'s; the offenders table maps (item, tool) ->
+    {offender id: reason text} for the pairs that have offenders (SPEC §7), {} when the
+    servo is off or the checks do not apply.
+    """
+    if cache is None:  # one batch of trajectories serves both tables
+        cache = TrajectoryCache()
+    table = servo_cost_table(product, pairs, state, cache)
+    if not product.servo.enabled or not geo.geometry_applies(product):
+        return table, {}
+    items = tasks.items_by_id(product)
+    posed = [p for p in table if items[p[0]].pose is not None]
+    trajectories = compute_trajectories(product, posed, state, cache)
+    offences = compute_offenders(product, trajectories, cache, state)
+    return table, {pair: geo.reasons(offs) for pair, offs in offences.items() if offs}
+
+
+# --------------------------------------------------------------------------------------
 # the batch of every trajectory
 
 
@@ -152,6 +242,8 @@ class CostsRun:
     elapsed_s: float
     cancelled: bool = False
     costs: dict = field(default_factory=dict)  # (item, tool) -> servo cost
+    offenders: dict = field(default_factory=dict)  # (item, tool) -> [Offence] (SPEC §7)
+    geometry_s: float = 0.0  # wall time of the SPEC §7 checks (included in elapsed_s)
 
 
 def run_all(product: Product, state=None, cache: Optional[TrajectoryCache] = None) -> CostsRun:
@@ -159,15 +251,19 @@ def run_all(product: Product, state=None, cache: Optional[TrajectoryCache] = Non
     start = time.perf_counter()
     pairs = all_pairs(product)
     trajectories = compute_trajectories(product, pairs, state, cache)
-    elapsed = time.perf_counter() - start
+    checks_start = time.perf_counter()
+    offenders = compute_offenders(product, trajectories, cache, state)
+    end = time.perf_counter()
     ordered = [trajectories[p] for p in pairs if p in trajectories]
     costs = {(t.item, t.tool): sv.servo_cost(t, product.servo) for t in ordered}
     return CostsRun(
         trajectories=ordered,
         total_steps=sum(t.iterations for t in ordered),
-        elapsed_s=elapsed,
-        cancelled=len(ordered) < len(pairs),
+        elapsed_s=end - start,
+        cancelled=len(ordered) < len(pairs) or bool(state is not None and state.cancelled),
         costs=costs,
+        offenders=offenders,
+        geometry_s=end - checks_start,
     )
 
 
@@ -184,29 +280,39 @@ def costs_to_json(run: CostsRun) -> dict:
                 "iterations": int(t.iterations),
                 "c_r": sv._num(t.c_r),
                 "servo_cost": sv._num(run.costs.get((t.item, t.tool))),
+                "offenders": geo.offences_to_json(run.offenders.get((t.item, t.tool), [])),
             }
             for t in run.trajectories
         ],
         "total_steps": int(run.total_steps),
         "elapsed_s": float(run.elapsed_s),
+        "geometry_s": float(run.geometry_s),
     }
 
 
 def costs_text(run: CostsRun) -> str:
     """A human table of a costs run."""
-    lines = [f"{'item':<20} {'tool':<14} {'result':<16} {'steps':>6} {'C_r':>10} {'servo cost':>11}"]
+    lines = [f"{'item':<20} {'tool':<14} {'result':<16} {'steps':>6} {'C_r':>10} {'servo cost':>11}"
+             + ("  offenders" if run.offenders else "")]
     for t in run.trajectories:
+        offs = run.offenders.get((t.item, t.tool), [])
         cost = run.costs.get((t.item, t.tool), math.inf)
         result = "converged" if t.converged else t.failure
         c_r = f"{t.c_r:.5g}" if t.c_r is not None else "-"
         lines.append(
             f"{t.item:<20} {t.tool:<14} {result:<16} {t.iterations:>6} {c_r:>10} "
             + (f"{cost:>11.5g}" if math.isfinite(cost) else f"{'inf':>11}")
+            + (("  " + ", ".join(o.item for o in offs)) if offs else "")
         )
     n_ok = sum(1 for t in run.trajectories if t.converged)
-    rate = run.total_steps / run.elapsed_s if run.elapsed_s > 0 else float("nan")
+    servo_s = run.elapsed_s - run.geometry_s
+    rate = run.total_steps / servo_s if servo_s > 0 else float("nan")
     lines.append(
         f"{len(run.trajectories)} trajectories, {n_ok} converged, {run.total_steps} control steps "
-        f"in {run.elapsed_s:.3f} s ({rate:,.0f} steps/s)" + (" — cancelled" if run.cancelled else "")
+        f"in {servo_s:.3f} s ({rate:,.0f} steps/s)" + (" — cancelled" if run.cancelled else "")
     )
+    if run.offenders:
+        n_off = sum(1 for offs in run.offenders.values() if offs)
+        lines.append(f"occlusion and collision checks (SPEC §7): {run.geometry_s:.3f} s, "
+                     f"{n_off} trajectories with offenders")
     return "\n".join(lines)
