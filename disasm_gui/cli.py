@@ -207,19 +207,17 @@ def cmd_plan(args) -> int:
 # servo, costs
 # --------------------------------------------------------------------------------------------
 def cmd_servo(args) -> int:
-    from .core.servo import servo as sv
+    from .core.servo import costs
     from .core.servo import tasks as servo_tasks
 
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
     try:
-        task = servo_tasks.make_task(product, args.item, args.tool)
+        one = costs.run_one(product, args.item, args.tool)
     except servo_tasks.ServoInputError as exc:
         raise UsageError(str(exc)) from None
-    traj = sv.run_servo(task)
-    cost = sv.servo_cost(traj, product.servo)
-    report(sv.trajectory_to_json(traj, cost), sv.summary_text(traj, cost), args.json)
+    report(costs.one_to_json(*one), costs.one_text(*one), args.json)
     return EXIT_OK
 
 

@@ -292,3 +292,46 @@ def test_planning_tables_give_reasons_for_offending_pairs():
     table, offenders = costs.planning_tables(product)
     assert set(table) == {("part", "gripper"), ("cover", "gripper")}
     assert offenders == {("part", "gripper"): {"cover": "the camera's view of feature 0 is blocked by cover from sample 0"}}
+
+
+# --------------------------------------------------------------------------------------
+# the command line and the schemas
+
+
+def _shaped_minimal(tmp_path):
+    text = (ROOT / "products" / "minimal.yaml").read_text()
+    text = text.replace("    pose: {xyz: [0.49, 0.11, 0.12], rpy: [0, 0, -1.5708]}\n",
+                        "    pose: {xyz: [0.49, 0.11, 0.12], rpy: [0, 0, -1.5708]}\n    shape: {box: [0.2, 0.2, 0.004]}\n")
+    text = text.replace("    pose: {xyz: [0.48, 0.10, 0.08], rpy: [0, 0, -1.5708]}\n",
+                        "    pose: {xyz: [0.48, 0.10, 0.08], rpy: [0, 0, -1.5708]}\n    shape: {box: [0.1, 0.1, 0.004]}\n")
+    assert text.count("shape:") == 2
+    path = tmp_path / "minimal_shapes.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_servo_and_costs_json_carry_the_offenders(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    import jsonschema
+
+    path = _shaped_minimal(tmp_path)
+    run = lambda *a: subprocess.run([sys.executable, "-m", "disasm_gui.cli", *map(str, a)], cwd=ROOT,
+                                    capture_output=True, text=True)
+    out = run("costs", path, "--json", "-")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    jsonschema.validate(doc, json.loads((ROOT / "resources/schemas/costs.schema.json").read_text()))
+    by_pair = {(t["item"], t["tool"]): t["offenders"] for t in doc["trajectories"]}
+    # the cover (0.004 thick, 4 cm above the board) hides the board from the very start
+    assert by_pair[("board", "gripper")] == [{"id": "cover", "occludes": {"sample": 0, "feature": 0}, "collides": None}]
+    assert by_pair[("cover", "gripper")] == []
+    out = run("servo", path, "--item", "board", "--tool", "gripper", "--json", "-")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    jsonschema.validate(doc, json.loads((ROOT / "resources/schemas/servo.schema.json").read_text()))
+    assert doc["offenders"] == by_pair[("board", "gripper")]
+    out = run("servo", path, "--item", "board", "--tool", "gripper")
+    assert "offender cover: the camera's view of feature 0 is blocked by cover from sample 0" in out.stdout

@@ -231,6 +231,27 @@ def planning_tables(product: Product, pairs=None, state=None, cache: Optional[Tr
     return table, {pair: geo.reasons(offs) for pair, offs in offences.items() if offs}
 
 
+def run_one(product: Product, item_id: str, tool_id: str, cache: Optional[TrajectoryCache] = None) -> tuple:
+    """(Trajectory, servo cost, [Offence]) of one pair, for ``disasm servo``.
+
+    Raises tasks.ServoInputError for an unknown item or tool or an item without a pose.
+    """
+    traj = compute_trajectories(product, [(item_id, tool_id)], cache=cache)[(item_id, tool_id)]
+    offences = compute_offenders(product, {(item_id, tool_id): traj}, cache).get((item_id, tool_id), [])
+    return traj, sv.servo_cost(traj, product.servo), offences
+
+
+def one_to_json(traj, cost, offences) -> dict:
+    """The ``disasm-servo/1`` document with its SPEC §7 ``offenders``."""
+    doc = sv.trajectory_to_json(traj, cost)
+    doc["offenders"] = geo.offences_to_json(offences)
+    return doc
+
+
+def one_text(traj, cost, offences) -> str:
+    return "\n".join([sv.summary_text(traj, cost)] + geo.offences_text(offences))
+
+
 # --------------------------------------------------------------------------------------
 # the batch of every trajectory
 
