@@ -186,9 +186,8 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
     T = float(product.geometry.tolerance)
     items = tasks.items_by_id(product)
     out = {}
+    todo = []  # (pair, trajectory key, traj, points, obstacles to check)
     for (item_id, tool_id), traj in trajectories.items():
-        if state is not None and state.cancelled:
-            break
         item, tool = tasks.lookup(product, items, item_id, tool_id)
         tkey = tasks.trajectory_key(setting, item, tool)
         moving = geo.moving_ids(product, item_id)
@@ -201,15 +200,22 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
                 missing.append(o)
             else:
                 checks[o.id] = hit
+        out[(item_id, tool_id)] = (checks, [o.id for o in mine])
         if missing:
-            task = tasks.make_task_for(setting, item, tool)
-            sweep = geo.sweep_of(traj, task.points_w, links, robot)
-            fresh = geo.check_sweep(sweep, links, missing, T)
-            checks.update(fresh)
+            todo.append(((item_id, tool_id), tkey, traj, tasks.make_task_for(setting, item, tool).points_w, missing))
+    for start in range(0, len(todo), 64):  # blocks: bounded memory, a cancel point between them
+        if state is not None and state.cancelled:
+            for pair, *_ in todo[start:]:
+                out.pop(pair, None)
+            break
+        block = todo[start: start + 64]
+        sweep = geo.sweep_of([b[2] for b in block], [b[3] for b in block], links, robot)
+        results = geo.check_sweep(sweep, links, [b[4] for b in block], T)
+        for (pair, tkey, _, _, missing), fresh in zip(block, results):
+            out[pair][0].update(fresh)
             if cache is not None:
                 cache.put_checks({(tkey, o.key, T): fresh[o.id] for o in missing})
-        out[(item_id, tool_id)] = geo.offences_from(checks, [o.id for o in mine])
-    return out
+    return {pair: geo.offences_from(checks, order) for pair, (checks, order) in out.items()}
 
 
 def planning_tables(product: Product, pairs=None, state=None, cache: Optional[TrajectoryCache] = None) -> tuple:

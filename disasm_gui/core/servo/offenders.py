@@ -284,14 +284,16 @@ def _penetration(g1, T1, g2, T2) -> float:
 def _segment(a: np.ndarray, b: np.ndarray):
     """The segment a–b as a radius-0 Coal capsule and its pose (centre, z along b − a)."""
     d = b - a
-    length = float(np.linalg.norm(d))
+    length = float(np.sqrt(d @ d))
     T = np.eye(4)
     T[:3, 3] = (a + b) / 2
     if length > 0:
         z = d / length
-        x = np.cross(z, (1.0, 0.0, 0.0) if abs(z[0]) < 0.9 else (0.0, 1.0, 0.0))
-        x /= np.linalg.norm(x)
-        T[:3, :3] = np.column_stack((x, np.cross(z, x), z))
+        # any unit x ⟂ z, then y = z × x
+        x = np.array([z[1], -z[0], 0.0]) if abs(z[2]) < 0.9 else np.array([0.0, z[2], -z[1]])
+        x /= np.sqrt(x @ x)
+        y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+        T[:3, 0], T[:3, 1], T[:3, 2] = x, y, z
     return coal.Capsule(0.0, length), T
 
 
@@ -313,45 +315,70 @@ def _slab(A, B, lo, hi):
 
 @dataclass
 class Sweep:
-    """One trajectory's moving geometry: segments, link and camera poses."""
+    """The moving geometry of J trajectories, their K recorded samples end to end."""
 
-    camera_centres: np.ndarray  # (S, 3)
-    points_w: np.ndarray  # (N, 3)
-    shape_poses: np.ndarray  # (S, L, 4, 4): robot link shapes then the camera box, world
+    camera_centres: np.ndarray  # (K, 3)
+    traj: np.ndarray  # (K,) trajectory index j of each sample
+    sample: np.ndarray  # (K,) sample index within its trajectory
+    points: np.ndarray  # (J, N, 3) feature points of each trajectory's item (padded)
+    valid: np.ndarray  # (J, N) which of them are real
+    shape_poses: np.ndarray  # (K, L+1, 4, 4): robot link shapes then the camera box, world
 
 
-def sweep_of(traj, points_w, links: list, robot) -> Sweep:
-    """The sweep of a computed trajectory (``links`` from robot_link_shapes)."""
-    poses = np.asarray(traj.camera_poses, dtype=float).reshape(-1, 4, 4)
-    S = poses.shape[0]
+def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
+    """The sweep of computed trajectories with their items' world feature points (N_j, 3)."""
+    J = len(trajectories)
+    counts = [int(np.asarray(t.camera_poses).reshape(-1, 4, 4).shape[0]) for t in trajectories]
+    poses = np.concatenate([np.asarray(t.camera_poses, dtype=float).reshape(-1, 4, 4) for t in trajectories]
+                           + [np.zeros((0, 4, 4))])
+    K = poses.shape[0]
+    traj = np.repeat(np.arange(J), counts)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1])) if J else np.zeros(0, int)
+    sample = np.arange(K) - np.repeat(starts, counts)
+    n_max = max([np.asarray(p).reshape(-1, 3).shape[0] for p in points] + [1])
+    P = np.zeros((J, n_max, 3))
+    valid = np.zeros((J, n_max), bool)
+    for j, p in enumerate(points):
+        p = np.asarray(p, dtype=float).reshape(-1, 3)
+        P[j, : p.shape[0]] = p
+        valid[j, : p.shape[0]] = True
     L = len(links)
-    shape_poses = np.empty((S, L + 1, 4, 4))
-    if L and S:
-        oMi = joint_poses(robot.model, traj.q)
+    shape_poses = np.empty((K, L + 1, 4, 4))
+    if L and K:
+        Q = np.concatenate([np.asarray(t.q, dtype=float).reshape(-1, robot.n) for t in trajectories])
+        oMi = joint_poses(robot.model, Q)
         for i, s in enumerate(links):
             shape_poses[:, i] = oMi[:, s.joint] @ s.placement
     shape_poses[:, L] = poses
-    return Sweep(poses[:, :3, 3].copy(), np.asarray(points_w, dtype=float).reshape(-1, 3), shape_poses)
+    return Sweep(poses[:, :3, 3].copy(), traj, sample, P, valid, shape_poses)
 
 
 _CAMERA_GEOMETRY = coal.Box(*CAMERA_BOX)
+_WINDOWS = ((0, 1), (1, 4), (4, 16), (16, 64), (64, np.inf))  # sample windows of the occlusion checks
 _CAMERA_LO = -np.array(CAMERA_BOX) / 2
 _CAMERA_HI = np.array(CAMERA_BOX) / 2
 
 
-def check_sweep(sweep: Sweep, links: list, obstacles: list, tolerance: float) -> dict:
-    """obstacle id -> (Occlusion or None, Collision or None) for one trajectory's sweep,
-    for every obstacle given (the caller leaves out X and what moves with it)."""
+def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> list:
+    """Per trajectory j, {obstacle id: (Occlusion or None, Collision or None)} for the
+    obstacles ``wanted[j]`` (the caller leaves out X and what moves with it)."""
     T = float(tolerance)
-    out = {o.id: (None, None) for o in obstacles}
-    S, N = sweep.camera_centres.shape[0], sweep.points_w.shape[0]
-    if S == 0 or N == 0 or not obstacles:
-        return out
-    occ = _occlusions(sweep, obstacles, T)
-    col = _collisions(sweep, links, obstacles, T)
-    for m, o in enumerate(obstacles):
-        out[o.id] = (occ[m], col[m])
-    return out
+    obstacles, index = [], {}
+    for group in wanted:
+        for o in group:
+            if o.id not in index:
+                index[o.id] = len(obstacles)
+                obstacles.append(o)
+    J = len(wanted)
+    allowed = np.zeros((J, len(obstacles)), bool)
+    for j, group in enumerate(wanted):
+        allowed[j, [index[o.id] for o in group]] = True
+    occ, col = {}, {}
+    if obstacles and sweep.camera_centres.shape[0]:
+        occ = _occlusions(sweep, obstacles, allowed, T)
+        col = _collisions(sweep, links, obstacles, allowed, T)
+    return [{o.id: (occ.get((j, index[o.id])), col.get((j, index[o.id]))) for o in group}
+            for j, group in enumerate(wanted)]
 
 
 def _world_boxes(poses, lo, hi):
@@ -359,60 +386,182 @@ def _world_boxes(poses, lo, hi):
     c = (lo + hi) / 2
     e = (hi - lo) / 2
     R = poses[..., :3, :3]
-    wc = np.einsum("...ij,...j->...i", R, c) + poses[..., :3, 3]
-    we = np.einsum("...ij,...j->...i", np.abs(R), e)
+    wc = (R @ c[..., None])[..., 0] + poses[..., :3, 3]
+    we = (np.abs(R) @ e[..., None])[..., 0]
     return wc - we, wc + we
 
 
-def _occlusions(sweep: Sweep, obstacles: list, T: float) -> list:
-    """Per obstacle, the first (sample, feature) whose line of sight it penetrates by > T."""
-    M = len(obstacles)
-    S, N = sweep.camera_centres.shape[0], sweep.points_w.shape[0]
-    R = np.array([o.pose[:3, :3] for o in obstacles])  # (M, 3, 3)
-    t = np.array([o.pose[:3, 3] for o in obstacles])  # (M, 3)
-    lo = np.array([o.lo for o in obstacles])[:, None, None, :]
-    hi = np.array([o.hi for o in obstacles])[:, None, None, :]
-    A = np.einsum("msi,mij->msj", sweep.camera_centres[None] - t[:, None], R)[:, :, None, :]  # (M, S, 1, 3)
-    B = np.einsum("mni,mij->mnj", sweep.points_w[None] - t[:, None], R)[:, None, :, :]  # (M, 1, N, 3)
-    A, B = np.broadcast_arrays(A, B)
-    possible = _slab(A, B, lo, hi).reshape(M, S * N)  # sample-major, then feature
-    erodable = np.array([o.box and bool(np.all(o.hi - o.lo > 2 * T)) for o in obstacles])
-    sure = np.zeros_like(possible)
-    if erodable.any():
-        sel = erodable & possible.any(1)
-        if sel.any():
-            sure[sel] = _slab(A[sel], B[sel], lo[sel] + T, hi[sel] - T).reshape(-1, S * N)
-    out = [None] * M
-    for m in np.flatnonzero(possible.any(1)):
-        ob = obstacles[m]
-        for k in np.flatnonzero(possible[m]):
-            s, n = divmod(int(k), N)
-            if sure[m, k]:
-                out[m] = Occlusion(s, n)
-                break
-            seg, Ts = _segment(sweep.camera_centres[s], sweep.points_w[n])
-            if _penetration(seg, Ts, ob.geometry, ob.pose) > T:
-                out[m] = Occlusion(s, n)
-                break
+def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) -> dict:
+    """(j, m) -> the first Occlusion of trajectory j by obstacle m.
+
+    1. cull (obstacle, sample) pairs: every line of sight of a sample lies within r_f (the
+       features' spread about their centroid) of the axis from the camera centre to the
+       centroid, so an obstacle whose bounding sphere is farther than its radius + r_f
+       from that axis meets none of them;
+    2. box obstacles: the exact penetration depth of each remaining segment (separating
+       axes, ``segment_box_depths``); other shapes: the slab test against their local
+       bounding box, then Coal, in sample order, until the first hit.
+    """
+    C = sweep.camera_centres
+    lo = np.array([o.lo for o in obstacles])
+    hi = np.array([o.hi for o in obstacles])
+    poses = np.array([o.pose for o in obstacles])
+    R, t = poses[:, :3, :3], poses[:, :3, 3]
+    centre_w = (R @ ((lo + hi) / 2)[:, :, None])[:, :, 0] + t  # (M, 3)
+    radius = np.linalg.norm(hi - lo, axis=1) / 2
+    counts = sweep.valid.sum(1)
+    pbar_j = (sweep.points * sweep.valid[..., None]).sum(1) / np.maximum(counts, 1)[:, None]  # (J, 3)
+    spread = np.where(sweep.valid, np.sqrt(((sweep.points - pbar_j[:, None]) ** 2).sum(-1)), 0.0)
+    r_f = spread.max(1)[sweep.traj]  # (K,)
+    pbar = pbar_j[sweep.traj]  # (K, 3)
+    # squared distance of each bounding-sphere centre to each axis C_k → pbar_k, by matmuls
+    d = pbar - C
+    dd = np.maximum(np.einsum("ki,ki->k", d, d), 1e-300)
+    wd = centre_w @ d.T - np.einsum("ki,ki->k", C, d)  # w·d with w = centre − C: (M, K)
+    ww = np.einsum("mi,mi->m", centre_w, centre_w)[:, None] - 2.0 * (centre_w @ C.T) + np.einsum("ki,ki->k", C, C)
+    u = np.clip(wd / dd, 0.0, 1.0)
+    gap2 = ww - 2.0 * u * wd + u * u * dd
+    near = (gap2 <= (radius[:, None] + r_f) ** 2 + 1e-12) & allowed[sweep.traj].T  # (M, K)
+    mm, kk = np.nonzero(near)
+    out = {}
+    if mm.size == 0:
+        return out
+    is_box = np.array([o.box for o in obstacles])
+    # tighter for boxes: the axis must meet the box grown by r_f on every side
+    kb = is_box[mm]
+    ib = np.flatnonzero(kb)
+    if ib.size:
+        m, k = mm[ib], kk[ib]
+        c0 = ((lo + hi) / 2)[m]
+        A = ((C[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
+        B = ((pbar[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
+        grown = segment_box_depths(A, B, (hi - lo)[m] / 2 + r_f[k][:, None]) >= 0
+        keep = np.ones(mm.size, bool)
+        keep[ib[~grown]] = False
+        mm, kk, kb = mm[keep], kk[keep], kb[keep]
+    # box obstacles, window by window of samples (most offenders hide X from the start, and
+    # a (trajectory, obstacle) pair is done at its first hit), in blocks of segments
+    jj, samp = sweep.traj[kk], sweep.sample[kk]
+    resolved = np.zeros(allowed.shape, bool)
+    for a, b in _WINDOWS:
+        idx_b = np.flatnonzero(kb & (samp >= a) & (samp < b) & ~resolved[jj, mm])
+        hits_m, hits_k, hits_n = [], [], []
+        for lo_i in range(0, idx_b.size, 32768):
+            sel = idx_b[lo_i: lo_i + 32768]
+            m, k = mm[sel], kk[sel]
+            Rm, tm = R[m], t[m]
+            c0 = ((lo + hi) / 2)[m][:, None, :]
+            h = ((hi - lo) / 2)[m][:, None, :]
+            A = (C[k] - tm)[:, None, :] @ Rm - c0
+            B = (sweep.points[sweep.traj[k]] - tm[:, None, :]) @ Rm - c0
+            depth = segment_box_depths(np.broadcast_to(A, B.shape), B, h)  # (b, N)
+            r, n = np.nonzero((depth > T) & sweep.valid[sweep.traj[k]])
+            hits_m.append(m[r])
+            hits_k.append(k[r])
+            hits_n.append(n)
+        if hits_m:
+            found = {}
+            _first_hits(found, sweep, np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n), Occlusion)
+            out.update(found)
+            for j, m in found:
+                resolved[j, m] = True
+    # other shapes: slab test, then Coal, per (trajectory, obstacle) in sample order
+    idx_o = np.flatnonzero(~kb)
+    if idx_o.size:
+        m, k = mm[idx_o], kk[idx_o]
+        Rm, tm = R[m], t[m]
+        A = (C[k] - tm)[:, None, :] @ Rm
+        B = (sweep.points[sweep.traj[k]] - tm[:, None, :]) @ Rm
+        possible = _slab(np.broadcast_to(A, B.shape), B, lo[m][:, None, :], hi[m][:, None, :])
+        possible &= sweep.valid[sweep.traj[k]]
+        order = np.lexsort((k, m, sweep.traj[k]))  # by trajectory, obstacle, then sample
+        for r in order:
+            key = (int(sweep.traj[k[r]]), int(m[r]))
+            if key in out:
+                continue
+            ob = obstacles[m[r]]
+            a = C[k[r]]
+            for n in np.flatnonzero(possible[r]):
+                if _segment_penetration(a, sweep.points[key[0], n], ob) > T:
+                    out[key] = Occlusion(int(sweep.sample[k[r]]), int(n))
+                    break
     return out
 
 
-def _collisions(sweep: Sweep, links: list, obstacles: list, T: float) -> list:
-    """Per obstacle, the first (sample, link) whose shape penetrates it by > T."""
+def _first_hits(out, sweep, m, k, n, make):
+    """out[(j, m)] = make(sample, n) for the first hit (by sample, then n) of each (j, m)."""
+    if m.size == 0:
+        return
+    j = sweep.traj[k]
+    order = np.lexsort((n, k, m, j))
+    j, m, k, n = j[order], m[order], k[order], n[order]
+    firsts = np.flatnonzero(np.r_[True, (j[1:] != j[:-1]) | (m[1:] != m[:-1])])
+    for i in firsts:
+        out[(int(j[i]), int(m[i]))] = make(int(sweep.sample[k[i]]), int(n[i]))
+
+
+def segment_box_depths(A, B, h):
+    """Penetration depth (SPEC §6) of segments A→B (…, 3) into boxes [−h, h] (…, 3), 0 or
+    negative when apart, in the box frame: the least overlap of their projections on the
+    separating axes of a segment and a box: the box axes and the segment × each box axis
+    (the face normals of their Minkowski difference, so the least overlap is the depth)."""
+    lo_s = np.minimum(A, B)
+    hi_s = np.maximum(A, B)
+    face = np.minimum(hi_s + h, h - lo_s).min(-1)  # box axes
+    d = B - A
+    dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
+    ax, ay, az = A[..., 0], A[..., 1], A[..., 2]
+    hx, hy, hz = h[..., 0], h[..., 1], h[..., 2]
+    depth = face
+    # n = d × e_x = (0, dz, −dy), d × e_y = (−dz, 0, dx), d × e_z = (dy, −dx, 0)
+    for n1, n2, p, r in (
+        (dz, -dy, ay * dz - az * dy, hy * np.abs(dz) + hz * np.abs(dy)),
+        (-dz, dx, -ax * dz + az * dx, hx * np.abs(dz) + hz * np.abs(dx)),
+        (dy, -dx, ax * dy - ay * dx, hx * np.abs(dy) + hy * np.abs(dx)),
+    ):
+        norm = np.sqrt(n1 * n1 + n2 * n2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            overlap = np.where(norm > 1e-12 * (1 + np.abs(d).sum(-1)), (r - np.abs(p)) / norm, np.inf)
+        depth = np.minimum(depth, overlap)
+    return depth
+
+
+def _segment_penetration(a, b, ob) -> float:
+    seg, Ts = _segment(a, b)
+    return _penetration(seg, Ts, ob.geometry, ob.pose)
+
+
+def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray, T: float) -> dict:
+    """(j, m) -> the first Collision of trajectory j with obstacle m: world boxes of each
+    sample's shapes together, then of each shape, cull; Coal decides, in sample order and
+    link order (the camera last), until the first hit."""
     geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
     names = [s.link for s in links] + [CAMERA]
     los = np.array([s.lo for s in links] + [_CAMERA_LO])
     his = np.array([s.hi for s in links] + [_CAMERA_HI])
-    wlo, whi = _world_boxes(sweep.shape_poses, los, his)  # (S, L+1, 3)
+    wlo, whi = _world_boxes(sweep.shape_poses, los, his)  # (K, L+1, 3)
     olo, ohi = _world_boxes(np.array([o.pose for o in obstacles]),
                             np.array([o.lo for o in obstacles]), np.array([o.hi for o in obstacles]))  # (M, 3)
-    possible = np.all((wlo[None] <= ohi[:, None, None]) & (whi[None] >= olo[:, None, None]), axis=-1)  # (M, S, L+1)
-    out = [None] * len(obstacles)
-    for m in np.flatnonzero(possible.any((1, 2))):
-        ob = obstacles[m]
-        for k, i in zip(*np.nonzero(possible[m])):
+    slo, shi = wlo.min(1), whi.max(1)  # (K, 3)
+    near = np.ones((len(obstacles), slo.shape[0]), bool)
+    for a in range(3):
+        near &= (slo[None, :, a] <= ohi[:, None, a]) & (shi[None, :, a] >= olo[:, None, a])
+    near &= allowed[sweep.traj].T
+    mm, kk = np.nonzero(near)
+    out = {}
+    if mm.size == 0:
+        return out
+    possible = np.all((wlo[kk] <= ohi[mm][:, None]) & (whi[kk] >= olo[mm][:, None]), axis=-1)  # (P, L+1)
+    rows = np.flatnonzero(possible.any(1))
+    order = rows[np.lexsort((kk[rows], mm[rows], sweep.traj[kk[rows]]))]
+    for r in order:
+        key = (int(sweep.traj[kk[r]]), int(mm[r]))
+        if key in out:
+            continue
+        ob, k = obstacles[mm[r]], kk[r]
+        for i in np.flatnonzero(possible[r]):
             if _penetration(geoms[i], sweep.shape_poses[k, i], ob.geometry, ob.pose) > T:
-                out[m] = Collision(int(k), names[i])
+                out[key] = Collision(int(sweep.sample[k]), names[i])
                 break
     return out
 
