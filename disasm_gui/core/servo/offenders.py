@@ -1,0 +1,584 @@
+"""Occlusion and collision along a servo trajectory (SPEC §7): the offenders O(X, t).
+
+A trajectory ψ of (X, t) (SPEC §3) is checked at every recorded sample k against every
+*obstacle*: a component or fastener with a shape that is not X and not below X (a
+subassembly's geometry is that of all its members, fasteners included, so everything
+below X moves with X and is no obstacle to it).
+
+- *a occludes at (k, n)*: penetration(segment, a) > T, the segment running from the camera
+  centre at sample k to X's feature point n (world frame), treated as a shape of its own
+  (a capsule of radius 0), penetration as SPEC §6 words it: the length of the smallest
+  translation that separates the segment from a's shape. "Passes through a's shape deeper
+  than T" is read as exactly that: the line of sight would have to move by more than T to
+  clear a. (docs/decisions.md says why it is not the length of the chord inside a.)
+- *a collides at (k, link)*: penetration(link shape, a) > T for a robot link's collision
+  shape at q_k, or for the camera's box (0.06 × 0.04 × 0.04 m centred on the camera
+  frame, named ``camera``).
+
+Per (trajectory, obstacle) the first sample is kept, and at that sample the lowest feature
+index (occlusion) or the first link in the robot's geometry order, the camera box last
+(collision). Distances are Coal's (GJK/EPA): ``coal.distance`` of two convex shapes is the
+signed distance, minus the penetration depth when they overlap.
+
+Speed: the narrow phase (Coal) runs only where a numpy broad phase over all samples at
+once says a hit is possible: segments against each obstacle's local bounding box (slab
+test in the obstacle frame, exact for a box), link and camera bounding boxes against the
+obstacles' world boxes. A segment that crosses a box obstacle shrunk by T on every side
+certainly penetrates by ≥ T and needs no Coal call. Each (trajectory, obstacle) stops at
+its first hit. Results are per (trajectory key, obstacle key) so that a cache
+(``costs.TrajectoryCache``) recomputes only the pairs an edit touches.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from dataclasses import dataclass
+from typing import Optional
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from ..product.hierarchy import build_hierarchy
+from ..product.model import BOX, CYLINDER, SPHERE, Product
+
+CAMERA = "camera"  # the link name of the camera's box in messages and JSON
+CAMERA_BOX = (0.06, 0.04, 0.04)  # SPEC §6, centred on the camera frame
+
+
+# --------------------------------------------------------------------------------------
+# results
+
+
+@dataclass(frozen=True)
+class Occlusion:
+    sample: int
+    feature: int  # index into X's feature points (0-based, as in features_px)
+
+
+@dataclass(frozen=True)
+class Collision:
+    sample: int
+    link: str  # a URDF link name, or "camera" for the camera's box
+
+
+@dataclass(frozen=True)
+class Offence:
+    """Why ``item`` is an offender of a trajectory: it occludes, collides, or both."""
+
+    item: str
+    occludes: Optional[Occlusion] = None
+    collides: Optional[Collision] = None
+
+    @property
+    def sample(self) -> int:
+        """The first sample at which the item occludes or collides."""
+        return min(x.sample for x in (self.occludes, self.collides) if x is not None)
+
+    def reason(self) -> str:
+        """The offence in words, for plans and messages."""
+        parts = []
+        if self.occludes is not None:
+            parts.append(
+                f"the camera's view of feature {self.occludes.feature} is blocked by {self.item} "
+                f"from sample {self.occludes.sample}"
+            )
+        if self.collides is not None:
+            parts.append(f"{link_words(self.collides.link)} hits {self.item} at sample {self.collides.sample}")
+        return "; ".join(parts)
+
+
+def link_words(link: str) -> str:
+    """'forearm_link' -> 'the forearm (link forearm_link)'; the camera box -> 'the camera'."""
+    if link == CAMERA:
+        return "the camera"
+    nice = re.sub(r"_?link$", "", link).replace("_", " ").strip() or link
+    return f"the {nice} (link {link})"
+
+
+def offences_to_json(offences) -> list:
+    """The ``offenders`` list of the servo and costs JSON (SPEC §7)."""
+    out = []
+    for o in offences:
+        out.append(
+            {
+                "id": o.item,
+                "occludes": None if o.occludes is None else {"sample": o.occludes.sample, "feature": o.occludes.feature},
+                "collides": None if o.collides is None else {"sample": o.collides.sample, "link": o.collides.link},
+            }
+        )
+    return out
+
+
+def offences_text(offences) -> list:
+    """One line per offender."""
+    return [f"  offender {o.item}: {o.reason()}" for o in offences]
+
+
+def reasons(offences) -> dict:
+    """offender id -> reason text: the form planning takes (``offenders`` of Rules)."""
+    return {o.item: o.reason() for o in offences}
+
+
+# --------------------------------------------------------------------------------------
+# obstacles (the product's shapes) and the robot's shapes
+
+
+@dataclass
+class Obstacle:
+    id: str
+    geometry: object  # coal.CollisionGeometry in the item frame
+    pose: np.ndarray  # 4×4 world pose of the item frame
+    lo: np.ndarray  # local bounding box of the geometry (item frame)
+    hi: np.ndarray
+    box: bool  # the geometry is a box: the slab test is exact and erosion is sure
+    key: str  # hash of what the checks against it depend on (shape and pose)
+
+
+def _digest(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode("utf-8")).hexdigest()
+
+
+def _coal_primitive(shape):
+    if shape.kind == BOX:
+        return coal.Box(*(float(a) for a in shape.size))
+    if shape.kind == CYLINDER:
+        return coal.Cylinder(float(shape.radius), float(shape.length))
+    if shape.kind == SPHERE:
+        return coal.Sphere(float(shape.radius))
+    return None
+
+
+def _local_box(geometry) -> tuple:
+    geometry.computeLocalAABB()
+    box = geometry.aabb_local
+    return np.array(box.min_, dtype=float), np.array(box.max_, dtype=float)
+
+
+def product_obstacles(product: Product, base_dir=None) -> list:
+    """Every component and fastener with a shape and a pose, as an Obstacle (file order)."""
+    out = []
+    for item in list(product.components) + list(product.fasteners):
+        shape = getattr(item, "shape", None)
+        if shape is None or item.pose is None:
+            continue
+        geometry = _coal_primitive(shape)
+        if geometry is None:
+            geometry = _mesh_geometry(shape, base_dir)
+            if geometry is None:
+                continue
+        lo, hi = _local_box(geometry)
+        key = _digest([shape.kind, list(shape.size), shape.radius, shape.length, shape.mesh, shape.scale,
+                       str(base_dir) if shape.mesh else "", list(item.pose.xyz), list(item.pose.rpy)])
+        out.append(Obstacle(item.id, geometry, item.pose.matrix(), lo, hi, shape.kind == BOX, key))
+    return out
+
+
+def _mesh_geometry(shape, base_dir):
+    """A mesh shape as a Coal convex hull (None when the mesh cannot be read)."""
+    try:
+        from ..geometry.shapes import coal_geometry
+    except ImportError:
+        return None
+    try:
+        return coal_geometry(shape, base_dir)
+    except Exception:  # a located problem already reported by validation
+        return None
+
+
+@dataclass
+class LinkShape:
+    link: str  # the URDF link (frame) name
+    joint: int  # the Pinocchio joint it moves with
+    placement: np.ndarray  # 4×4 pose of the geometry in the joint frame
+    geometry: object
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+def robot_link_shapes(robot) -> list:
+    """The arm's link shapes: URDF ``<collision>`` elements, ``<visual>`` for a link without
+    any (SPEC §6). ``robot`` is a servo.robot.RobotModel; [] for a free camera (None)."""
+    if robot is None:
+        return []
+    model = robot.model
+    out = []
+    have = set()
+    for kind in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL):
+        try:
+            gmodel = pin.buildGeomFromUrdfString(model, robot.urdf_text, kind)
+        except Exception:
+            continue
+        for g in gmodel.geometryObjects:
+            link = model.frames[g.parentFrame].name if g.parentFrame < len(model.frames) else g.name
+            if kind == pin.GeometryType.VISUAL and link in have:
+                continue
+            if g.geometry is None:
+                continue
+            lo, hi = _local_box(g.geometry)
+            out.append(LinkShape(link, int(g.parentJoint), g.placement.homogeneous.copy(), g.geometry, lo, hi))
+        have |= {s.link for s in out}
+    return out
+
+
+def joint_poses(model, Q: np.ndarray) -> np.ndarray:
+    """World poses oMi (S, njoints, 4, 4) of every joint for joint vectors Q (S, nq),
+    vectorised over samples for revolute and prismatic joints, Pinocchio otherwise."""
+    Q = np.asarray(Q, dtype=float).reshape(-1, model.nq)
+    S = Q.shape[0]
+    out = np.empty((S, model.njoints, 4, 4))
+    out[:, 0] = np.eye(4)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        name = joint.shortname()
+        motion = np.tile(np.eye(4), (S, 1, 1))
+        q = Q[:, joint.idx_q] if joint.nq == 1 else None
+        if name in ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"):
+            axis = {"JointModelRX": (1, 0, 0), "JointModelRY": (0, 1, 0), "JointModelRZ": (0, 0, 1)}.get(name)
+            axis = np.array(axis if axis is not None else joint.extract().axis, dtype=float)
+            axis = axis / np.linalg.norm(axis)
+            K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
+            motion[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
+        elif name in ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"):
+            axis = {"JointModelPX": (1, 0, 0), "JointModelPY": (0, 1, 0), "JointModelPZ": (0, 0, 1)}.get(name)
+            axis = np.array(axis if axis is not None else joint.extract().axis, dtype=float)
+            motion[:, :3, 3] = q[:, None] * axis
+        else:
+            return _joint_poses_pinocchio(model, Q)
+        out[:, j] = out[:, model.parents[j]] @ model.jointPlacements[j].homogeneous @ motion
+    return out
+
+
+def _joint_poses_pinocchio(model, Q):
+    data = model.createData()
+    out = np.empty((Q.shape[0], model.njoints, 4, 4))
+    for k, q in enumerate(Q):
+        pin.forwardKinematics(model, data, q)
+        for j in range(model.njoints):
+            out[k, j] = data.oMi[j].homogeneous
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# the checks
+
+
+def moving_ids(product: Product, item_id: str) -> set:
+    """X and everything below X: what moves with X and is therefore no obstacle to it."""
+    return {item_id} | set(build_hierarchy(product).descendants(item_id))
+
+
+def _tf(T: np.ndarray):
+    return coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+
+
+def _penetration(g1, T1, g2, T2) -> float:
+    """penetration(a, b) of two placed convex shapes (0 when apart), by Coal."""
+    d = coal.distance(g1, _tf(T1), g2, _tf(T2), coal.DistanceRequest(), coal.DistanceResult())
+    return -d if d < 0 else 0.0
+
+
+def _segment(a: np.ndarray, b: np.ndarray):
+    """The segment a–b as a radius-0 Coal capsule and its pose (centre, z along b − a)."""
+    d = b - a
+    length = float(np.sqrt(d @ d))
+    T = np.eye(4)
+    T[:3, 3] = (a + b) / 2
+    if length > 0:
+        z = d / length
+        # any unit x ⟂ z, then y = z × x
+        x = np.array([z[1], -z[0], 0.0]) if abs(z[2]) < 0.9 else np.array([0.0, z[2], -z[1]])
+        x /= np.sqrt(x @ x)
+        y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+        T[:3, 0], T[:3, 1], T[:3, 2] = x, y, z
+    return coal.Capsule(0.0, length), T
+
+
+def _slab(A, B, lo, hi):
+    """Does segment A→B (…, 3) meet the box [lo, hi] (…, 3)? Exact slab test, numpy."""
+    d = B - A
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / d
+        t1 = (lo - A) * inv
+        t2 = (hi - A) * inv
+    flat = d == 0
+    inside = (A >= lo) & (A <= hi)
+    tnear = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+    tfar = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+    t0 = np.maximum(tnear.max(-1), 0.0)
+    t1_ = np.minimum(tfar.min(-1), 1.0)
+    return t0 <= t1_
+
+
+@dataclass
+class Sweep:
+    """The moving geometry of J trajectories, their K recorded samples end to end."""
+
+    camera_centres: np.ndarray  # (K, 3)
+    traj: np.ndarray  # (K,) trajectory index j of each sample
+    sample: np.ndarray  # (K,) sample index within its trajectory
+    points: np.ndarray  # (J, N, 3) feature points of each trajectory's item (padded)
+    valid: np.ndarray  # (J, N) which of them are real
+    shape_poses: np.ndarray  # (K, L+1, 4, 4): robot link shapes then the camera box, world
+
+
+def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
+    """The sweep of computed trajectories with their items' world feature points (N_j, 3)."""
+    J = len(trajectories)
+    counts = [int(np.asarray(t.camera_poses).reshape(-1, 4, 4).shape[0]) for t in trajectories]
+    poses = np.concatenate([np.asarray(t.camera_poses, dtype=float).reshape(-1, 4, 4) for t in trajectories]
+                           + [np.zeros((0, 4, 4))])
+    K = poses.shape[0]
+    traj = np.repeat(np.arange(J), counts)
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1])) if J else np.zeros(0, int)
+    sample = np.arange(K) - np.repeat(starts, counts)
+    n_max = max([np.asarray(p).reshape(-1, 3).shape[0] for p in points] + [1])
+    P = np.zeros((J, n_max, 3))
+    valid = np.zeros((J, n_max), bool)
+    for j, p in enumerate(points):
+        p = np.asarray(p, dtype=float).reshape(-1, 3)
+        P[j, : p.shape[0]] = p
+        valid[j, : p.shape[0]] = True
+    L = len(links)
+    shape_poses = np.empty((K, L + 1, 4, 4))
+    if L and K:
+        Q = np.concatenate([np.asarray(t.q, dtype=float).reshape(-1, robot.n) for t in trajectories])
+        oMi = joint_poses(robot.model, Q)
+        for i, s in enumerate(links):
+            shape_poses[:, i] = oMi[:, s.joint] @ s.placement
+    shape_poses[:, L] = poses
+    return Sweep(poses[:, :3, 3].copy(), traj, sample, P, valid, shape_poses)
+
+
+_CAMERA_GEOMETRY = coal.Box(*CAMERA_BOX)
+_WINDOWS = ((0, 1), (1, 4), (4, 16), (16, 64), (64, np.inf))  # sample windows of the occlusion checks
+_CAMERA_LO = -np.array(CAMERA_BOX) / 2
+_CAMERA_HI = np.array(CAMERA_BOX) / 2
+
+
+def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> list:
+    """Per trajectory j, {obstacle id: (Occlusion or None, Collision or None)} for the
+    obstacles ``wanted[j]`` (the caller leaves out X and what moves with it)."""
+    T = float(tolerance)
+    obstacles, index = [], {}
+    for group in wanted:
+        for o in group:
+            if o.id not in index:
+                index[o.id] = len(obstacles)
+                obstacles.append(o)
+    J = len(wanted)
+    allowed = np.zeros((J, len(obstacles)), bool)
+    for j, group in enumerate(wanted):
+        allowed[j, [index[o.id] for o in group]] = True
+    occ, col = {}, {}
+    if obstacles and sweep.camera_centres.shape[0]:
+        occ = _occlusions(sweep, obstacles, allowed, T)
+        col = _collisions(sweep, links, obstacles, allowed, T)
+    return [{o.id: (occ.get((j, index[o.id])), col.get((j, index[o.id]))) for o in group}
+            for j, group in enumerate(wanted)]
+
+
+def _world_boxes(poses, lo, hi):
+    """World axis-aligned boxes of local boxes [lo, hi] (…, 3) placed at poses (…, 4, 4)."""
+    c = (lo + hi) / 2
+    e = (hi - lo) / 2
+    R = poses[..., :3, :3]
+    wc = (R @ c[..., None])[..., 0] + poses[..., :3, 3]
+    we = (np.abs(R) @ e[..., None])[..., 0]
+    return wc - we, wc + we
+
+
+def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) -> dict:
+    """(j, m) -> the first Occlusion of trajectory j by obstacle m.
+
+    1. cull (obstacle, sample) pairs: every line of sight of a sample lies within r_f (the
+       features' spread about their centroid) of the axis from the camera centre to the
+       centroid, so an obstacle whose bounding sphere is farther than its radius + r_f
+       from that axis meets none of them;
+    2. box obstacles: the exact penetration depth of each remaining segment (separating
+       axes, ``segment_box_depths``); other shapes: the slab test against their local
+       bounding box, then Coal, in sample order, until the first hit.
+    """
+    C = sweep.camera_centres
+    lo = np.array([o.lo for o in obstacles])
+    hi = np.array([o.hi for o in obstacles])
+    poses = np.array([o.pose for o in obstacles])
+    R, t = poses[:, :3, :3], poses[:, :3, 3]
+    centre_w = (R @ ((lo + hi) / 2)[:, :, None])[:, :, 0] + t  # (M, 3)
+    radius = np.linalg.norm(hi - lo, axis=1) / 2
+    counts = sweep.valid.sum(1)
+    pbar_j = (sweep.points * sweep.valid[..., None]).sum(1) / np.maximum(counts, 1)[:, None]  # (J, 3)
+    spread = np.where(sweep.valid, np.sqrt(((sweep.points - pbar_j[:, None]) ** 2).sum(-1)), 0.0)
+    r_f = spread.max(1)[sweep.traj]  # (K,)
+    pbar = pbar_j[sweep.traj]  # (K, 3)
+    # squared distance of each bounding-sphere centre to each axis C_k → pbar_k, by matmuls
+    d = pbar - C
+    dd = np.maximum(np.einsum("ki,ki->k", d, d), 1e-300)
+    wd = centre_w @ d.T - np.einsum("ki,ki->k", C, d)  # w·d with w = centre − C: (M, K)
+    ww = np.einsum("mi,mi->m", centre_w, centre_w)[:, None] - 2.0 * (centre_w @ C.T) + np.einsum("ki,ki->k", C, C)
+    u = np.clip(wd / dd, 0.0, 1.0)
+    gap2 = ww - 2.0 * u * wd + u * u * dd
+    near = (gap2 <= (radius[:, None] + r_f) ** 2 + 1e-12) & allowed[sweep.traj].T  # (M, K)
+    mm, kk = np.nonzero(near)
+    out = {}
+    if mm.size == 0:
+        return out
+    is_box = np.array([o.box for o in obstacles])
+    # tighter for boxes: the axis must meet the box grown by r_f on every side
+    kb = is_box[mm]
+    ib = np.flatnonzero(kb)
+    if ib.size:
+        m, k = mm[ib], kk[ib]
+        c0 = ((lo + hi) / 2)[m]
+        A = ((C[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
+        B = ((pbar[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
+        grown = segment_box_depths(A, B, (hi - lo)[m] / 2 + r_f[k][:, None]) >= 0
+        keep = np.ones(mm.size, bool)
+        keep[ib[~grown]] = False
+        mm, kk, kb = mm[keep], kk[keep], kb[keep]
+    # box obstacles, window by window of samples (most offenders hide X from the start, and
+    # a (trajectory, obstacle) pair is done at its first hit), in blocks of segments
+    jj, samp = sweep.traj[kk], sweep.sample[kk]
+    resolved = np.zeros(allowed.shape, bool)
+    for a, b in _WINDOWS:
+        idx_b = np.flatnonzero(kb & (samp >= a) & (samp < b) & ~resolved[jj, mm])
+        hits_m, hits_k, hits_n = [], [], []
+        for lo_i in range(0, idx_b.size, 32768):
+            sel = idx_b[lo_i: lo_i + 32768]
+            m, k = mm[sel], kk[sel]
+            Rm, tm = R[m], t[m]
+            c0 = ((lo + hi) / 2)[m][:, None, :]
+            h = ((hi - lo) / 2)[m][:, None, :]
+            A = (C[k] - tm)[:, None, :] @ Rm - c0
+            B = (sweep.points[sweep.traj[k]] - tm[:, None, :]) @ Rm - c0
+            depth = segment_box_depths(np.broadcast_to(A, B.shape), B, h)  # (b, N)
+            r, n = np.nonzero((depth > T) & sweep.valid[sweep.traj[k]])
+            hits_m.append(m[r])
+            hits_k.append(k[r])
+            hits_n.append(n)
+        if hits_m:
+            found = {}
+            _first_hits(found, sweep, np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n), Occlusion)
+            out.update(found)
+            for j, m in found:
+                resolved[j, m] = True
+    # other shapes: slab test, then Coal, per (trajectory, obstacle) in sample order
+    idx_o = np.flatnonzero(~kb)
+    if idx_o.size:
+        m, k = mm[idx_o], kk[idx_o]
+        Rm, tm = R[m], t[m]
+        A = (C[k] - tm)[:, None, :] @ Rm
+        B = (sweep.points[sweep.traj[k]] - tm[:, None, :]) @ Rm
+        possible = _slab(np.broadcast_to(A, B.shape), B, lo[m][:, None, :], hi[m][:, None, :])
+        possible &= sweep.valid[sweep.traj[k]]
+        order = np.lexsort((k, m, sweep.traj[k]))  # by trajectory, obstacle, then sample
+        for r in order:
+            key = (int(sweep.traj[k[r]]), int(m[r]))
+            if key in out:
+                continue
+            ob = obstacles[m[r]]
+            a = C[k[r]]
+            for n in np.flatnonzero(possible[r]):
+                if _segment_penetration(a, sweep.points[key[0], n], ob) > T:
+                    out[key] = Occlusion(int(sweep.sample[k[r]]), int(n))
+                    break
+    return out
+
+
+def _first_hits(out, sweep, m, k, n, make):
+    """out[(j, m)] = make(sample, n) for the first hit (by sample, then n) of each (j, m)."""
+    if m.size == 0:
+        return
+    j = sweep.traj[k]
+    order = np.lexsort((n, k, m, j))
+    j, m, k, n = j[order], m[order], k[order], n[order]
+    firsts = np.flatnonzero(np.r_[True, (j[1:] != j[:-1]) | (m[1:] != m[:-1])])
+    for i in firsts:
+        out[(int(j[i]), int(m[i]))] = make(int(sweep.sample[k[i]]), int(n[i]))
+
+
+def segment_box_depths(A, B, h):
+    """Penetration depth (SPEC §6) of segments A→B (…, 3) into boxes [−h, h] (…, 3), 0 or
+    negative when apart, in the box frame: the least overlap of their projections on the
+    separating axes of a segment and a box: the box axes and the segment × each box axis
+    (the face normals of their Minkowski difference, so the least overlap is the depth)."""
+    lo_s = np.minimum(A, B)
+    hi_s = np.maximum(A, B)
+    face = np.minimum(hi_s + h, h - lo_s).min(-1)  # box axes
+    d = B - A
+    dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
+    ax, ay, az = A[..., 0], A[..., 1], A[..., 2]
+    hx, hy, hz = h[..., 0], h[..., 1], h[..., 2]
+    depth = face
+    # n = d × e_x = (0, dz, −dy), d × e_y = (−dz, 0, dx), d × e_z = (dy, −dx, 0)
+    for n1, n2, p, r in (
+        (dz, -dy, ay * dz - az * dy, hy * np.abs(dz) + hz * np.abs(dy)),
+        (-dz, dx, -ax * dz + az * dx, hx * np.abs(dz) + hz * np.abs(dx)),
+        (dy, -dx, ax * dy - ay * dx, hx * np.abs(dy) + hy * np.abs(dx)),
+    ):
+        norm = np.sqrt(n1 * n1 + n2 * n2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            overlap = np.where(norm > 1e-12 * (1 + np.abs(d).sum(-1)), (r - np.abs(p)) / norm, np.inf)
+        depth = np.minimum(depth, overlap)
+    return depth
+
+
+def _segment_penetration(a, b, ob) -> float:
+    seg, Ts = _segment(a, b)
+    return _penetration(seg, Ts, ob.geometry, ob.pose)
+
+
+def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray, T: float) -> dict:
+    """(j, m) -> the first Collision of trajectory j with obstacle m: world boxes of each
+    sample's shapes together, then of each shape, cull; Coal decides, in sample order and
+    link order (the camera last), until the first hit."""
+    geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
+    names = [s.link for s in links] + [CAMERA]
+    los = np.array([s.lo for s in links] + [_CAMERA_LO])
+    his = np.array([s.hi for s in links] + [_CAMERA_HI])
+    wlo, whi = _world_boxes(sweep.shape_poses, los, his)  # (K, L+1, 3)
+    olo, ohi = _world_boxes(np.array([o.pose for o in obstacles]),
+                            np.array([o.lo for o in obstacles]), np.array([o.hi for o in obstacles]))  # (M, 3)
+    slo, shi = wlo.min(1), whi.max(1)  # (K, 3)
+    near = np.ones((len(obstacles), slo.shape[0]), bool)
+    for a in range(3):
+        near &= (slo[None, :, a] <= ohi[:, None, a]) & (shi[None, :, a] >= olo[:, None, a])
+    near &= allowed[sweep.traj].T
+    mm, kk = np.nonzero(near)
+    out = {}
+    if mm.size == 0:
+        return out
+    possible = np.all((wlo[kk] <= ohi[mm][:, None]) & (whi[kk] >= olo[mm][:, None]), axis=-1)  # (P, L+1)
+    rows = np.flatnonzero(possible.any(1))
+    order = rows[np.lexsort((kk[rows], mm[rows], sweep.traj[kk[rows]]))]
+    for r in order:
+        key = (int(sweep.traj[kk[r]]), int(mm[r]))
+        if key in out:
+            continue
+        ob, k = obstacles[mm[r]], kk[r]
+        for i in np.flatnonzero(possible[r]):
+            if _penetration(geoms[i], sweep.shape_poses[k, i], ob.geometry, ob.pose) > T:
+                out[key] = Collision(int(sweep.sample[k]), names[i])
+                break
+    return out
+
+
+def offences_from(checks: dict, obstacle_order: list) -> list:
+    """The Offence list (obstacle file order) of one trajectory's per-obstacle results."""
+    out = []
+    for oid in obstacle_order:
+        occ, col = checks.get(oid, (None, None))
+        if occ is not None or col is not None:
+            out.append(Offence(oid, occ, col))
+    return out
+
+
+def geometry_applies(product: Product) -> bool:
+    """SPEC §7 checks run when servo.geometry is on and some component or fastener has a shape."""
+    if not getattr(product.servo, "geometry", True):
+        return False
+    return any(getattr(x, "shape", None) is not None and x.pose is not None
+               for x in list(product.components) + list(product.fasteners))
