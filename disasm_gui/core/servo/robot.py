@@ -17,6 +17,7 @@ import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 import pinocchio as pin
@@ -68,6 +69,7 @@ class RobotModel:
     upper: np.ndarray
     home: np.ndarray  # (n,)
     joint_names: list
+    chain: Optional["Chain"] = None  # numpy kinematics of many q at once (None: Pinocchio only)
 
     @property
     def n(self) -> int:
@@ -158,6 +160,8 @@ def build_robot(urdf_text: str, robot: Robot, name: str = "robot", urdf_path: st
     if not np.all(np.isfinite(home)):
         raise RobotError("robot.home: values must be finite")
     joint_names = [model.names[i] for i in range(1, model.njoints)]
+    jMc = placement.homogeneous.copy()
+    chain = kinematic_chain(model, int(tip_frame.parentJoint), jMc)
     return RobotModel(
         name=name,
         urdf_path=urdf_path,
@@ -167,12 +171,130 @@ def build_robot(urdf_text: str, robot: Robot, name: str = "robot", urdf_path: st
         tip_frame=tip,
         camera_frame_id=camera_id,
         joint_id=int(tip_frame.parentJoint),
-        jMc=placement.homogeneous.copy(),
+        jMc=jMc,
         lower=lower,
         upper=upper,
         home=home,
         joint_names=joint_names,
+        chain=chain,
     )
+
+
+# --------------------------------------------------------------------------------------
+# numpy kinematics of the joint chain, for many joint vectors at once
+
+
+@dataclass
+class Chain:
+    """The joints from the base to the joint carrying the camera, for ``chain_kinematics``.
+
+    Joint k (base first) moves its frame by ``placement[k] · exp(θ S_k)`` relative to its
+    parent's: a revolute joint turns about ``axis[k]`` (Rodrigues: I + sin θ K + (1 − cos θ) K²,
+    K = [axis]×), a prismatic one slides along it. ``A``/``B`` are placement·K and
+    placement·K² (prismatic: placement·[0 axis; 0 0] and 0), so the joint's pose is
+    placement + f1(θ)·A + f2(θ)·B with f1, f2 = sin θ, 1 − cos θ (prismatic: θ, 0).
+    Joints off the chain (another branch of the tree) do not move the camera: their Jacobian
+    columns are zero.
+    """
+
+    q_index: np.ndarray  # (c,) position in q of each chain joint
+    A: np.ndarray  # (c, 4, 4)
+    B: np.ndarray  # (c, 4, 4)
+    placement: np.ndarray  # (c, 4, 4)
+    axis: np.ndarray  # (c, 3) unit axis in the joint frame
+    revolute: np.ndarray  # (c,) bool; False: prismatic
+    n: int  # joints of the model (columns of J)
+    jMc: np.ndarray  # 4×4 camera frame in the last chain joint's frame
+
+
+def kinematic_chain(model, joint_id: int, jMc: np.ndarray) -> Optional[Chain]:
+    """The Chain to ``joint_id``, or None when a joint on it is not a plain 1-DoF revolute or
+    prismatic joint (the servo then asks Pinocchio, joint vector by joint vector)."""
+    joints = [int(j) for j in model.supports[joint_id]][1:]  # without the universe
+    q_index, placements, axes, revolute = [], [], [], []
+    for j in joints:
+        joint = model.joints[j]
+        if joint.nq != 1 or joint.nv != 1 or "Mimic" in joint.shortname():
+            return None
+        data = joint.createData()
+        joint.calc(data, np.zeros(model.nq))
+        S = np.array(data.S, dtype=float).reshape(6)  # motion subspace [v; ω] in the joint frame
+        lin, ang = S[:3], S[3:]
+        if np.allclose(lin, 0.0, atol=1e-12) and abs(np.linalg.norm(ang) - 1.0) < 1e-12:
+            axes.append(ang)
+            revolute.append(True)
+        elif np.allclose(ang, 0.0, atol=1e-12) and abs(np.linalg.norm(lin) - 1.0) < 1e-12:
+            axes.append(lin)
+            revolute.append(False)
+        else:
+            return None
+        q_index.append(joint.idx_q)
+        placements.append(model.jointPlacements[j].homogeneous)
+    c = len(joints)
+    P = np.array(placements, dtype=float).reshape(c, 4, 4)
+    axis = np.array(axes, dtype=float).reshape(c, 3)
+    A = np.zeros((c, 4, 4))
+    B = np.zeros((c, 4, 4))
+    for k in range(c):
+        a = axis[k]
+        if revolute[k]:
+            K = np.zeros((4, 4))
+            K[:3, :3] = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]
+            A[k] = P[k] @ K
+            B[k] = P[k] @ K @ K
+        else:
+            N = np.zeros((4, 4))
+            N[:3, 3] = a
+            A[k] = P[k] @ N
+    chain = Chain(q_index=np.array(q_index, dtype=int), A=A, B=B, placement=P, axis=axis,
+                  revolute=np.array(revolute, dtype=bool), n=int(model.nv), jMc=np.array(jMc, dtype=float))
+    # a safety net: the chain must reproduce Pinocchio (it is the reference) at a few joint vectors
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    qs = rng.uniform(-3.0, 3.0, size=(4, model.nq))
+    wMc, J = chain_kinematics(chain, qs)
+    for i, q in enumerate(qs):
+        pin.computeJointJacobians(model, data, q)
+        pose = data.oMi[joint_id].homogeneous @ jMc
+        Jp = pin.getJointJacobian(model, data, joint_id, pin.LOCAL)
+        Jc = pin.SE3(jMc).toActionMatrixInverse() @ Jp  # the camera frame's LOCAL Jacobian
+        if not (np.allclose(wMc[i], pose, atol=1e-9) and np.allclose(J[i], Jc, atol=1e-9)):
+            return None
+    return chain
+
+
+def chain_kinematics(chain: Chain, q: np.ndarray) -> tuple:
+    """(wMc (b, 4, 4), J (b, 6, n) LOCAL, as Pinocchio's) for joint vectors q (b, n)."""
+    b = q.shape[0]
+    theta = q[:, chain.q_index]  # (b, c)
+    if chain.revolute.all():
+        f1, f2 = np.sin(theta), 1.0 - np.cos(theta)
+    else:
+        f1 = np.where(chain.revolute, np.sin(theta), theta)
+        f2 = np.where(chain.revolute, 1.0 - np.cos(theta), 0.0)
+    M = chain.placement + f1[..., None, None] * chain.A + f2[..., None, None] * chain.B  # (b, c, 4, 4)
+    c = M.shape[1]
+    T = np.empty_like(M)  # joint frames in the world
+    T[:, 0] = M[:, 0]
+    for k in range(1, c):
+        np.matmul(T[:, k - 1], M[:, k], out=T[:, k])
+    wMc = np.matmul(T[:, -1], chain.jMc)
+    Rc = wMc[:, :3, :3]
+    # joint axes and origins in the camera frame (row vectors: x_cam = (x_world − p_c) R_c)
+    w = np.matmul(np.matmul(T[..., :3, :3], chain.axis[:, :, None])[..., 0], Rc)  # (b, c, 3)
+    p = np.matmul(T[..., :3, 3] - wMc[:, None, :3, 3], Rc)
+    J = np.zeros((b, 6, chain.n))
+    cols = chain.q_index
+    # revolute: v = ω × (p_c − p_k) = p × ω in the camera frame, ω = axis; prismatic: v = axis
+    cross = p[..., [1, 2, 0]] * w[..., [2, 0, 1]] - p[..., [2, 0, 1]] * w[..., [1, 2, 0]]
+    if chain.revolute.all():
+        J[:, :3, cols] = cross.transpose(0, 2, 1)
+        J[:, 3:, cols] = w.transpose(0, 2, 1)
+    else:
+        rev = chain.revolute[:, None]
+        J[:, :3, cols] = np.where(rev, cross, w).transpose(0, 2, 1)
+        J[:, 3:, cols] = np.where(rev, w, 0.0).transpose(0, 2, 1)
+    return wMc, J
 
 
 def _first_line(exc) -> str:

@@ -36,6 +36,7 @@ matrices give the same result in fewer calls.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
@@ -46,6 +47,7 @@ import pinocchio as pin
 from ..product.model import Camera, ServoSettings
 from ..progress import TaskState
 from . import camera as cam
+from .robot import chain_kinematics
 from .tasks import ServoTask
 
 FORMAT = "disasm-servo/1"
@@ -60,6 +62,8 @@ FAILURES = {
     "max_iterations": "no convergence within max_iterations control steps",
     "goal_not_visible": "a goal feature has no image (Z* = 0 at the goal pose)",
     "no_start": "the free camera has no start pose",
+    "rank_deficient": "fewer than 3 feature points: the interaction matrix cannot have rank 6",
+    "time_limit": "cut short by the time limit",
 }
 
 # The hot path calls numpy's batched LAPACK gufuncs directly: np.linalg.det/inv add checks and
@@ -71,11 +75,20 @@ try:
     def _det(a):
         return _umath_linalg.det(a, signature="d->d")
 
-    def _inv(a):
-        return _umath_linalg.inv(a, signature="d->d")
+    def _cholesky(a):
+        return _umath_linalg.cholesky_lo(a, signature="d->d")
 
 except (ImportError, AttributeError):  # another numpy layout: the public functions
-    _det, _inv = np.linalg.det, np.linalg.inv
+    _det = np.linalg.det
+
+    def _cholesky(a):
+        out = np.full_like(a, np.nan)
+        for i in np.ndindex(a.shape[:-2]):
+            try:
+                out[i] = np.linalg.cholesky(a[i])
+            except np.linalg.LinAlgError:
+                pass
+        return out
 
 # Pseudo-inverses through the normal equations, G = LᵀL (or J Jᵀ) inverted, then one step of
 # iterative refinement, match np.linalg.pinv to rounding (~1e-13 relative on the bundled
@@ -84,6 +97,10 @@ except (ImportError, AttributeError):  # another numpy layout: the public functi
 # its condition number from above (λmax <= tr G, 1/λmin <= tr G⁻¹) and is at most 36 times
 # it. Other matrices (rank deficient, or nearly) go through np.linalg.pinv.
 _CONDITION_LIMIT = 1e12
+
+# from this many running trajectories on, the arm's kinematics are computed with numpy for all of
+# them at once (robot.chain_kinematics, checked against Pinocchio); below, Pinocchio is faster
+_CHAIN_BATCH = 8
 
 
 # --------------------------------------------------------------------------------------
@@ -181,17 +198,20 @@ def servo_cost(traj: Optional[Trajectory], settings: ServoSettings) -> float:
 # the loop
 
 
-def run_servo(task: ServoTask, state: Optional[TaskState] = None) -> Optional[Trajectory]:
+def run_servo(task: ServoTask, state: Optional[TaskState] = None,
+              deadline: Optional[float] = None) -> Optional[Trajectory]:
     """One trajectory (None only when cancelled)."""
-    return simulate([task], state)[0]
+    return simulate([task], state, deadline)[0]
 
 
-def simulate(tasks: list, state: Optional[TaskState] = None) -> list:
+def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[float] = None) -> list:
     """Run every task; trajectories are stepped together, group by group.
 
     Tasks sharing the robot, camera, settings and number of feature points form a group
     that is vectorised. Returns one Trajectory per task, in order; when ``state`` is
-    cancelled the unfinished ones are None.
+    cancelled the unfinished ones are None. ``deadline`` (a ``time.monotonic()`` instant):
+    the trajectories still running then stop, with failure ``time_limit`` and the samples
+    they have (those not started get none).
     """
     results = [None] * len(tasks)
     groups = {}
@@ -202,10 +222,15 @@ def simulate(tasks: list, state: Optional[TaskState] = None) -> list:
     for members in groups.values():
         if state is not None and state.cancelled:
             break
-        out = _run_group([tasks[i] for i in members], state, done, total)
+        out = _run_group([tasks[i] for i in members], state, done, total, deadline)
         for i, traj in zip(members, out):
             results[i] = traj
     return results
+
+
+def cut_short(trajectories) -> list:
+    """The trajectories stopped by a time limit (failure ``time_limit``)."""
+    return [t for t in trajectories if t is not None and t.failure == "time_limit"]
 
 
 def _group_key(task: ServoTask) -> tuple:
@@ -225,12 +250,38 @@ def _apply_pinv_fallback(A: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 
 def _well_conditioned(G: np.ndarray, Ginv: np.ndarray) -> np.ndarray:
-    """(k, b) flags: the Gram matrices G (k, b, 6, 6) whose inverses Ginv (first k of them) the
-    normal equations may use, see _CONDITION_LIMIT. The inverse of a singular G is NaN or huge
-    (of either sign), so such a G is never flagged."""
-    k = G.shape[0]
-    p = G.trace(axis1=-2, axis2=-1) * Ginv[:k].trace(axis1=-2, axis2=-1)
+    """Flags (same leading shape as G): the Gram matrices G (…, 6, 6) whose inverses Ginv the
+    normal equations may use, see _CONDITION_LIMIT. The inverse of a singular G is NaN or
+    huge (of either sign), so such a G is never flagged."""
+    p = G.trace(axis1=-2, axis2=-1) * Ginv.trace(axis1=-2, axis2=-1)
     return np.abs(p) <= _CONDITION_LIMIT
+
+
+def _gram_batch(G: np.ndarray) -> tuple:
+    """(sqrt(det G) (…,), G⁻¹ (…, 6, 6), ok (…,)) for symmetric positive semi-definite G.
+
+    Through the Cholesky factor G = C Cᵀ: sqrt(det G) is the product of C's diagonal and
+    G⁻¹ = C⁻ᵀ C⁻¹, C⁻¹ by forward substitution vectorised over the stack (one LAPACK
+    factorisation per matrix instead of LU, inverse and a second LU for the determinant).
+    Where the factorisation fails or G is not well conditioned (ok False), sqrt(det G)
+    comes from the LU determinant, sqrt(max(det, 0)), as np.linalg would give it, and the
+    caller solves with np.linalg.pinv.
+    """
+    C = _cholesky(G)  # NaN where G is not (numerically) positive definite
+    d = C.diagonal(axis1=-2, axis2=-1)
+    root = d.prod(-1)
+    n = G.shape[-1]
+    X = np.zeros_like(C)  # C⁻¹, row by row
+    for i in range(n):
+        row = -np.matmul(C[..., i : i + 1, :i], X[..., :i, :])[..., 0, :]
+        row[..., i] += 1.0
+        X[..., i, :] = row / d[..., i : i + 1]
+    Ginv = np.matmul(X.swapaxes(-1, -2), X)
+    ok = _well_conditioned(G, Ginv)
+    if not ok.all():
+        bad = ~ok
+        root[bad] = np.sqrt(np.maximum(_det(G[bad]), 0.0))
+    return root, Ginv, ok
 
 
 def _least_squares(L, Lt, e, Minv, ok, all_ok) -> np.ndarray:
@@ -270,36 +321,26 @@ def _control_one(L, e, L_star_pinv, J, square: bool, lam: float):
     return v[None], qdot[:, 0][None]
 
 
-def _control_batch(L, Lt, G, e, L_star_pinv, J, Jt, mode: str, lam: float):
+def _control_batch(L, Lt, e, L_star_pinv, Linv, L_ok, J, Jt, JJt, JJinv, J_ok, lam: float):
     """v = −λ L⁺ e (b, 6) and q̇ = J⁺ v (b, n) (None without J) for b trajectories at once.
 
-    G holds LᵀL of the current L (and J, or J Jᵀ when Jt is given, for a redundant arm); the
-    normal equations with one refinement step give np.linalg.pinv's result to rounding for
-    the matrices _well_conditioned lets through, np.linalg.pinv solves the others.
+    Linv = (LᵀL)⁻¹ and JJinv = (J Jᵀ)⁻¹ come from _gram_batch: the normal equations with one
+    refinement step give np.linalg.pinv's result to rounding for the matrices flagged ok,
+    np.linalg.pinv solves the others. q̇ = Jᵀ (J Jᵀ)⁻¹ v also for a square J (= J⁻¹ v).
     """
-    if mode == "mean":
-        G = G.copy()
-        np.matmul(Lt, L, out=G[0])
-    Ginv = _inv(G)  # NaN or huge for a singular matrix: caught by the test below
-    # the Gram matrices (LᵀL, J Jᵀ) the normal equations may use; a square J is
-    # invertible here (ω_r = |det J| >= 1e-9) and J⁻¹ = J⁺
-    ok = _well_conditioned(G if Jt is not None else G[:1], Ginv)
-    all_ok = ok.all()
     if L_star_pinv is not None:
         x = np.matmul(L_star_pinv, e[..., None])[..., 0]
     else:
-        x = _least_squares(L, Lt, e, Ginv[0], ok[0], all_ok)
+        x = _least_squares(L, Lt, e, Linv, L_ok, L_ok.all())
     v = -lam * x
     if J is None:
         return v, None
-    if Jt is None:  # square: J⁻¹ v
-        return v, np.matmul(Ginv[1], v[..., None])[..., 0]
-    # redundant: Jᵀ (J Jᵀ)⁻¹ v, refined once
-    y = np.matmul(Ginv[1], v[..., None])
-    y += np.matmul(Ginv[1], v[..., None] - np.matmul(G[1], y))
+    v1 = v[..., None]
+    y = np.matmul(JJinv, v1)
+    y += np.matmul(JJinv, v1 - np.matmul(JJt, y))
     qdot = np.matmul(Jt, y)[..., 0]
-    if not all_ok and not ok[1].all():
-        bad = ~ok[1]
+    if not J_ok.all():
+        bad = ~J_ok
         qdot[bad] = _apply_pinv_fallback(J[bad], v[bad])
     return v, qdot
 
@@ -330,7 +371,55 @@ class _Running:
                 setattr(self, name, value[mask])
 
 
-def _run_group(tasks: list, state, done: list, total: int) -> list:
+class _Records:
+    """Per-sample (or per-step) rows of several arrays, in preallocated buffers that double
+    when full: memory stays proportional to the rows kept, with no per-step objects."""
+
+    def __init__(self, shapes: dict, capacity: int):
+        self.n = 0
+        self.buf = {name: np.empty((capacity,) + shape) for name, shape in shapes.items()}
+        self.idx = np.empty(capacity, dtype=np.intp)
+
+    def add(self, idx: np.ndarray, **values) -> None:
+        m = len(idx)
+        if self.n + m > len(self.idx):
+            cap = max(2 * len(self.idx), self.n + m)
+            self.idx = _grown(self.idx, cap)
+            self.buf = {name: _grown(a, cap) for name, a in self.buf.items()}
+        s = slice(self.n, self.n + m)
+        self.idx[s] = idx
+        for name, value in values.items():
+            self.buf[name][s] = value
+        self.n += m
+
+    def by_task(self, B: int) -> tuple:
+        """(arrays with the rows of each task together, in step order; row offsets (B+1,))."""
+        idx = self.idx[: self.n]
+        order = np.argsort(idx, kind="stable")
+        cut = np.concatenate(([0], np.cumsum(np.bincount(idx, minlength=B))))
+        return {name: a[: self.n][order] for name, a in self.buf.items()}, cut
+
+
+def _grown(a: np.ndarray, cap: int) -> np.ndarray:
+    out = np.empty((cap,) + a.shape[1:], dtype=a.dtype)
+    out[: len(a)] = a
+    return out
+
+
+def _pinocchio_kinematics(robot, data, q: np.ndarray) -> tuple:
+    """(wMc (b, 4, 4), J (b, 6, n)) from Pinocchio, one joint vector at a time."""
+    b = q.shape[0]
+    J = np.empty((b, 6, robot.n))
+    wMj = np.empty((b, 4, 4))
+    model, fid, oMi = robot.model, robot.camera_frame_id, data.oMi
+    for j in range(b):
+        pin.computeJointJacobians(model, data, q[j])
+        J[j] = pin.getFrameJacobian(model, data, fid, pin.LOCAL)
+        wMj[j] = oMi[robot.joint_id].homogeneous
+    return np.matmul(wMj, robot.jMc), J
+
+
+def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[float] = None) -> list:
     """Step the trajectories of one group (same robot, camera, settings, point count) together."""
     B = len(tasks)
     first = tasks[0]
@@ -357,10 +446,13 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
         xy_star = pc_star[..., :2] / Z_star[..., None]
     uv_star = xy_star * f2 + (camera.cx, camera.cy)
 
-    # trajectories that cannot start
+    # trajectories that cannot start (or start after the deadline)
     live = np.ones(B, dtype=bool)
+    late = deadline is not None and time.monotonic() >= deadline
     for i, t in enumerate(tasks):
         problem = _start_problem(t, Z_star[i], uv_star[i], camera)
+        if problem is None and late:
+            problem = ("time_limit", "the time limit was reached before this trajectory started")
         if problem is not None:
             live[i] = False
             results[i] = _empty_trajectory(t, problem[0], problem[1], uv_star[i], arm)
@@ -370,23 +462,18 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
     L_star = _fast_interaction(xy_star[idx], Z_star[idx]) if mode != "current" else None
     run = _Running(
         idx=idx,
-        P=np.concatenate((P[idx], np.ones((b, N, 1))), -1),  # homogeneous world points
+        P=P[idx],
         s_star=xy_star[idx],
         L_star=L_star,
         L_star_pinv=np.linalg.pinv(L_star) if mode == "desired" else None,
     )
     if arm:
         run.q = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, robot.n)
-        model, fid, jid = robot.model, robot.camera_frame_id, robot.joint_id
-        data = model.createData()  # our own: a cached robot may serve several threads
-        cMj = _inverse_poses(robot.jMc)
-        oMi = data.oMi
+        data = robot.model.createData()  # our own: a cached robot may serve several threads
         n = robot.n
         square = n == 6
         lower, upper = robot.lower, robot.upper
-        frame_jacobian = pin.getFrameJacobian
-        joint_jacobians = pin.computeJointJacobians
-        LOCAL = pin.LOCAL
+        chain = robot.chain
     else:  # the free camera is tracked as cMw (world to camera)
         starts = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, 4, 4)
         run.C = _inverse_poses(starts)
@@ -398,9 +485,13 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
     lo4 = np.array([-camera.cx / camera.fx, -camera.cy / camera.fy, 0.0, 0.0])
     hi4 = np.nextafter(np.array([(W - camera.cx) / camera.fx, (H - camera.cy) / camera.fy, 2.0, np.inf]), -np.inf)
 
-    # records, one entry per step: the trajectories sampled (and then stepped) at that step
-    rec_idx, rec_a, rec_wr, rec_wv, rec_q, rec_C = [], [], [], [], [], []
-    vel_idx, vel = [], []
+    # records: one row per sample (pose: wMc for the arm, cMw for the free camera), per step
+    shapes = {"xy": (N, 2), "wv": (), "pose": (4, 4)}
+    if arm:
+        shapes.update(wr=(), q=(n,))
+    cap = max(b, 1) * 64
+    samples = _Records(shapes, cap)
+    steps = _Records({"v": (6,)}, cap)
     ends = {}  # task index -> (failure code or None, message, iterations)
 
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -411,19 +502,26 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                     break
                 if k % 16 == 0:
                     state.progress(done[0] / total, f"servo step {k}, {b} running")
-            # 1. camera pose (cMw) and features a = [x, y, 1, 1/Z]
+            if deadline is not None and time.monotonic() >= deadline:
+                for i in run.idx:
+                    ends[i] = ("time_limit", f"cut short by the time limit after {k} control steps", k)
+                done[0] += b
+                break
+            batch = b > 1
+            # 1. camera pose and features a = [x, y, 1, 1/Z]
+            pc = np.empty((b, N, 4))
             if arm:
                 q = run.q
-                J = np.empty((b, 6, n))
-                jMw = np.empty((b, 4, 4))
-                for j in range(b):
-                    joint_jacobians(model, data, q[j])
-                    J[j] = frame_jacobian(model, data, fid, LOCAL)
-                    jMw[j] = oMi[jid].inverse().homogeneous
-                C = np.matmul(cMj, jMw)
+                if batch and chain is not None and b >= _CHAIN_BATCH:
+                    pose, J = chain_kinematics(chain, q)
+                else:
+                    pose, J = _pinocchio_kinematics(robot, data, q)
+                np.matmul(run.P - pose[:, None, :3, 3], pose[:, :3, :3], out=pc[..., :3])
             else:
-                C = run.C
-            pc = np.matmul(run.P, C.transpose(0, 2, 1))  # [X, Y, Z, 1] in the camera frame
+                pose = run.C
+                np.matmul(run.P, pose[:, :3, :3].transpose(0, 2, 1), out=pc[..., :3])
+                pc[..., :3] += pose[:, None, :3, 3]
+            pc[..., 3] = 1.0
             a = pc / pc[..., 2:3]
             # 2-3. failures before the sample (the whole batch is checked first)
             if not (np.minimum(np.maximum(a, lo4), hi4) == a).all() or (
@@ -434,7 +532,7 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                 if bad.any():
                     keep = ~bad
                     run.keep(keep)
-                    C, a = C[keep], a[keep]
+                    pose, a = pose[keep], a[keep]
                     if arm:
                         q, J = run.q, J[keep]
                     done[0] += int(bad.sum())
@@ -444,27 +542,31 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
             # 4. quality (ω_r, ω_v), recorded
             L = np.matmul((a[..., :3, None] * a[..., None, :]).reshape(b, N, 12), _A_BASIS).reshape(b, 2 * N, 6)
             Lt = L.transpose(0, 2, 1)
-            # G[0] = LᵀL; arm: G[1] = J (6 joints) or J Jᵀ (redundant arm).
-            # Their determinants, and later their inverses, in one numpy call each.
+            # G[0] = LᵀL; arm: G[1] = J Jᵀ (batch, or a redundant arm) or J (one trajectory of a
+            # 6-joint arm). sqrt(det) (and for a batch the inverses) in one numpy call each.
             G = np.empty((2, b, 6, 6)) if arm else np.empty((1, b, 6, 6))
             np.matmul(Lt, L, out=G[0])
             if arm:
-                if square:
+                Jt = J.transpose(0, 2, 1)
+                if square and not batch:
                     G[1] = J
                 else:
-                    Jt = J.transpose(0, 2, 1)
                     np.matmul(J, Jt, out=G[1])
-            dets = _det(G)
-            omega_v = np.sqrt(np.maximum(dets[0], 0.0))
-            rec_idx.append(run.idx)
-            rec_a.append(a)
-            rec_wv.append(omega_v)
-            rec_C.append(C)
+            if batch:
+                roots, Ginv, ok = _gram_batch(G)
+                omega_v = roots[0]
+            else:
+                dets = _det(G)
+                omega_v = np.sqrt(np.maximum(dets[0], 0.0))
             if arm:
                 # ω_r = sqrt(det(J Jᵀ)) = |det J| for a square J
-                omega_r = np.abs(dets[1]) if square else np.sqrt(np.maximum(dets[1], 0.0))
-                rec_wr.append(omega_r)
-                rec_q.append(q)
+                if batch:
+                    omega_r = roots[1]
+                else:
+                    omega_r = np.abs(dets[1]) if square else np.sqrt(np.maximum(dets[1], 0.0))
+                samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose, wr=omega_r, q=q)
+            else:
+                samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose)
             # 5-7. stop rules
             e = a[..., :2] - run.s_star  # (b, N, 2) normalized feature error
             err = np.matmul(e * e, f2sq).max(1)  # worst squared pixel error per trajectory
@@ -481,11 +583,11 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
                         ends[run.idx[j]] = ("max_iterations", f"not converged after {k} control steps", k)
                 keep = ~stop
                 run.keep(keep)
-                e, L, Lt, G, dets, C = e[keep], L[keep], Lt[keep], G[:, keep], dets[:, keep], C[keep]
+                e, L, Lt, G, pose = e[keep], L[keep], Lt[keep], G[:, keep], pose[keep]
+                if batch:
+                    Ginv, ok = Ginv[:, keep], ok[:, keep]
                 if arm:
-                    q, J = run.q, J[keep]
-                    if not square:
-                        Jt = Jt[keep]
+                    q, J, Jt = run.q, J[keep], Jt[keep]
                 done[0] += int(stop.sum())
                 b = len(run.idx)
                 if b == 0:
@@ -498,21 +600,27 @@ def _run_group(tasks: list, state, done: list, total: int) -> list:
             if b == 1:
                 v, qdot = _control_one(L, e, run.L_star_pinv, J if arm else None, arm and square, lam)
             else:
-                v, qdot = _control_batch(L, Lt, G, e, run.L_star_pinv, J if arm else None,
-                                         Jt if (arm and not square) else None, mode, lam)
-            vel_idx.append(run.idx)
-            vel.append(v)
+                if mode == "mean":
+                    _, Linv, L_ok = _gram_batch(np.matmul(Lt, L))
+                elif mode == "current":
+                    Linv, L_ok = Ginv[0], ok[0]
+                else:
+                    Linv = L_ok = None
+                if arm:
+                    v, qdot = _control_batch(L, Lt, e, run.L_star_pinv, Linv, L_ok, J, Jt, G[1], Ginv[1], ok[1], lam)
+                else:
+                    v, qdot = _control_batch(L, Lt, e, run.L_star_pinv, Linv, L_ok, None, None, None, None, None, lam)
+            steps.add(run.idx, v=v)
             if arm:
                 run.q = q + qdot * dt
             else:
                 # wMc ← wMc · exp(v dt)  <=>  cMw ← exp(-v dt) · cMw
-                run.C = np.stack([pin.exp6(-dt * v[j]).homogeneous @ C[j] for j in range(b)])
+                run.C = np.stack([pin.exp6(-dt * v[j]).homogeneous @ pose[j] for j in range(b)])
             k += 1
 
     if state is not None:
         state.progress(done[0] / total, "servo")
-    records = (rec_idx, rec_a, rec_wr, rec_wv, rec_q, rec_C, vel_idx, vel)
-    return _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, records)
+    return _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, samples, steps)
 
 
 def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):
@@ -520,7 +628,13 @@ def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):
 
     SPEC §3 does not stop a trajectory for where its goal is: goal features outside the image
     (or behind the goal camera) still run, and the loop fails as the features go there
-    (``left_image``...). Only a goal feature with no image at all (Z* = 0) cannot start."""
+    (``left_image``...). Only a goal feature with no image at all (Z* = 0) cannot start, nor
+    can fewer than 3 feature points: their 2N×6 interaction matrix has rank 2N < 6 at every
+    pose, ω_v = 0 all along and L⁺ leaves camera motions unobserved."""
+    n = task.points_w.shape[0]
+    if n < 3:
+        return "rank_deficient", (f"{n} feature point{'s' if n != 1 else ''}: L is {2 * n}×6, of rank at most "
+                                  f"{2 * n} < 6 (at least 3 points are needed)")
     if not np.all(np.isfinite(uv_star)):
         j = int(np.argmin(np.all(np.isfinite(uv_star), axis=-1)))
         return "goal_not_visible", f"feature {j} lies in the focal plane of the goal camera (Z* = 0)"
@@ -563,34 +677,22 @@ def _pre_sample_failures(k, Z, uv, W, H, q, robot, camera, idx, ends) -> np.ndar
     return bad
 
 
-def _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, records) -> list:
-    """Per-trajectory results from the per-step records."""
-    rec_idx, rec_a, rec_wr, rec_wv, rec_q, rec_C, vel_idx, vel = records
+def _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, samples, steps) -> list:
+    """Per-trajectory results from the per-sample and per-step records."""
     arm = robot is not None
     k_r, k_v = float(settings.k_r), float(settings.k_v)
     B = len(tasks)
-    have_s = bool(rec_idx)
-    have_v = bool(vel_idx)
-    if have_s:
-        order, counts = _ordering(rec_idx, B)
-        a_all = np.concatenate(rec_a)[order]
-        uv_all = a_all[..., :2] * (camera.fx, camera.fy) + (camera.cx, camera.cy)
-        wv_all = np.concatenate(rec_wv)[order]
-        T_all = _inverse_poses(np.concatenate(rec_C)[order])
-        wr_all = np.concatenate(rec_wr)[order] if arm else None
-        q_all = np.concatenate(rec_q)[order] if arm else None
-        cut = np.concatenate(([0], np.cumsum(counts)))
-    if have_v:
-        order_v, counts_v = _ordering(vel_idx, B)
-        v_all = np.concatenate(vel)[order_v]
-        cut_v = np.concatenate(([0], np.cumsum(counts_v)))
+    rec, cut = samples.by_task(B)
+    vel, cut_v = steps.by_task(B)
+    uv_all = rec["xy"] * (camera.fx, camera.fy) + (camera.cx, camera.cy)
+    T_all = rec["pose"] if arm else _inverse_poses(rec["pose"])
     for i, task in enumerate(tasks):
         if results[i] is not None or i not in ends:
             continue  # could not start, or cancelled
         code, msg, iterations = ends[i]
-        s = slice(cut[i], cut[i + 1]) if have_s else slice(0, 0)
-        wv = wv_all[s] if have_s else np.zeros(0)
-        wr = (wr_all[s] if have_s else np.zeros(0)) if arm else None
+        s = slice(cut[i], cut[i + 1])
+        wv = rec["wv"][s]
+        wr = rec["wr"][s] if arm else None
         omega = k_r * wr + k_v * wv if arm else k_v * wv
         results[i] = Trajectory(
             item=task.item,
@@ -603,21 +705,14 @@ def _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, records
             omega=omega,
             omega_r=wr,
             omega_v=wv,
-            features_px=uv_all[s] if have_s else np.zeros((0, N, 2)),
+            features_px=uv_all[s],
             desired_px=uv_star[i],
-            q=(q_all[s] if have_s else np.zeros((0, robot.n))) if arm else None,
-            camera_velocity=v_all[cut_v[i] : cut_v[i + 1]] if have_v else np.zeros((0, 6)),
-            camera_poses=T_all[s] if have_s else np.zeros((0, 4, 4)),
+            q=rec["q"][s] if arm else None,
+            camera_velocity=vel["v"][cut_v[i] : cut_v[i + 1]],
+            camera_poses=T_all[s],
             free_camera=not arm,
         )
     return results
-
-
-def _ordering(rec_idx: list, B: int):
-    allidx = np.concatenate(rec_idx)
-    order = np.argsort(allidx, kind="stable")
-    counts = np.bincount(allidx, minlength=B)
-    return order, counts
 
 
 def _empty_trajectory(task: ServoTask, code: str, msg: str, desired_px, arm: bool) -> Trajectory:
@@ -640,6 +735,7 @@ def _empty_trajectory(task: ServoTask, code: str, msg: str, desired_px, arm: boo
         camera_poses=np.zeros((0, 4, 4)),
         free_camera=not arm,
     )
+
 
 
 def relabel(traj: Trajectory, item: str, tool: str) -> Trajectory:
