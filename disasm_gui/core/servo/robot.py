@@ -188,30 +188,45 @@ def build_robot(urdf_text: str, robot: Robot, name: str = "robot", urdf_path: st
 class Chain:
     """The joints from the base to the joint carrying the camera, for ``chain_kinematics``.
 
-    Joint k (base first) moves its frame by ``placement[k] · exp(θ S_k)`` relative to its
-    parent's: a revolute joint turns about ``axis[k]`` (Rodrigues: I + sin θ K + (1 − cos θ) K²,
-    K = [axis]×), a prismatic one slides along it. ``A``/``B`` are placement·K and
-    placement·K² (prismatic: placement·[0 axis; 0 0] and 0), so the joint's pose is
-    placement + f1(θ)·A + f2(θ)·B with f1, f2 = sin θ, 1 − cos θ (prismatic: θ, 0).
-    Joints off the chain (another branch of the tree) do not move the camera: their Jacobian
-    columns are zero.
+    Each joint frame is re-expressed in a frame whose z axis is the joint axis (a constant
+    rotation Q_k per joint, a permutation of the axes when the axis is one of them): joint k
+    then moves its frame by ``placement[k] · Rz(θ)`` (revolute) or ``placement[k] · Tz(θ)``
+    (prismatic), with ``placement[k] = Q_{k−1}ᵀ · (URDF placement) · Q_k``, and its axis in
+    the world is the z column of its frame. Joints off the chain (another branch of the tree)
+    do not move the camera: their Jacobian columns are zero.
     """
 
     q_index: np.ndarray  # (c,) position in q of each chain joint
-    A: np.ndarray  # (c, 4, 4)
-    B: np.ndarray  # (c, 4, 4)
-    placement: np.ndarray  # (c, 4, 4)
-    axis: np.ndarray  # (c, 3) unit axis in the joint frame
+    placement: np.ndarray  # (c, 4, 4), in the axis-aligned frames
     revolute: np.ndarray  # (c,) bool; False: prismatic
     n: int  # joints of the model (columns of J)
-    jMc: np.ndarray  # 4×4 camera frame in the last chain joint's frame
+    jMc: np.ndarray  # 4×4 camera frame in the last chain joint's (axis-aligned) frame
+
+
+def _z_to(a: np.ndarray) -> np.ndarray:
+    """A rotation (4×4) taking e_z to the unit vector a (an exact permutation for ±e_x, ±e_y, ±e_z)."""
+    Q = np.eye(4)
+    exact = {(1, 0, 0): [[0, 0, 1], [1, 0, 0], [0, 1, 0]], (0, 1, 0): [[0, 1, 0], [0, 0, 1], [1, 0, 0]],
+             (0, 0, 1): [[1, 0, 0], [0, 1, 0], [0, 0, 1]], (-1, 0, 0): [[0, 0, -1], [-1, 0, 0], [0, 1, 0]],
+             (0, -1, 0): [[0, -1, 0], [0, 0, -1], [1, 0, 0]], (0, 0, -1): [[1, 0, 0], [0, -1, 0], [0, 0, -1]]}
+    key = tuple(int(round(x)) for x in a)
+    if key in exact and np.array_equal(np.array(key, dtype=float), a):
+        Q[:3, :3] = exact[key]
+        return Q
+    z = a / np.linalg.norm(a)
+    x = np.cross([0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    Q[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    return Q
 
 
 def kinematic_chain(model, joint_id: int, jMc: np.ndarray) -> Optional[Chain]:
     """The Chain to ``joint_id``, or None when a joint on it is not a plain 1-DoF revolute or
-    prismatic joint (the servo then asks Pinocchio, joint vector by joint vector)."""
+    prismatic joint, or the chain does not reproduce Pinocchio (the servo then asks Pinocchio,
+    joint vector by joint vector)."""
     joints = [int(j) for j in model.supports[joint_id]][1:]  # without the universe
-    q_index, placements, axes, revolute = [], [], [], []
+    q_index, placements, revolute = [], [], []
+    prev = np.eye(4)
     for j in joints:
         joint = model.joints[j]
         if joint.nq != 1 or joint.nv != 1 or "Mimic" in joint.shortname():
@@ -220,45 +235,30 @@ def kinematic_chain(model, joint_id: int, jMc: np.ndarray) -> Optional[Chain]:
         joint.calc(data, np.zeros(model.nq))
         S = np.array(data.S, dtype=float).reshape(6)  # motion subspace [v; ω] in the joint frame
         lin, ang = S[:3], S[3:]
-        if np.allclose(lin, 0.0, atol=1e-12) and abs(np.linalg.norm(ang) - 1.0) < 1e-12:
-            axes.append(ang)
-            revolute.append(True)
-        elif np.allclose(ang, 0.0, atol=1e-12) and abs(np.linalg.norm(lin) - 1.0) < 1e-12:
-            axes.append(lin)
-            revolute.append(False)
+        if not lin.any() and abs(np.linalg.norm(ang) - 1.0) < 1e-12:
+            axis, rev = ang, True
+        elif not ang.any() and abs(np.linalg.norm(lin) - 1.0) < 1e-12:
+            axis, rev = lin, False
         else:
             return None
+        Q = _z_to(axis)
+        placements.append(prev.T @ model.jointPlacements[j].homogeneous @ Q)
+        prev = Q
         q_index.append(joint.idx_q)
-        placements.append(model.jointPlacements[j].homogeneous)
+        revolute.append(rev)
     c = len(joints)
-    P = np.array(placements, dtype=float).reshape(c, 4, 4)
-    axis = np.array(axes, dtype=float).reshape(c, 3)
-    A = np.zeros((c, 4, 4))
-    B = np.zeros((c, 4, 4))
-    for k in range(c):
-        a = axis[k]
-        if revolute[k]:
-            K = np.zeros((4, 4))
-            K[:3, :3] = [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]
-            A[k] = P[k] @ K
-            B[k] = P[k] @ K @ K
-        else:
-            N = np.zeros((4, 4))
-            N[:3, 3] = a
-            A[k] = P[k] @ N
-    chain = Chain(q_index=np.array(q_index, dtype=int), A=A, B=B, placement=P, axis=axis,
-                  revolute=np.array(revolute, dtype=bool), n=int(model.nv), jMc=np.array(jMc, dtype=float))
-    # a safety net: the chain must reproduce Pinocchio (it is the reference) at a few joint vectors
+    chain = Chain(q_index=np.array(q_index, dtype=int), placement=np.array(placements).reshape(c, 4, 4),
+                  revolute=np.array(revolute, dtype=bool), n=int(model.nv), jMc=prev.T @ np.asarray(jMc, float))
+    # a safety net: the chain must reproduce Pinocchio (the reference) at a few joint vectors
     data = model.createData()
-    rng = np.random.default_rng(0)
-    qs = rng.uniform(-3.0, 3.0, size=(4, model.nq))
+    qs = np.random.default_rng(0).uniform(-3.0, 3.0, size=(4, model.nq))
     wMc, J = chain_kinematics(chain, qs)
+    Xc = pin.SE3(np.asarray(jMc, float)).toActionMatrixInverse()
     for i, q in enumerate(qs):
         pin.computeJointJacobians(model, data, q)
         pose = data.oMi[joint_id].homogeneous @ jMc
-        Jp = pin.getJointJacobian(model, data, joint_id, pin.LOCAL)
-        Jc = pin.SE3(jMc).toActionMatrixInverse() @ Jp  # the camera frame's LOCAL Jacobian
-        if not (np.allclose(wMc[i], pose, atol=1e-9) and np.allclose(J[i], Jc, atol=1e-9)):
+        Jc = Xc @ pin.getJointJacobian(model, data, joint_id, pin.LOCAL)  # the camera frame's
+        if not (np.allclose(wMc[i], pose, rtol=0, atol=1e-9) and np.allclose(J[i], Jc, rtol=0, atol=1e-9)):
             return None
     return chain
 
@@ -266,34 +266,49 @@ def kinematic_chain(model, joint_id: int, jMc: np.ndarray) -> Optional[Chain]:
 def chain_kinematics(chain: Chain, q: np.ndarray) -> tuple:
     """(wMc (b, 4, 4), J (b, 6, n) LOCAL, as Pinocchio's) for joint vectors q (b, n)."""
     b = q.shape[0]
+    c = len(chain.q_index)
     theta = q[:, chain.q_index]  # (b, c)
+    P = chain.placement
+    # each joint's motion in its parent's frame, M_k = placement_k · Rz(θ_k) (or · Tz(θ_k)):
+    # only columns 0, 1 (a turn) or 3 (a slide) of the placement change
+    R2 = np.empty((b, c, 2, 2))
     if chain.revolute.all():
-        f1, f2 = np.sin(theta), 1.0 - np.cos(theta)
+        cos, sin = np.cos(theta), np.sin(theta)
     else:
-        f1 = np.where(chain.revolute, np.sin(theta), theta)
-        f2 = np.where(chain.revolute, 1.0 - np.cos(theta), 0.0)
-    M = chain.placement + f1[..., None, None] * chain.A + f2[..., None, None] * chain.B  # (b, c, 4, 4)
-    c = M.shape[1]
-    T = np.empty_like(M)  # joint frames in the world
+        cos = np.where(chain.revolute, np.cos(theta), 1.0)
+        sin = np.where(chain.revolute, np.sin(theta), 0.0)
+    R2[..., 0, 0] = cos
+    R2[..., 0, 1] = -sin
+    R2[..., 1, 0] = sin
+    R2[..., 1, 1] = cos
+    M = np.empty((b, c, 4, 4))
+    np.matmul(P[..., :2], R2, out=M[..., :2])
+    M[..., 2:] = P[..., 2:]
+    if not chain.revolute.all():
+        slide = np.flatnonzero(~chain.revolute)
+        M[:, slide, :, 3] += theta[:, slide, None] * P[slide, :, 2]
+    T = np.empty((b, c, 4, 4))  # joint frames (axis-aligned) in the world
     T[:, 0] = M[:, 0]
     for k in range(1, c):
         np.matmul(T[:, k - 1], M[:, k], out=T[:, k])
     wMc = np.matmul(T[:, -1], chain.jMc)
-    Rc = wMc[:, :3, :3]
-    # joint axes and origins in the camera frame (row vectors: x_cam = (x_world − p_c) R_c)
-    w = np.matmul(np.matmul(T[..., :3, :3], chain.axis[:, :, None])[..., 0], Rc)  # (b, c, 3)
-    p = np.matmul(T[..., :3, 3] - wMc[:, None, :3, 3], Rc)
+    # joint axes (z columns) and origins in the camera frame, as rows: x_cam = (x_world − p_c) R_c
+    Y = np.empty((b, 2 * c, 3))
+    Y[:, :c] = T[:, :, :3, 2]
+    np.subtract(T[:, :, :3, 3], wMc[:, None, :3, 3], out=Y[:, c:])
+    Y = np.matmul(Y, wMc[:, :3, :3])
+    w, p = Y[:, :c], Y[:, c:]
     J = np.zeros((b, 6, chain.n))
     cols = chain.q_index
-    # revolute: v = ω × (p_c − p_k) = p × ω in the camera frame, ω = axis; prismatic: v = axis
-    cross = p[..., [1, 2, 0]] * w[..., [2, 0, 1]] - p[..., [2, 0, 1]] * w[..., [1, 2, 0]]
-    if chain.revolute.all():
-        J[:, :3, cols] = cross.transpose(0, 2, 1)
-        J[:, 3:, cols] = w.transpose(0, 2, 1)
-    else:
-        rev = chain.revolute[:, None]
-        J[:, :3, cols] = np.where(rev, cross, w).transpose(0, 2, 1)
-        J[:, 3:, cols] = np.where(rev, w, 0.0).transpose(0, 2, 1)
+    # revolute: v = ω × (p_c − p_k) = p × ω (camera frame), ω = axis; prismatic: v = axis, ω = 0
+    J[:, 0, cols] = p[..., 1] * w[..., 2] - p[..., 2] * w[..., 1]
+    J[:, 1, cols] = p[..., 2] * w[..., 0] - p[..., 0] * w[..., 2]
+    J[:, 2, cols] = p[..., 0] * w[..., 1] - p[..., 1] * w[..., 0]
+    J[:, 3:, cols] = w.transpose(0, 2, 1)
+    if not chain.revolute.all():
+        prism = cols[~chain.revolute]
+        J[:, :3, prism] = J[:, 3:, prism]
+        J[:, 3:, prism] = 0.0
     return wMc, J
 
 

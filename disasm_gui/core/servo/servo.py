@@ -100,7 +100,7 @@ _CONDITION_LIMIT = 1e12
 
 # from this many running trajectories on, the arm's kinematics are computed with numpy for all of
 # them at once (robot.chain_kinematics, checked against Pinocchio); below, Pinocchio is faster
-_CHAIN_BATCH = 8
+_CHAIN_BATCH = 2
 
 
 # --------------------------------------------------------------------------------------
