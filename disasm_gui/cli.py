@@ -64,19 +64,42 @@ def report(doc, text: str, dest) -> None:
         print(f"wrote {dest}")
 
 
-def servo_table_for(product, enabled=True, state=None, pairs=None):
+def servo_table_for(product, enabled=True, state=None, pairs=None, deadline=None):
     """The servo cost table for ``pairs`` (default: every pair planning can need), or {}
     when the servo is off for this run. A robot or camera that cannot be set up (a tip
-    frame the URDF lacks, a home of the wrong length) is a usage error, not a traceback."""
+    frame the URDF lacks, a home of the wrong length) is a usage error, not a traceback.
+    Trajectories stopped by ``deadline`` (time.monotonic()) cost inf and are named on stderr."""
     if not enabled or not product.servo.enabled:
         return {}
     from .core.servo.costs import servo_cost_table
     from .core.servo.tasks import ServoInputError
 
+    short = []
     try:
-        return servo_cost_table(product, pairs=pairs, state=state)
+        table = servo_cost_table(product, pairs=pairs, state=state, deadline=deadline, cut_short=short)
     except ServoInputError as exc:
         raise UsageError(f"{product.source or product.name}: {exc}") from None
+    warn_cut_short(short)
+    return table
+
+
+def warn_cut_short(pairs) -> None:
+    """Name on stderr the servo trajectories a time limit cut short."""
+    if pairs:
+        names = ", ".join(f"{item}/{tool}" for item, tool in pairs)
+        print(f"disasm: warning: time limit: {len(pairs)} servo trajectories cut short, their tools "
+              f"count as unusable (servo cost inf): {names}", file=sys.stderr)
+
+
+def _deadline(args):
+    """time.monotonic() + --time-limit, or None without one; a bad limit is a usage error."""
+    if getattr(args, "time_limit", None) is None:
+        return None
+    if not args.time_limit > 0 or args.time_limit == float("inf"):
+        raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
+    import time
+
+    return time.monotonic() + args.time_limit
 
 
 # --------------------------------------------------------------------------------------------
@@ -158,7 +181,7 @@ def _out_dir(path) -> Path:
 # --------------------------------------------------------------------------------------------
 # plan
 # --------------------------------------------------------------------------------------------
-def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True):
+def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
     """The servo costs a plan for ``target`` can use: None when the servo is off (--no-servo
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
     if not enabled or not product.servo.enabled:
@@ -166,7 +189,7 @@ def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enable
     from .core.planning.planner import relevant_pairs
 
     pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
-    return servo_table_for(product, pairs=pairs)
+    return servo_table_for(product, pairs=pairs, deadline=deadline)
 
 
 def cmd_plan(args) -> int:
@@ -178,17 +201,19 @@ def cmd_plan(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
+    deadline = _deadline(args)  # one limit for the servo phase and the search together
     try:
         start = load_state(args.start) if args.start else None
         servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
-                                 enabled=not args.no_servo)
+                                 enabled=not args.no_servo, deadline=deadline)
         if args.planner == "paper":
             plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
         else:
+            import time
+
+            left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                                args.exclude_item, time_limit=args.time_limit)
+                                args.exclude_item, time_limit=left)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -213,11 +238,12 @@ def cmd_servo(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
+    deadline = _deadline(args)
     try:
         task = servo_tasks.make_task(product, args.item, args.tool)
     except servo_tasks.ServoInputError as exc:
         raise UsageError(str(exc)) from None
-    traj = sv.run_servo(task)
+    traj = sv.run_servo(task, deadline=deadline)
     cost = sv.servo_cost(traj, product.servo)
     report(sv.trajectory_to_json(traj, cost), sv.summary_text(traj, cost), args.json)
     return EXIT_OK
@@ -230,8 +256,9 @@ def cmd_costs(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
+    deadline = _deadline(args)
     try:
-        run = costs.run_all(product)
+        run = costs.run_all(product, deadline=deadline)
     except ServoInputError as exc:
         raise UsageError(str(exc)) from None
     report(costs.costs_to_json(run), costs.costs_text(run), args.json)
@@ -271,7 +298,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-servo", action="store_true", help="servo costs 0 (base costs only)")
     p.add_argument("--json", metavar="OUT", help="write the plan JSON to OUT, or '-' for stdout")
     p.add_argument("--time-limit", type=float, default=10.0, metavar="S",
-                   help="optimal planner: return the best plan so far after S seconds (default 10)")
+                   help="servo costs and then the optimal planner within S seconds in all: servo trajectories "
+                        "still running are cut short (named on stderr), the planner returns its best plan "
+                        "so far (default 10)")
     p.add_argument("--from", dest="start", metavar="STATE.json",
                    help="start from this state (extracted, removed, tool) instead of the beginning")
     p.add_argument("--exclude-tool", action="append", default=[], metavar="ID",
@@ -285,11 +314,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--item", required=True, metavar="ID", help="the component, fastener or subassembly to reach")
     p.add_argument("--tool", required=True, metavar="ID", help="the tool (its standoff and yaw shape the goal)")
     p.add_argument("--json", metavar="OUT", help="write the trajectory JSON to OUT, or '-' for stdout")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop the trajectory after S seconds (failure time_limit); default: none")
     p.set_defaults(func=cmd_servo)
 
     p = sub.add_parser("costs", help="every servo trajectory of the product, batched")
     p.add_argument("file", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the costs JSON to OUT, or '-' for stdout")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop the trajectories still running after S seconds (failure time_limit); default: none")
     p.set_defaults(func=cmd_costs)
 
     return parser

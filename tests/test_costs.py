@@ -103,9 +103,9 @@ class _Counter:
         self.n = 0
         real = sv.simulate
 
-        def counting(tasks, state=None):
+        def counting(tasks, state=None, deadline=None):
             self.n += len(tasks)
-            return real(tasks, state)
+            return real(tasks, state, deadline)
 
         monkeypatch.setattr(sv, "simulate", counting)
 

@@ -72,22 +72,25 @@ class TrajectoryCache:
 # pairs and trajectories
 
 
-def compute_trajectories(product: Product, pairs, state=None, cache: Optional[TrajectoryCache] = None) -> dict:
+def compute_trajectories(product: Product, pairs, state=None, cache: Optional[TrajectoryCache] = None,
+                         deadline: Optional[float] = None) -> dict:
     """(item, tool) -> Trajectory for the given pairs (items with a pose), batched and cached.
 
     Raises tasks.ServoInputError for an unknown item or tool, an item without a pose, or a
     robot or camera that cannot be used. When ``state`` is cancelled, the pairs not computed
-    are missing from the result.
+    are missing from the result. Past ``deadline`` (``time.monotonic()``) the trajectories
+    still running stop with failure ``time_limit``; those are not cached (they depend on time).
     """
     pairs = list(dict.fromkeys(pairs))
     if not pairs:
         return {}
     setting = tasks.resolve_setting(product, robots=cache)
     items = tasks.items_by_id(product)
+    tools = tasks.tools_by_id(product)
     out = {}
     todo = {}  # key -> (task, [pairs])
     for item_id, tool_id in pairs:
-        item, tool = tasks.lookup(product, items, item_id, tool_id)
+        item, tool = tasks.lookup(product, items, item_id, tool_id, tools)
         key = tasks.trajectory_key(setting, item, tool)
         hit = cache.get(key) if cache is not None else None
         if hit is not None:
@@ -98,24 +101,27 @@ def compute_trajectories(product: Product, pairs, state=None, cache: Optional[Tr
             todo[key] = (tasks.make_task_for(setting, item, tool), [(item_id, tool_id)])
     if todo:
         keys = list(todo)
-        results = sv.simulate([todo[k][0] for k in keys], state)
+        results = sv.simulate([todo[k][0] for k in keys], state, deadline)
         for key, traj in zip(keys, results):
             if traj is None:
                 continue  # cancelled
-            if cache is not None:
+            if cache is not None and traj.failure != "time_limit":
                 cache.put(key, traj)
             for item_id, tool_id in todo[key][1]:
                 out[(item_id, tool_id)] = sv.relabel(traj, item_id, tool_id)
     return out
 
 
-def servo_cost_table(product: Product, pairs=None, state=None, cache: Optional[TrajectoryCache] = None) -> dict:
+def servo_cost_table(product: Product, pairs=None, state=None, cache: Optional[TrajectoryCache] = None,
+                     deadline: Optional[float] = None, cut_short: Optional[list] = None) -> dict:
     """(item id, tool id) -> servo(X, t) for planning (SPEC §3).
 
     0.0 when the servo is disabled or X has no pose, weight / C_r for a converged trajectory,
     math.inf when it fails (t cannot move X). ``pairs=None`` means every pair planning can
     need (``relevant_pairs``); pairs missing from the result mean 0.0. When ``state`` is
     cancelled the table holds only the pairs computed so far: check ``state.cancelled``.
+    A trajectory stopped by ``deadline`` (``time.monotonic()``) has no C_r: its cost is
+    math.inf, and its pair is appended to the list ``cut_short`` when one is given.
     """
     if pairs is None:
         pairs = relevant_pairs(product)
@@ -134,10 +140,12 @@ def servo_cost_table(product: Product, pairs=None, state=None, cache: Optional[T
             table[(item_id, tool_id)] = 0.0
         else:
             posed.append((item_id, tool_id))
-    trajectories = compute_trajectories(product, posed, state, cache)
+    trajectories = compute_trajectories(product, posed, state, cache, deadline)
     for pair in posed:
         if pair in trajectories:
             table[pair] = sv.servo_cost(trajectories[pair], settings)
+            if cut_short is not None and trajectories[pair].failure == "time_limit":
+                cut_short.append(pair)
     return table
 
 
@@ -154,11 +162,13 @@ class CostsRun:
     costs: dict = field(default_factory=dict)  # (item, tool) -> servo cost
 
 
-def run_all(product: Product, state=None, cache: Optional[TrajectoryCache] = None) -> CostsRun:
-    """Every item with a pose × every tool, vectorised; for ``disasm costs``."""
+def run_all(product: Product, state=None, cache: Optional[TrajectoryCache] = None,
+            deadline: Optional[float] = None) -> CostsRun:
+    """Every item with a pose × every tool, vectorised; for ``disasm costs``. Past ``deadline``
+    (``time.monotonic()``) the trajectories still running stop with failure ``time_limit``."""
     start = time.perf_counter()
     pairs = all_pairs(product)
-    trajectories = compute_trajectories(product, pairs, state, cache)
+    trajectories = compute_trajectories(product, pairs, state, cache, deadline)
     elapsed = time.perf_counter() - start
     ordered = [trajectories[p] for p in pairs if p in trajectories]
     costs = {(t.item, t.tool): sv.servo_cost(t, product.servo) for t in ordered}
@@ -204,6 +214,10 @@ def costs_text(run: CostsRun) -> str:
             + (f"{cost:>11.5g}" if math.isfinite(cost) else f"{'inf':>11}")
         )
     n_ok = sum(1 for t in run.trajectories if t.converged)
+    short = sv.cut_short(run.trajectories)
+    if short:
+        lines.append(f"{len(short)} trajectories cut short by the time limit (cost inf): "
+                     + ", ".join(f"{t.item}/{t.tool}" for t in short))
     rate = run.total_steps / run.elapsed_s if run.elapsed_s > 0 else float("nan")
     lines.append(
         f"{len(run.trajectories)} trajectories, {n_ok} converged, {run.total_steps} control steps "

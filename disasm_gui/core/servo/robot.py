@@ -285,8 +285,8 @@ def chain_kinematics(chain: Chain, q: np.ndarray) -> tuple:
     np.matmul(P[..., :2], R2, out=M[..., :2])
     M[..., 2:] = P[..., 2:]
     if not chain.revolute.all():
-        slide = np.flatnonzero(~chain.revolute)
-        M[:, slide, :, 3] += theta[:, slide, None] * P[slide, :, 2]
+        for k in np.flatnonzero(~chain.revolute):
+            M[:, k, :, 3] += theta[:, k, None] * P[k, :, 2]
     T = np.empty((b, c, 4, 4))  # joint frames (axis-aligned) in the world
     T[:, 0] = M[:, 0]
     for k in range(1, c):

@@ -62,7 +62,7 @@ FAILURES = {
     "max_iterations": "no convergence within max_iterations control steps",
     "goal_not_visible": "a goal feature has no image (Z* = 0 at the goal pose)",
     "no_start": "the free camera has no start pose",
-    "rank_deficient": "fewer than 3 feature points: the interaction matrix cannot have rank 6",
+    "rank_deficient": "the interaction matrix cannot have rank 6 (fewer than 3 feature points)",
     "time_limit": "cut short by the time limit",
 }
 
@@ -633,7 +633,7 @@ def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):
     pose, ω_v = 0 all along and L⁺ leaves camera motions unobserved."""
     n = task.points_w.shape[0]
     if n < 3:
-        return "rank_deficient", (f"{n} feature point{'s' if n != 1 else ''}: L is {2 * n}×6, of rank at most "
+        return "rank_deficient", (f"{n} feature point{'s' if n != 1 else ''} give a {2 * n}×6 L, of rank at most "
                                   f"{2 * n} < 6 (at least 3 points are needed)")
     if not np.all(np.isfinite(uv_star)):
         j = int(np.argmin(np.all(np.isfinite(uv_star), axis=-1)))

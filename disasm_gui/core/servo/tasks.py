@@ -156,12 +156,22 @@ def items_by_id(product: Product) -> dict:
     return {x.id: x for group in (product.components, product.fasteners, product.subassemblies) for x in group}
 
 
-def lookup(product: Product, items: dict, item_id: str, tool_id: str) -> tuple:
+def tools_by_id(product: Product) -> dict:
+    """id -> tool (the first of a repeated id, as a scan would find it)."""
+    out = {}
+    for t in product.tools:
+        out.setdefault(t.id, t)
+    return out
+
+
+def lookup(product: Product, items: dict, item_id: str, tool_id: str, tools: Optional[dict] = None) -> tuple:
     """(item, tool) for a servo run, checked: known ids and an item with a pose."""
     item = items.get(item_id)
     if item is None:
         raise ServoInputError(f"unknown item '{item_id}' (not a component, fastener or subassembly)")
-    tool = next((t for t in product.tools if t.id == tool_id), None)
+    if tools is None:
+        tools = tools_by_id(product)
+    tool = tools.get(tool_id)
     if tool is None:
         raise ServoInputError(f"unknown tool '{tool_id}'")
     if item.pose is None:
