@@ -473,10 +473,13 @@ def test_document_matrices_cache_and_changes(tmp_path):
     m = doc.matrices()
     assert doc.matrices() is m
     doc.push(cmd.SetUnionCost("cover", "chassis", "contact", "gripper", 7.0))
-    assert doc.matrices() is not m and doc.matrices().C["gripper"][0, 2] == 7.0
+    # a cost edit updates the matrices in place and says which cells changed
+    assert doc.matrices() is m and doc.matrices().C["gripper"][0, 2] == 7.0
     assert [c.kind for c in seen] == ["edit", "clean"] and doc.modified
     assert seen[0].ids == {"cover", "chassis"} and not seen[0].structural
-    doc.push(cmd.RenameId("cover", "lid"))
+    assert sorted(seen[0].cells["C"]) == [(0, 2, 0, 2), (2, 0, 2, 0)]
+    doc.push(cmd.RenameId("cover", "lid"))  # renames a row: computed again
+    assert seen[-1].cells is None and doc.matrices() is not m
     doc.undo()
     assert seen[-1].renamed == {"lid": "cover"} and seen[-1].reason == "undo" and seen[-1].structural
     doc.set_servo_table({("cover", "gripper"): 0.25})

@@ -2,8 +2,9 @@
 
 ``data()`` indexes the cached ``Matrices`` arrays directly; nothing is copied per cell.
 After an edit that keeps the row and column labels (a cell, a cost, a move between
-subassemblies) the model only announces ``dataChanged`` for the table; when labels change
-length (an item added or deleted) it resets. Editing a cell pushes the core command
+subassemblies) the model only announces ``dataChanged``: for the cells the document says
+changed (``Change.cells``), else for the table; when labels change length (an item added
+or deleted) it resets. Editing a cell pushes the core command
 ``commands.cell_command``; input the core refuses is reported via the editor and not stored.
 """
 
@@ -137,7 +138,12 @@ class MatrixModel(QAbstractTableModel):
             self._cols = cols
             if cols:
                 self.headerDataChanged.emit(HORIZONTAL, 0, len(cols) - 1)
-        self._announce_all()
+        cells = getattr(change, "cells", None)
+        if cells is None or change.kind != "edit":
+            self._announce_all()
+            return
+        for r0, c0, r1, c1 in cells.get(self.name, ()):  # only what the edit changed
+            self.dataChanged.emit(self.index(r0, c0), self.index(r1, c1))
 
     # --- QAbstractTableModel ------------------------------------------------------------------
     def rowCount(self, parent=QModelIndex()):

@@ -122,7 +122,9 @@ class ProductTreeModel(QAbstractItemModel):
                 self.beginResetModel()
                 self._build()
                 self.endResetModel()
-        keys = [PRODUCT, TOOLS] + [i for i in change.ids if i in self._nodes]
+        # the Tools row shows a count: it changes only when items come, go or move
+        keys = [PRODUCT, TOOLS] if change.structural else [PRODUCT]
+        keys += [i for i in change.ids if i in self._nodes]
         keys += [n for n in change.renamed.values() if n in self._nodes]
         for key in dict.fromkeys(keys):
             node = self._nodes[key]

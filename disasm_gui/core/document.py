@@ -3,7 +3,14 @@
 Views subscribe with ``add_listener(fn)``; ``fn(change)`` gets a ``Change`` after every
 edit, undo and redo (``kind == "edit"``), when the servo costs are replaced (``"servo"``),
 when the saved/modified state flips (``"clean"``) and after a save (``"saved"``).
-``matrices()`` is computed on demand and kept until the next change.
+``matrices()`` is computed on demand; an edit of unions, fastenings, costs or memberships
+updates it in place (``Change.cells`` then says which cells changed), any other edit that
+moves a row or column has it computed again.
+
+A document may hold a product with problems (a file opened to be fixed): ``problems()``
+lists them as they are now (revalidated after every edit, undo and redo, with the file's
+line where the problem was already in the file), ``valid`` says whether there are none.
+Edits are still refused when they would add a problem.
 """
 
 from __future__ import annotations
@@ -12,10 +19,11 @@ import os
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
-from .product.commands import Command, CommandStack, StackEvent, default_validator
-from .product.matrices import Matrices, compute_matrices
+from .product.commands import Command, CommandStack, StackEvent, default_validator, touches
+from .product.matrices import Matrices, compute_matrices, update_matrices
 from .product.model import Product
-from .loading import load_product
+from .product.problems import Problem
+from .loading import CHECKS, load_product, read_product
 from .product.productfile import save_product
 
 
@@ -27,10 +35,17 @@ class Change:
     ids: frozenset = frozenset()  # items whose data changed
     structural: bool = False  # items added, removed, moved or renamed
     renamed: dict = field(default_factory=dict)  # old id -> new id, as the product is now
+    # matrix cells the edit changed, {"U_contact": [(row0, col0, row1, col1), ...], "C": ...};
+    # None when unknown (any cell may have changed)
+    cells: Optional[dict] = None
 
 
 class Document:
-    def __init__(self, product: Optional[Product] = None, path=None, validate=default_validator):
+    def __init__(self, product: Optional[Product] = None, path=None, validate=default_validator, file_problems=()):
+        """``file_problems``: the problems found reading the product's file (located); those
+        the product's own validation finds again are followed as it changes, the others
+        (what the file holds but the product cannot: a misspelt key, an entry that could
+        not be read, an arm the URDF cannot give) stay listed until the next save."""
         self.product = product if product is not None else Product()
         self.path = str(path) if path is not None else None
         if self.path is not None and self.product.source is None:
@@ -41,12 +56,37 @@ class Document:
         self._trajectories = None
         self._matrices = None
         self._listeners = []
+        self._as_read = {}  # (path, message) -> the located problem as read from the file
+        self._file_only = []
+        self._arm = (None, [])  # (what the arm check looked at, its problems)
+        live = {(p.path, p.message) for p in self.stack.problems()}  # checked once, then followed
+        if file_problems:
+            for p in file_problems:
+                key = (p.path, p.message)
+                self._as_read.setdefault(key, p)
+                if key not in live:
+                    self._file_only.append(p)
 
     # --- files -------------------------------------------------------------------------------
     @classmethod
     def open(cls, path) -> "Document":
         """Load a product file (raises productfile.ProductError listing its problems)."""
         return cls(load_product(path), path)
+
+    @classmethod
+    def read(cls, path):
+        """(document or None, problems) for a product file; never raises. A file with problems
+        still gives a document when a product could be made of it (to be fixed in the app);
+        None only when it cannot be read at all (not there, not YAML, not a mapping)."""
+        try:
+            with open(path, "rb") as fh:
+                raw = fh.read()
+        except OSError as exc:
+            return None, [Problem(f"cannot read the file: {exc.strerror or exc}", "", str(path))]
+        product, problems = read_product(raw, str(path), os.path.dirname(os.path.abspath(path)))
+        if product is None:
+            return None, problems or [Problem("no product in the document", "", str(path))]
+        return cls(product, path, file_problems=problems), problems
 
     def save(self, path=None) -> None:
         """Save to path (or the document's own); raises ProductError when it cannot."""
@@ -56,6 +96,8 @@ class Document:
         save_product(self.product, target)
         self.path = target
         self.product.source = target
+        self._as_read, self._file_only = {}, []  # the file now holds the product as it is
+        self.stack.revalidate()  # a URDF given by file name is looked for next to the product
         self.stack.set_clean()
         self._emit(Change("saved"))
 
@@ -80,6 +122,35 @@ class Document:
 
     def redo(self):
         return self.stack.redo()
+
+    # --- problems ----------------------------------------------------------------------------
+    def problems(self) -> list:
+        """Every problem of the product as it is now, located (file, and line where the
+        problem is one the file already had); [] when it is valid."""
+        live = self.stack.problems()
+        out = [self._as_read.get((p.path, p.message)) or Problem(p.message, p.path, self.path) for p in live]
+        out += self._file_only
+        if not out:
+            out = self._arm_problems()
+        return out
+
+    @property
+    def valid(self) -> bool:
+        return not self.problems()
+
+    def _arm_problems(self) -> list:
+        """The arm check of loading (a tip frame the URDF lacks...), run again only when the
+        robot settings or the product's folder changed."""
+        r = self.product.robot
+        base_dir = os.path.dirname(self.product.source) if self.product.source else None
+        key = (r.type, r.urdf, r.tip_frame, tuple(r.home), base_dir)
+        if self._arm[0] != key:
+            problems = []
+            for check in CHECKS:
+                problems += [p if p.file else Problem(p.message, p.path, self.path, p.line)
+                             for p in check(self.product, base_dir)]
+            self._arm = (key, problems)
+        return list(self._arm[1])
 
     # --- derived data ------------------------------------------------------------------------
     def matrices(self) -> Matrices:
@@ -115,11 +186,15 @@ class Document:
 
     def _on_stack(self, event: StackEvent) -> None:
         if event.kind in ("do", "undo", "redo"):
-            self._matrices = None
             c = event.command
+            cells = None
+            if self._matrices is not None:
+                cells = update_matrices(self._matrices, self.product, self.servo_table, touches(c))
+                if cells is None:
+                    self._matrices = None
             renamed = dict(c.renamed)
             if event.kind == "undo":
                 renamed = {new: old for old, new in renamed.items()}
-            self._emit(Change("edit", c, event.kind, frozenset(c.ids), c.structural, renamed))
+            self._emit(Change("edit", c, event.kind, frozenset(c.ids), c.structural, renamed, cells))
         elif event.kind == "clean":
             self._emit(Change("clean"))

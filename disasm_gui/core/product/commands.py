@@ -867,8 +867,26 @@ def union_kind_for_cost(product: Product, a: str, b: str) -> Optional[str]:
 def default_validator(product: Product) -> list:
     from .validation import validate_product
 
-    base_dir = os.path.dirname(product.source) if product.source else None
-    return validate_product(product, base_dir=base_dir)
+    return validate_product(product, base_dir=_base_dir(product))
+
+
+def _base_dir(product: Product):
+    return os.path.dirname(product.source) if product.source else None
+
+
+def touches(command: Command) -> list:
+    """What a done command changed, as ``(obj, attr, None)`` per attribute set and
+    ``(list, None, entry)`` per entry put into or taken out of a list; for
+    ``validation.sections_touched`` and ``matrices.update_matrices``."""
+    out = []
+    for op in command._ops or ():
+        if isinstance(op, SetAttr):
+            out.append((op.obj, op.name, None))
+        elif isinstance(op, (Insert, Remove)):
+            out.append((op.lst, None, op.value))
+        else:
+            out.append((None, None, None))  # an operation nobody described: redo everything
+    return out
 
 
 @dataclass
@@ -881,7 +899,10 @@ class CommandStack:
     """Undo/redo history of commands on one product (headless; QUndoStack-like semantics).
 
     ``index`` is the number of commands applied; ``clean_index`` the index at the last save
-    (-1 when that state can no longer be reached).
+    (-1 when that state can no longer be reached). ``problems()`` are the validator's
+    problems of the product as it is now; with the default validator they are kept up to
+    date after every push, undo and redo by ``validation.LiveValidation``, which rechecks
+    only what the edit touched.
     """
 
     def __init__(self, product: Product, validate: Optional[Callable] = default_validator):
@@ -891,7 +912,12 @@ class CommandStack:
         self.index = 0
         self.clean_index = 0
         self._listeners = []
-        self._known = None  # problem messages of the current state, when known
+        self._problems = None  # problems of the current state, when known
+        self._live = None
+        if validate is default_validator:
+            from .validation import LiveValidation
+
+            self._live = LiveValidation()
 
     # listeners
     def add_listener(self, fn: Callable) -> None:
@@ -906,24 +932,51 @@ class CommandStack:
         for fn in list(self._listeners):
             fn(event)
 
+    # validation
+    def problems(self) -> list:
+        """Every problem of the product as it is now ([] without a validator)."""
+        if self.validate is None:
+            return []
+        if self._problems is None:
+            self._problems = self._check(None)
+        return list(self._problems)
+
+    def revalidate(self) -> list:
+        """Check the whole product again (after a change made outside the stack, or a save
+        that moved its file: the robot's URDF is looked for next to it)."""
+        self._problems = None
+        return self.problems()
+
+    def _check(self, command: Optional[Command]) -> list:
+        """The problems now; ``command`` just done or undone (None: check everything)."""
+        if self._live is None:
+            return list(self.validate(self.product))
+        if command is None:
+            return self._live.check(self.product, _base_dir(self.product))
+        return self._live.recheck(self.product, touches(command), _base_dir(self.product))
+
+    def _after(self, command: Command) -> None:
+        """Undo or redo of command happened: the live check follows, others check lazily."""
+        self._problems = self._check(command) if self._live is not None and self._problems is not None else None
+
     # editing
     def push(self, command: Command) -> bool:
         """Run command; keep it on the stack. False when it changed nothing (not kept)."""
         was_clean = self.is_clean()
-        if self.validate is not None and self._known is None:
-            self._known = {p.message for p in self.validate(self.product)}
+        known = {p.message for p in self.problems()} if self.validate is not None else None
         command.do(self.product)
         if command.empty:
             return False
         if self.validate is not None:
-            problems = self.validate(self.product)
-            new = [p for p in problems if p.message not in self._known]
+            problems = self._check(command)
+            new = [p for p in problems if p.message not in known]
             if new:
                 command.undo(self.product)
+                self._after(command)
                 lines = "; ".join(p.message for p in new[:5])
                 more = f" (and {len(new) - 5} more)" if len(new) > 5 else ""
                 raise CommandRefused(f"{command.text}: refused: {lines}{more}")
-            self._known = {p.message for p in problems}
+            self._problems = problems
         del self.commands[self.index:]
         if self.clean_index > self.index:
             self.clean_index = -1
@@ -940,7 +993,7 @@ class CommandStack:
         command = self.commands[self.index - 1]
         command.undo(self.product)
         self.index -= 1
-        self._known = None
+        self._after(command)
         self._emit("undo", command)
         self._clean_event(was_clean)
         return command
@@ -952,7 +1005,7 @@ class CommandStack:
         command = self.commands[self.index]
         command.do(self.product)
         self.index += 1
-        self._known = None
+        self._after(command)
         self._emit("redo", command)
         self._clean_event(was_clean)
         return command
@@ -992,5 +1045,5 @@ class CommandStack:
         self.commands = []
         self.index = 0
         self.clean_index = 0
-        self._known = None
+        self._problems = None
         self._emit("clear")

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .model import CLOSURE, CONTACT, Product
+from .model import CLOSURE, CONTACT, Fastener, Product, Subassembly, Union
 
 FORMAT = "disasm-matrices/1"
 BINARY = ("U_closure", "U_contact", "U", "F", "A", "A_fasteners", "A_assemblies")
@@ -59,66 +59,177 @@ class Matrices:
 
 
 def compute_matrices(product: Product, servo_table=None) -> Matrices:
-    """Every SPEC §2 matrix of the product; ``servo_table`` maps (item, tool) → servo cost."""
+    """Every SPEC §2 matrix of the product; ``servo_table`` maps (item, tool) → servo cost.
+
+    Works on a product with problems too: a reference to an unknown id or tool adds nothing.
+    """
     servo_table = servo_table or {}
     comps = product.component_ids()
     fasts = product.fastener_ids()
     subs = product.subassembly_ids()
     tools = product.tool_ids()
-    ci = {c: i for i, c in enumerate(comps)}
-    fi = {f: i for i, f in enumerate(fasts)}
-    si = {s: i for i, s in enumerate(subs)}
-    ti = {t: i for i, t in enumerate(tools)}
     n, v, m, h = len(comps), len(fasts), len(subs), len(tools)
+    mx = Matrices(
+        components=comps, fasteners=fasts, subassemblies=subs, tools=tools,
+        U_closure=np.zeros((n, n)), U_contact=np.zeros((n, n)), U=None, F=np.zeros((n, v)), A=np.zeros((n, m)),
+        A_fasteners=np.zeros((v, m)), A_assemblies=np.zeros((m, m)), C={t: np.zeros((n, n)) for t in tools},
+        C_fasteners=np.zeros((v, h)), C_base={t: np.zeros((n, n)) for t in tools}, C_fasteners_base=np.zeros((v, h)),
+    )
+    ix = _Indices(mx)
+    _fill_unions(mx, ix, product, servo_table)
+    mx.U = mx.U_closure + mx.U_contact
+    for f in product.fasteners:
+        _fill_fastener(mx, ix, f, servo_table)
+    _fill_membership(mx, ix, product)
+    return mx
 
-    u_closure = np.zeros((n, n))
-    u_contact = np.zeros((n, n))
-    c_base = {t: np.zeros((n, n)) for t in tools}
-    c_full = {t: np.zeros((n, n)) for t in tools}
+
+class _Indices:
+    """Row/column index of each label (the last one where an id repeats, as before)."""
+
+    def __init__(self, mx: Matrices):
+        self.c = {c: i for i, c in enumerate(mx.components)}
+        self.f = {f: i for i, f in enumerate(mx.fasteners)}
+        self.s = {s: i for i, s in enumerate(mx.subassemblies)}
+        self.t = {t: i for i, t in enumerate(mx.tools)}
+
+
+def _fill_unions(mx: Matrices, ix: _Indices, product: Product, servo_table, only=None):
+    """Add every union's entries to U_closure, U_contact and C (base and full); with
+    ``only`` (a set of (row, col)), to those cells alone. The same additions in the same
+    order either way, so a partial refill gives the very numbers of a full one."""
+    ci = ix.c
     for u in product.unions:
+        if len(u.between) != 2:
+            continue
         a, b = u.between
-        j, k = ci[a], ci[b]
+        j, k = ci.get(a), ci.get(b)
+        if j is None or k is None:
+            continue
+        if only is not None and (j, k) not in only and (k, j) not in only:
+            continue
         if u.kind == CLOSURE:
-            u_closure[j, k] = 1
+            if only is None or (j, k) in only:
+                mx.U_closure[j, k] = 1
         elif u.kind == CONTACT:
-            u_contact[j, k] = u_contact[k, j] = 1
+            for cell in ((j, k), (k, j)):
+                if only is None or cell in only:
+                    mx.U_contact[cell] = 1
         for t, cost in u.costs.items():
+            if t not in mx.C_base:
+                continue
             for mover, row, col in ((a, j, k), (b, k, j)):
+                if only is not None and (row, col) not in only:
+                    continue
                 s = servo_table.get((mover, t), 0.0)
                 if math.isfinite(s):
-                    c_base[t][row, col] += cost
-                    c_full[t][row, col] += cost + s
+                    mx.C_base[t][row, col] += cost
+                    mx.C[t][row, col] += cost + s
 
-    F = np.zeros((n, v))
-    cf = np.zeros((v, h))
-    cf_base = np.zeros((v, h))
-    for f in product.fasteners:
-        for c in f.fastens:
-            F[ci[c], fi[f.id]] = 1
-        for t, cost in f.costs.items():
-            s = servo_table.get((f.id, t), 0.0)
-            if math.isfinite(s):
-                cf_base[fi[f.id], ti[t]] = cost
-                cf[fi[f.id], ti[t]] = cost + s
 
-    A = np.zeros((n, m))
-    A_f = np.zeros((v, m))
-    A_m = np.zeros((m, m))
+def _fill_fastener(mx: Matrices, ix: _Indices, f, servo_table):
+    i = ix.f[f.id]
+    for c in f.fastens:
+        if c in ix.c:
+            mx.F[ix.c[c], i] = 1
+    for t, cost in f.costs.items():
+        if t not in ix.t:
+            continue
+        s = servo_table.get((f.id, t), 0.0)
+        if math.isfinite(s):
+            mx.C_fasteners_base[i, ix.t[t]] = cost
+            mx.C_fasteners[i, ix.t[t]] = cost + s
+
+
+def _fill_membership(mx: Matrices, ix: _Indices, product: Product):
     for s in product.subassemblies:
+        col = ix.s[s.id]
         for x in s.members:
-            if x in ci:
-                A[ci[x], si[s.id]] = 1
-            elif x in fi:
-                A_f[fi[x], si[s.id]] = 1
-            elif x in si:
-                A_m[si[x], si[s.id]] = 1
+            if x in ix.c:
+                mx.A[ix.c[x], col] = 1
+            elif x in ix.f:
+                mx.A_fasteners[ix.f[x], col] = 1
+            elif x in ix.s:
+                mx.A_assemblies[ix.s[x], col] = 1
 
-    return Matrices(
-        components=comps, fasteners=fasts, subassemblies=subs, tools=tools,
-        U_closure=u_closure, U_contact=u_contact, U=u_closure + u_contact, F=F, A=A,
-        A_fasteners=A_f, A_assemblies=A_m, C=c_full, C_fasteners=cf, C_base=c_base,
-        C_fasteners_base=cf_base,
-    )
+
+# Attributes no matrix reads: an edit of only these leaves the matrices as they are.
+_NOT_IN_MATRICES = {"name", "pose", "features", "change_cost", "standoff", "yaw", "route"}
+
+
+def update_matrices(mx: Matrices, product: Product, servo_table, touches):
+    """Bring ``mx`` (the matrices before an edit) up to date in place after an edit that
+    changed ``touches`` (``commands.touches``: (obj, attr, value) triples). Returns the
+    changed cells, {matrix name ("C" for every C^t): [(row0, col0, row1, col1), ...]}, or
+    None when the edit is not one this can follow (compute the matrices again then).
+    The numbers are exactly those compute_matrices gives."""
+    labels = (product.component_ids(), product.fastener_ids(), product.subassembly_ids(), product.tool_ids())
+    if labels != (mx.components, mx.fasteners, mx.subassemblies, mx.tools):
+        return None
+    if any(len(set(x)) != len(x) for x in labels):
+        return None  # repeated ids share a row: only a full computation knows which wins
+    settings = (product.robot, product.camera, product.servo, product.planner, product)
+    ix = _Indices(mx)
+    pairs, fasteners, membership = set(), [], False
+    for obj, attr, value in touches:
+        if attr is None:  # a list got or lost an entry: only unions come and go in place
+            if obj is not product.unions or not isinstance(value, Union):
+                return None
+            obj, attr = value, "costs"  # its cells, as for a change of its costs
+        if attr in ("id", "between"):
+            return None  # rows renamed, or a union's old ends unknown
+        if isinstance(obj, Union):
+            if attr in ("costs", "kind"):
+                ends = [ix.c.get(x) for x in obj.between]
+                if len(ends) == 2 and None not in ends:
+                    pairs.add(tuple(ends))
+            elif attr not in _NOT_IN_MATRICES:
+                return None
+        elif isinstance(obj, Fastener) and attr in ("fastens", "costs"):
+            fasteners.append(obj)
+        elif isinstance(obj, Subassembly) and attr == "members":
+            membership = True
+        elif attr in _NOT_IN_MATRICES or (attr == "explicit_sections" and obj is product):
+            continue
+        elif any(obj is x for x in settings[:-1]):
+            continue  # robot, camera, servo and planner settings: no matrix holds them
+        else:
+            return None
+    cells = {}
+    if pairs:
+        only = {(j, k) for j, k in pairs} | {(k, j) for j, k in pairs}
+        for name in ("U_closure", "U_contact"):
+            arr = getattr(mx, name)
+            for cell in only:
+                arr[cell] = 0.0
+        for t in mx.tools:
+            for cell in only:
+                mx.C_base[t][cell] = 0.0
+                mx.C[t][cell] = 0.0
+        _fill_unions(mx, ix, product, servo_table or {}, only)
+        for cell in only:
+            mx.U[cell] = mx.U_closure[cell] + mx.U_contact[cell]
+        rects = [(r, c, r, c) for r, c in sorted(only)]
+        for name in ("U_closure", "U_contact", "U", "C"):
+            cells[name] = rects
+    n, h = len(mx.components), len(mx.tools)
+    for f in {id(f): f for f in fasteners}.values():
+        i = ix.f.get(f.id)
+        if i is None:
+            return None
+        mx.F[:, i] = 0.0
+        mx.C_fasteners[i, :] = 0.0
+        mx.C_fasteners_base[i, :] = 0.0
+        _fill_fastener(mx, ix, f, servo_table or {})
+        cells.setdefault("F", []).append((0, i, n - 1, i))
+        cells.setdefault("C_fasteners", []).append((i, 0, i, h - 1))
+    if membership:
+        for arr in (mx.A, mx.A_fasteners, mx.A_assemblies):
+            arr[:] = 0.0
+        _fill_membership(mx, ix, product)
+        for name, arr in (("A", mx.A), ("A_fasteners", mx.A_fasteners), ("A_assemblies", mx.A_assemblies)):
+            cells[name] = [(0, 0, arr.shape[0] - 1, arr.shape[1] - 1)]
+    return cells
 
 
 # --------------------------------------------------------------------------------------------

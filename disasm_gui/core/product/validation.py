@@ -12,7 +12,9 @@ import math
 import re
 
 from .paths import bundled_robots, find_urdf
-from .model import CLOSURE, CONTACT, FREE_CAMERA, INTERACTION_MODES, UNION_KINDS, Product
+from .model import (
+    CLOSURE, CONTACT, FREE_CAMERA, INTERACTION_MODES, UNION_KINDS, Component, Fastener, Product, Subassembly, Tool, Union,
+)
 from .problems import Problem
 
 ID_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")
@@ -28,9 +30,25 @@ def _finite(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
+SECTIONS_ORDER = ("ids", "tools", "poses", "hierarchy", "fasteners", "unions", "settings")
+# Sections whose problems LiveValidation may keep across an edit; "ids" and "hierarchy" always
+# run: they are cheap and give the look-up tables (kinds, parents) the other sections read.
+REUSABLE = ("tools", "poses", "fasteners", "unions", "settings")
+
+
 def validate_product(product: Product, base_dir=None, index=None, **_ignored) -> list:
     """Every rule of SPEC §1 that concerns meaning (structure is checked while reading)."""
-    problems = []
+    parts = validate_parts(product, base_dir=base_dir, index=index)
+    return [p for s in SECTIONS_ORDER for p in parts[s]]
+
+
+def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=None, stale=None) -> dict:
+    """validate_product's problems by section (SECTIONS_ORDER). ``keep`` maps sections of
+    REUSABLE to their problems as already known: those sections are taken as given.
+    ``memo``: a dict kept between calls on one product whose ids and tools did not change,
+    holding each union's own problems; ``stale``: the id() of the unions changed since."""
+    keep = keep or {}
+    parts = {s: [] for s in SECTIONS_ORDER}
 
     def at(section, i):
         real = index[section][i] if index and section in index else i
@@ -40,6 +58,7 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
         problems.append(Problem(message, path))
 
     # --- ids ------------------------------------------------------------------------------
+    problems = parts["ids"]
     owner = {}  # id -> (section, index)
     kind_of = {}
     for section, kind in SECTIONS:
@@ -79,32 +98,41 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
         return True
 
     # --- tools ----------------------------------------------------------------------------
-    for i, t in enumerate(product.tools):
-        p = at("tools", i)
-        if not _finite(t.change_cost) or t.change_cost < 0:
-            add(f"{p}.change_cost", f"change_cost must be a finite number >= 0, not {t.change_cost!r}")
-        if not _finite(t.standoff) or t.standoff <= 0:
-            add(f"{p}.standoff", f"standoff must be a finite distance > 0 (m), not {t.standoff!r}")
-        if not _finite(t.yaw):
-            add(f"{p}.yaw", f"yaw must be a finite angle (rad), not {t.yaw!r}")
+    problems = parts["tools"]
+    if "tools" in keep:
+        parts["tools"] = list(keep["tools"])
+    else:
+        for i, t in enumerate(product.tools):
+            p = at("tools", i)
+            if not _finite(t.change_cost) or t.change_cost < 0:
+                add(f"{p}.change_cost", f"change_cost must be a finite number >= 0, not {t.change_cost!r}")
+            if not _finite(t.standoff) or t.standoff <= 0:
+                add(f"{p}.standoff", f"standoff must be a finite distance > 0 (m), not {t.standoff!r}")
+            if not _finite(t.yaw):
+                add(f"{p}.yaw", f"yaw must be a finite angle (rad), not {t.yaw!r}")
 
     # --- poses and features ---------------------------------------------------------------
-    for section, _kind in SECTIONS[1:]:
-        for i, item in enumerate(getattr(product, section)):
-            p = at(section, i)
-            if item.pose is not None:
-                for key in ("xyz", "rpy"):
-                    vec = getattr(item.pose, key)
-                    if len(vec) != 3 or not all(_finite(v) for v in vec):
-                        add(f"{p}.pose.{key}", f"{key} must be three finite numbers")
-            if item.features is not None:
-                if len(item.features) == 0:
-                    add(f"{p}.features", "features must hold at least one point")
-                for j, pt in enumerate(item.features):
-                    if len(pt) != 3 or not all(_finite(v) for v in pt):
-                        add(f"{p}.features[{j}]", "a feature point is three finite numbers [x, y, z]")
+    problems = parts["poses"]
+    if "poses" in keep:
+        parts["poses"] = list(keep["poses"])
+    else:
+        for section, _kind in SECTIONS[1:]:
+            for i, item in enumerate(getattr(product, section)):
+                p = at(section, i)
+                if item.pose is not None:
+                    for key in ("xyz", "rpy"):
+                        vec = getattr(item.pose, key)
+                        if len(vec) != 3 or not all(_finite(v) for v in vec):
+                            add(f"{p}.pose.{key}", f"{key} must be three finite numbers")
+                if item.features is not None:
+                    if len(item.features) == 0:
+                        add(f"{p}.features", "features must hold at least one point")
+                    for j, pt in enumerate(item.features):
+                        if len(pt) != 3 or not all(_finite(v) for v in pt):
+                            add(f"{p}.features[{j}]", "a feature point is three finite numbers [x, y, z]")
 
     # --- subassemblies: members, uniqueness, cycles, emptiness -----------------------------
+    problems = parts["hierarchy"]
     parent = {}  # member id -> subassembly id
     parent_path = {}
     for i, s in enumerate(product.subassemblies):
@@ -159,100 +187,134 @@ def validate_product(product: Product, base_dir=None, index=None, **_ignored) ->
         return out
 
     # --- fasteners ------------------------------------------------------------------------
-    for i, f in enumerate(product.fasteners):
-        p = at("fasteners", i)
-        check_costs(f.costs, f"{p}.costs")
-        fparent = parent.get(f.id)
-        for j, c in enumerate(f.fastens):
-            if not check_component_ref(c, f"{p}.fastens[{j}]", "a fastened component id"):
-                continue
-            if fparent is not None and fparent not in in_cycle and fparent not in ancestors(c):
-                add(
-                    f"{p}.fastens[{j}]",
-                    f"fastener '{f.id}' is a member of subassembly '{fparent}' but fastens '{c}', "
-                    f"which is not inside '{fparent}'",
-                )
+    problems = parts["fasteners"]
+    if "fasteners" in keep:
+        parts["fasteners"] = list(keep["fasteners"])
+    else:
+        for i, f in enumerate(product.fasteners):
+            p = at("fasteners", i)
+            check_costs(f.costs, f"{p}.costs")
+            fparent = parent.get(f.id)
+            for j, c in enumerate(f.fastens):
+                if not check_component_ref(c, f"{p}.fastens[{j}]", "a fastened component id"):
+                    continue
+                if fparent is not None and fparent not in in_cycle and fparent not in ancestors(c):
+                    add(
+                        f"{p}.fastens[{j}]",
+                        f"fastener '{f.id}' is a member of subassembly '{fparent}' but fastens '{c}', "
+                        f"which is not inside '{fparent}'",
+                    )
 
     # --- unions ---------------------------------------------------------------------------
-    seen_unions = {}
-    closure_edges = []  # (a, b, union index) for closures without route
-    for i, u in enumerate(product.unions):
-        p = at("unions", i)
-        if u.kind not in UNION_KINDS:
-            add(f"{p}.kind", f"kind must be 'contact' or 'closure', not {u.kind!r}")
-        if u.route is not None:
-            if u.kind == CONTACT:
-                add(f"{p}.route", "route is only for closures (a contact has no alternatives)")
-            elif not u.route_labels() or not all(isinstance(x, str) and x for x in u.route_labels()):
-                add(f"{p}.route", "route must be a non-empty label or a list of them")
-            elif len(set(u.route_labels())) != len(u.route_labels()):
-                add(f"{p}.route", "route lists a label twice")
-        check_costs(u.costs, f"{p}.costs")
-        if len(u.between) != 2:
-            add(f"{p}.between", f"a union is between exactly two components, this lists {len(u.between)}")
-            continue
-        ok = [check_component_ref(c, f"{p}.between[{j}]", "a component id") for j, c in enumerate(u.between)]
-        if not all(ok):
-            continue
-        a, b = u.between
-        if a == b:
-            add(f"{p}.between[1]", f"a union on one component ('{a}'): it must join two different components")
-            continue
-        if u.kind not in UNION_KINDS:
-            continue
-        key = (u.kind, a, b) if u.kind == CLOSURE else (u.kind,) + tuple(sorted((a, b)))
-        if key in seen_unions:
-            add(p, f"the {u.kind} between '{a}' and '{b}' repeats unions[{seen_unions[key]}]")
-            continue
-        seen_unions[key] = i if not index else index["unions"][i]
-        if u.kind == CLOSURE and u.route is None:
-            closure_edges.append((a, b, i))
-    for cycle, i in _closure_cycles(closure_edges):
-        add(at("unions", i), "closures without routes form a cycle, so none of them can come out: " + " closes ".join(cycle))
+    problems = parts["unions"]
+    if "unions" in keep:
+        parts["unions"] = list(keep["unions"])
+    else:
+        seen_unions = {}
+        closure_edges = []  # (a, b, union index) for closures without route
+
+        def union_alone(u, p):
+            """The problems of one union by itself; its key when it can repeat another."""
+            if u.kind not in UNION_KINDS:
+                add(f"{p}.kind", f"kind must be 'contact' or 'closure', not {u.kind!r}")
+            if u.route is not None:
+                if u.kind == CONTACT:
+                    add(f"{p}.route", "route is only for closures (a contact has no alternatives)")
+                elif not u.route_labels() or not all(isinstance(x, str) and x for x in u.route_labels()):
+                    add(f"{p}.route", "route must be a non-empty label or a list of them")
+                elif len(set(u.route_labels())) != len(u.route_labels()):
+                    add(f"{p}.route", "route lists a label twice")
+            check_costs(u.costs, f"{p}.costs")
+            if len(u.between) != 2:
+                add(f"{p}.between", f"a union is between exactly two components, this lists {len(u.between)}")
+                return None
+            ok = [check_component_ref(c, f"{p}.between[{j}]", "a component id") for j, c in enumerate(u.between)]
+            if not all(ok):
+                return None
+            a, b = u.between
+            if a == b:
+                add(f"{p}.between[1]", f"a union on one component ('{a}'): it must join two different components")
+                return None
+            if u.kind not in UNION_KINDS:
+                return None
+            return (u.kind, a, b) if u.kind == CLOSURE else (u.kind,) + tuple(sorted((a, b)))
+
+        memo = memo if memo is not None and not index else None
+        stale = stale or ()
+        for i, u in enumerate(product.unions):
+            p = at("unions", i)
+            entry = memo.get(id(u)) if memo is not None else None
+            if entry is None or entry[0] is not u or id(u) in stale:
+                mark = len(problems)
+                key = union_alone(u, p)
+                if memo is not None:
+                    memo[id(u)] = (u, p, problems[mark:], key)
+            else:
+                _, was, alone, key = entry  # the same union, unchanged, maybe at another index
+                problems.extend(alone if was == p else [Problem(x.message, p + x.path[len(was):]) for x in alone])
+            if key is None:
+                continue
+            a, b = u.between
+            if key in seen_unions:
+                add(p, f"the {u.kind} between '{a}' and '{b}' repeats unions[{seen_unions[key]}]")
+                continue
+            seen_unions[key] = i if not index else index["unions"][i]
+            if u.kind == CLOSURE and u.route is None:
+                closure_edges.append((a, b, i))
+        cycles = memo.get("cycles") if memo is not None else None
+        if cycles is None or cycles[0] != closure_edges:
+            cycles = (closure_edges, _closure_cycles(closure_edges))
+            if memo is not None:
+                memo["cycles"] = cycles
+        for cycle, i in cycles[1]:
+            add(at("unions", i), "closures without routes form a cycle, so none of them can come out: " + " closes ".join(cycle))
 
     # --- robot, camera, servo, planner ----------------------------------------------------
-    robot = product.robot
-    if robot.type == FREE_CAMERA:
-        if robot.start is None:
-            add("robot.start", "a free camera needs a start pose {xyz, rpy}")
+    problems = parts["settings"]
+    if "settings" in keep:
+        parts["settings"] = list(keep["settings"])
     else:
-        if not robot.urdf:
-            add("robot.urdf", "urdf is missing")
-        elif find_urdf(robot.urdf, base_dir) is None:
-            names = ", ".join(bundled_robots()) or "none"
-            add("robot.urdf", f"no bundled robot named '{robot.urdf}' (bundled: {names}) and no such file next to the product")
-        if not robot.tip_frame:
-            add("robot.tip_frame", "tip_frame is missing")
-        if not all(_finite(v) for v in robot.home):
-            add("robot.home", "home must be a list of finite joint angles")
-    cam = product.camera
-    for key in ("fx", "fy"):
-        v = getattr(cam, key)
-        if not _finite(v) or v <= 0:
-            add(f"camera.{key}", f"{key} must be a focal length > 0 (pixels), not {v!r}")
-    for key in ("cx", "cy"):
-        if not _finite(getattr(cam, key)):
-            add(f"camera.{key}", f"{key} must be a finite number")
-    for key in ("width", "height"):
-        v = getattr(cam, key)
-        if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
-            add(f"camera.{key}", f"{key} must be a whole number of pixels > 0, not {v!r}")
-    servo = product.servo
-    for key, low, strict in (("gain", 0, True), ("dt", 0, True), ("tolerance", 0, True),
-                             ("k_r", 0, False), ("k_v", 0, False), ("weight", 0, False)):
-        v = getattr(servo, key)
-        bad = not _finite(v) or (v <= low if strict else v < low)
-        if bad:
-            add(f"servo.{key}", f"{key} must be a finite number {'>' if strict else '>='} {low}, not {v!r}")
-    if not isinstance(servo.max_iterations, int) or servo.max_iterations < 0:
-        add("servo.max_iterations", f"max_iterations must be a whole number >= 0, not {servo.max_iterations!r}")
-    if servo.interaction not in INTERACTION_MODES:
-        add("servo.interaction", f"interaction must be one of {', '.join(INTERACTION_MODES)}, not {servo.interaction!r}")
-    it = product.planner.initial_tool
-    if it is not None and it not in tool_ids:
-        add("planner.initial_tool", f"unknown tool '{it}'")
-    return problems
-
+        robot = product.robot
+        if robot.type == FREE_CAMERA:
+            if robot.start is None:
+                add("robot.start", "a free camera needs a start pose {xyz, rpy}")
+        else:
+            if not robot.urdf:
+                add("robot.urdf", "urdf is missing")
+            elif find_urdf(robot.urdf, base_dir) is None:
+                names = ", ".join(bundled_robots()) or "none"
+                add("robot.urdf", f"no bundled robot named '{robot.urdf}' (bundled: {names}) and no such file next to the product")
+            if not robot.tip_frame:
+                add("robot.tip_frame", "tip_frame is missing")
+            if not all(_finite(v) for v in robot.home):
+                add("robot.home", "home must be a list of finite joint angles")
+        cam = product.camera
+        for key in ("fx", "fy"):
+            v = getattr(cam, key)
+            if not _finite(v) or v <= 0:
+                add(f"camera.{key}", f"{key} must be a focal length > 0 (pixels), not {v!r}")
+        for key in ("cx", "cy"):
+            if not _finite(getattr(cam, key)):
+                add(f"camera.{key}", f"{key} must be a finite number")
+        for key in ("width", "height"):
+            v = getattr(cam, key)
+            if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
+                add(f"camera.{key}", f"{key} must be a whole number of pixels > 0, not {v!r}")
+        servo = product.servo
+        for key, low, strict in (("gain", 0, True), ("dt", 0, True), ("tolerance", 0, True),
+                                 ("k_r", 0, False), ("k_v", 0, False), ("weight", 0, False)):
+            v = getattr(servo, key)
+            bad = not _finite(v) or (v <= low if strict else v < low)
+            if bad:
+                add(f"servo.{key}", f"{key} must be a finite number {'>' if strict else '>='} {low}, not {v!r}")
+        if not isinstance(servo.max_iterations, int) or servo.max_iterations < 0:
+            add("servo.max_iterations", f"max_iterations must be a whole number >= 0, not {servo.max_iterations!r}")
+        if servo.interaction not in INTERACTION_MODES:
+            add("servo.interaction", f"interaction must be one of {', '.join(INTERACTION_MODES)}, not {servo.interaction!r}")
+        it = product.planner.initial_tool
+        if it is not None and it not in tool_ids:
+            add("planner.initial_tool", f"unknown tool '{it}'")
+    return parts
 
 def _closure_cycles(edges):
     """Cycles in the 'closes' graph: yields (list of ids around the cycle, union index of one edge)."""
@@ -301,3 +363,85 @@ def _closure_cycles(edges):
 
 def is_valid(product: Product, base_dir=None) -> bool:
     return not validate_product(product, base_dir=base_dir)
+
+
+# --------------------------------------------------------------------------------------------
+# Live validation: the problems of a product kept up to date edit by edit
+# --------------------------------------------------------------------------------------------
+def sections_touched(product: Product, touches):
+    """The sections of validate_parts an edit can change, or None for "all of them".
+
+    ``touches`` lists what the edit changed (``commands.touches``): ``(obj, attr, _)`` for an
+    attribute set on obj, ``(lst, None, entry)`` for a list that got or lost an entry. Anything not known here to be read
+    by one section only (an id, a list of items, an attribute no rule reads yet) counts as
+    "all": a new rule elsewhere stays correct, just not incremental.
+    """
+    dirty = set()
+    settings_objects = (product.robot, product.camera, product.servo, product.planner)
+    for obj, attr, _entry in touches:
+        if attr is None:
+            if obj is product.unions:
+                dirty.add("unions")
+                continue
+            return None
+        if attr == "id":
+            return None
+        if attr == "name" and not isinstance(obj, Union):
+            continue  # names are free text no rule reads
+        if isinstance(obj, Union):
+            dirty.add("unions")
+        elif isinstance(obj, Tool) and attr in ("change_cost", "standoff", "yaw"):
+            dirty.add("tools")
+        elif isinstance(obj, (Component, Fastener, Subassembly)) and attr in ("pose", "features"):
+            dirty.add("poses")
+        elif isinstance(obj, Fastener) and attr in ("fastens", "costs"):
+            dirty.add("fasteners")
+        elif isinstance(obj, Subassembly) and attr == "members":
+            dirty.add("fasteners")  # the hierarchy itself is checked on every run
+        elif any(obj is s for s in settings_objects):
+            dirty.add("settings")
+        elif obj is product and attr == "explicit_sections":
+            continue
+        else:
+            return None
+    return dirty
+
+
+class LiveValidation:
+    """validate_product of one product, kept up to date by rechecking after each edit only
+    the sections the edit touched (``recheck``). ``problems`` is always exactly what
+    ``validate_product(product, base_dir)`` gives for the product as it is now."""
+
+    def __init__(self):
+        self._parts = None
+        self._base_dir = None
+        self._memo = {}  # validate_parts' per-union memo; valid while ids and tools stay
+
+    @property
+    def problems(self) -> list:
+        return [p for s in SECTIONS_ORDER for p in self._parts[s]] if self._parts is not None else []
+
+    def check(self, product: Product, base_dir=None) -> list:
+        """Check everything."""
+        self._memo = {}
+        self._parts = validate_parts(product, base_dir=base_dir, memo=self._memo)
+        self._base_dir = base_dir
+        return self.problems
+
+    def recheck(self, product: Product, touches, base_dir=None) -> list:
+        """The problems after an edit (or its undo) that changed ``touches`` (see sections_touched)."""
+        dirty = sections_touched(product, touches) if self._parts is not None else None
+        if dirty is None:
+            return self.check(product, base_dir)
+        if base_dir != self._base_dir:
+            dirty.add("settings")
+        keep = {s: self._parts[s] for s in REUSABLE if s not in dirty}
+        stale = set()
+        for obj, _attr, entry in touches:
+            stale.add(id(entry if _attr is None else obj))
+        if len(self._memo) > 2 * len(product.unions) + 16:  # forget unions long gone
+            alive = {id(u) for u in product.unions} | {"cycles"}
+            self._memo = {k: v for k, v in self._memo.items() if k in alive}
+        self._parts = validate_parts(product, base_dir=base_dir, keep=keep, memo=self._memo, stale=stale)
+        self._base_dir = base_dir
+        return self.problems
