@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable, Optional
 
 from .product.commands import Command, CommandStack, StackEvent, default_validator, touches
@@ -24,6 +25,7 @@ from .product.matrices import Matrices, compute_matrices, update_matrices
 from .product.model import Product
 from .product.problems import Problem
 from .loading import CHECKS, load_product, read_product
+from .product import files, productfile
 from .product.productfile import save_product
 
 
@@ -58,7 +60,7 @@ class Document:
         self._listeners = []
         self._as_read = {}  # (path, message) -> the located problem as read from the file
         self._file_only = []
-        self._arm = (None, [])  # (what the arm check looked at, its problems)
+        self._checked = (None, [])  # (what loading.CHECKS looked at, their problems)
         live = {(p.path, p.message) for p in self.stack.problems()}  # checked once, then followed
         if file_problems:
             for p in file_problems:
@@ -79,11 +81,10 @@ class Document:
         still gives a document when a product could be made of it (to be fixed in the app);
         None only when it cannot be read at all (not there, not YAML, not a mapping)."""
         try:
-            with open(path, "rb") as fh:
-                raw = fh.read()
-        except OSError as exc:
-            return None, [Problem(f"cannot read the file: {exc.strerror or exc}", "", str(path))]
-        product, problems = read_product(raw, str(path), os.path.dirname(os.path.abspath(path)))
+            raw = files.read_bytes(path, productfile.MAX_FILE_BYTES, "product file")
+        except files.InputFileError as exc:
+            return None, [Problem(str(exc), "", str(path))]
+        product, problems = read_product(raw, str(path), str(Path(path).parent))
         if product is None:
             return None, problems or [Problem("no product in the document", "", str(path))]
         return cls(product, path, file_problems=problems), problems
@@ -131,26 +132,28 @@ class Document:
         out = [self._as_read.get((p.path, p.message)) or Problem(p.message, p.path, self.path) for p in live]
         out += self._file_only
         if not out:
-            out = self._arm_problems()
+            out = self._checked_problems()
         return out
 
     @property
     def valid(self) -> bool:
         return not self.problems()
 
-    def _arm_problems(self) -> list:
-        """The arm check of loading (a tip frame the URDF lacks...), run again only when the
-        robot settings or the product's folder changed."""
+    def _checked_problems(self) -> list:
+        """loading.CHECKS on a product otherwise valid (an arm the URDF cannot give, a mesh
+        that cannot be read), run again only when what they look at changed."""
         r = self.product.robot
         base_dir = os.path.dirname(self.product.source) if self.product.source else None
-        key = (r.type, r.urdf, r.tip_frame, tuple(r.home), base_dir)
-        if self._arm[0] != key:
+        shapes = tuple((it.id, repr(getattr(it, "shape", None))) for it in self.product.components + self.product.fasteners
+                       if getattr(it, "shape", None) is not None)
+        key = (r.type, r.urdf, r.tip_frame, tuple(r.home), base_dir, shapes)
+        if self._checked[0] != key:
             problems = []
             for check in CHECKS:
                 problems += [p if p.file else Problem(p.message, p.path, self.path, p.line)
                              for p in check(self.product, base_dir)]
-            self._arm = (key, problems)
-        return list(self._arm[1])
+            self._checked = (key, problems)
+        return list(self._checked[1])
 
     # --- derived data ------------------------------------------------------------------------
     def matrices(self) -> Matrices:

@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 from .paths import bundled_robots, find_urdf
 from .model import (
-    CLOSURE, CONTACT, FREE_CAMERA, INTERACTION_MODES, UNION_KINDS, Component, Fastener, Product, Subassembly, Tool, Union,
+    BOX, CLOSURE, CONTACT, CYLINDER, FREE_CAMERA, INTERACTION_MODES, MESH, SPHERE, UNION_KINDS, Component, Fastener,
+    Product, Subassembly, Tool, Union,
 )
 from .problems import Problem
 
@@ -30,10 +32,10 @@ def _finite(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
-SECTIONS_ORDER = ("ids", "tools", "poses", "hierarchy", "fasteners", "unions", "settings")
+SECTIONS_ORDER = ("ids", "tools", "poses", "shapes", "hierarchy", "fasteners", "unions", "settings")
 # Sections whose problems LiveValidation may keep across an edit; "ids" and "hierarchy" always
 # run: they are cheap and give the look-up tables (kinds, parents) the other sections read.
-REUSABLE = ("tools", "poses", "fasteners", "unions", "settings")
+REUSABLE = ("tools", "poses", "shapes", "fasteners", "unions", "settings")
 
 
 def validate_product(product: Product, base_dir=None, index=None, **_ignored) -> list:
@@ -130,6 +132,15 @@ def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=
                     for j, pt in enumerate(item.features):
                         if len(pt) != 3 or not all(_finite(v) for v in pt):
                             add(f"{p}.features[{j}]", "a feature point is three finite numbers [x, y, z]")
+
+    # --- shapes and extraction directions (SPEC §6) ----------------------------------------
+    problems = parts["shapes"]
+    if "shapes" in keep:
+        parts["shapes"] = list(keep["shapes"])
+    else:
+        for section in ("components", "fasteners"):
+            for i, item in enumerate(getattr(product, section)):
+                problems.extend(shape_problems(item, at(section, i), base_dir))
 
     # --- subassemblies: members, uniqueness, cycles, emptiness -----------------------------
     problems = parts["hierarchy"]
@@ -316,6 +327,47 @@ def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=
             add("planner.initial_tool", f"unknown tool '{it}'")
     return parts
 
+def shape_problems(item, p, base_dir=None) -> list:
+    """SPEC §6 rules on one item's ``shape`` and ``extract`` (``p``: its document path).
+    Whether a mesh file can be read needs the geometry package: ``core.loading`` adds that
+    check (``geometry.checks.mesh_problems``); here only that the file exists."""
+    out = []
+    shape = getattr(item, "shape", None)
+    if shape is not None:
+        if item.pose is None:
+            out.append(Problem(f"'{item.id}' has a shape but no pose: a shape needs a pose to be placed", f"{p}.shape"))
+        if shape.kind == BOX:
+            if len(shape.size) != 3 or not all(_finite(v) and v > 0 for v in shape.size):
+                out.append(Problem(f"box sizes must be three finite lengths > 0 (m), not {list(shape.size)}", f"{p}.shape.box"))
+        elif shape.kind == SPHERE:
+            if not _finite(shape.radius) or shape.radius <= 0:
+                out.append(Problem(f"sphere radius must be a finite length > 0 (m), not {shape.radius!r}", f"{p}.shape.sphere"))
+        elif shape.kind == CYLINDER:
+            for key in ("radius", "length"):
+                v = getattr(shape, key)
+                if not _finite(v) or v <= 0:
+                    out.append(Problem(f"cylinder {key} must be a finite length > 0 (m), not {v!r}", f"{p}.shape.cylinder.{key}"))
+        elif shape.kind == MESH:
+            if not _finite(shape.scale) or shape.scale <= 0:
+                out.append(Problem(f"mesh scale must be a finite number > 0, not {shape.scale!r}", f"{p}.shape.scale"))
+            if not shape.mesh:
+                out.append(Problem("mesh file name is empty", f"{p}.shape.mesh"))
+            else:
+                path = Path(shape.mesh)
+                if not path.is_absolute() and base_dir is not None:
+                    path = Path(base_dir) / path
+                if not path.is_file():
+                    out.append(Problem(f"mesh file not found: {shape.mesh}", f"{p}.shape.mesh"))
+    extract = getattr(item, "extract", None)
+    if extract is not None:
+        for label, d in extract.items():
+            if len(d) != 3 or not all(_finite(v) for v in d):
+                out.append(Problem(f"extract direction '{label}' must be three finite numbers", f"{p}.extract.{label}"))
+            elif not any(v != 0 for v in d):
+                out.append(Problem(f"extract direction '{label}' is the zero vector: it has no direction", f"{p}.extract.{label}"))
+    return out
+
+
 def _closure_cycles(edges):
     """Cycles in the 'closes' graph: yields (list of ids around the cycle, union index of one edge)."""
     graph = {}
@@ -393,7 +445,9 @@ def sections_touched(product: Product, touches):
         elif isinstance(obj, Tool) and attr in ("change_cost", "standoff", "yaw"):
             dirty.add("tools")
         elif isinstance(obj, (Component, Fastener, Subassembly)) and attr in ("pose", "features"):
-            dirty.add("poses")
+            dirty.update(("poses", "shapes"))  # a shape needs a pose
+        elif isinstance(obj, (Component, Fastener)) and attr in ("shape", "extract"):
+            dirty.add("shapes")
         elif isinstance(obj, Fastener) and attr in ("fastens", "costs"):
             dirty.add("fasteners")
         elif isinstance(obj, Subassembly) and attr == "members":
@@ -434,7 +488,7 @@ class LiveValidation:
         if dirty is None:
             return self.check(product, base_dir)
         if base_dir != self._base_dir:
-            dirty.add("settings")
+            dirty.update(("settings", "shapes"))  # URDF and mesh files are looked for there
         keep = {s: self._parts[s] for s in REUSABLE if s not in dirty}
         stale = set()
         for obj, _attr, entry in touches:
