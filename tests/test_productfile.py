@@ -24,8 +24,10 @@ def test_bundled_products_load_and_round_trip(path, tmp_path):
     save_product(product, out)
     again = load_product(out)
     assert again == product
-    # and a second save writes the very same text
-    assert dump_product_text(again) == out.read_text()
+    # saved with no edit: the very same bytes (comments, order, spelling kept)
+    assert out.read_bytes() == path.read_bytes()
+    # and a fresh dump of what was read back is stable
+    assert dump_product_text(again) == dump_product_text(product)
 
 
 def test_minimal_has_what_the_file_says():

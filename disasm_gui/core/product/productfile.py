@@ -746,10 +746,93 @@ def atomic_write_text(path, text: str) -> None:
     files.write_text(path, text)
 
 
-def save_product(product: Product, path) -> None:
-    """Save atomically. Raises ProductError (the file untouched) when it cannot be written."""
+def _dump_block(value) -> str:
+    """A value in the fresh dump's style (for entries the minimal-diff writer adds)."""
+    return yaml.dump(value, Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100,
+                     default_flow_style=False)
+
+
+def _form_of(text, base_dir=None):
+    """(``product_to_dict`` of what ``text`` reads as, its node tree), or (None, None) when
+    it does not read as a product whose every list entry became a model object (the
+    writer then dumps afresh)."""
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
     try:
-        atomic_write_text(path, dump_product_text(product))
+        root, problems = yamlnodes.compose(text)
+        if root is None:
+            return None, None
+        data, problems = yamlnodes.plain_data(root)
+        if not isinstance(data, dict) or problems:
+            return None, None
+        product, _structural, index = product_from_data(data, None, base_dir)
+        if product is None:
+            return None, None
+        for section, kept in index.items():
+            entries = data.get(section)
+            if len(kept) != (len(entries) if isinstance(entries, list) else 0):
+                return None, None
+        return product_to_dict(product), root
+    except Exception:  # noqa: BLE001 - any doubt: a fresh dump
+        return None, None
+    finally:
+        if gc_was_enabled:
+            gc.enable()
+
+
+def product_text(product: Product, base: str = None, base_dir=None) -> str:
+    """The text to save: ``base`` (the file as it is on disk) edited where the product
+    differs from what it reads as (``yamlpatch``: comments, key order, flow style and number
+    spelling kept), checked to read back as the product; else a fresh dump. The garbage
+    collector is paused meanwhile, as for a load."""
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _product_text(product, base, base_dir)
+    finally:
+        if gc_was_enabled:
+            gc.enable()
+
+
+def _product_text(product, base, base_dir):
+    if base is not None:
+        old, root = _form_of(base, base_dir)
+        if old is not None:
+            new = product_to_dict(product)
+            if old == new:
+                return base
+            from . import yamlpatch
+
+            patched = yamlpatch.patch_text(base, root, old, new, _dump_block)
+            if patched is not None:
+                text, structural = patched
+                if not structural or _form_of(text, base_dir)[0] == new:
+                    return text
+    return dump_product_text(product)
+
+
+def _base_text(path, product):
+    """(text, folder) of the file a save edits: the target if it is a product file on disk,
+    else the file the product was loaded from; (None, None) when neither can be read."""
+    for candidate in (path, getattr(product, "source", None)):
+        if not candidate:
+            continue
+        try:
+            real = files.resolve_target(candidate)
+            return files.read_bytes(real, MAX_FILE_BYTES).decode("utf-8"), str(Path(real).parent)
+        except (ValueError, OSError):
+            continue
+    return None, None
+
+
+def save_product(product: Product, path) -> None:
+    """Save safely (``files.write_text``: atomic, symlink followed, mode kept) as an edit of
+    the file on disk (``product_text``). Raises ProductError (the file untouched) when it
+    cannot be written."""
+    base, base_dir = _base_text(path, product)
+    text = product_text(product, base, base_dir)
+    try:
+        atomic_write_text(path, text)
     except OSError as exc:
         why = getattr(exc, "why", None) or exc.strerror or str(exc)
         raise ProductError([Problem(f"cannot write the file: {why}", "", str(path))]) from None
