@@ -4,6 +4,7 @@
     python tests/benchmarks/bench_planner.py --bundled       # every target of each bundled product
     python tests/benchmarks/bench_planner.py --generated --sizes 20 50 --seeds 5 --targets 5
     python tests/benchmarks/bench_planner.py --time-limit 2
+    python tests/benchmarks/bench_planner.py --modular --seeds 3 --targets 3   # issue 12 goal 1
 
 For each target: wall time of plan_optimal (servo table computed beforehand, not timed),
 states expanded, plan steps, the steps the target depends on (relevant removals and
@@ -26,7 +27,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from disasm_gui.core.product.generate import generate_product, random_servo_table  # noqa: E402
+from disasm_gui.core.product.generate import (  # noqa: E402
+    generate_modular_product,
+    generate_product,
+    random_servo_table,
+)
 from disasm_gui.core.planning.planner import plan_optimal, relevant  # noqa: E402
 from disasm_gui.core.planning.rules import Rules, UnreachableTarget, bits  # noqa: E402
 
@@ -38,11 +43,12 @@ def depends_on(product, target) -> int:
     return len(bits(items)) + len(bits(fasteners))
 
 
-def run_one(product, target, servo, time_limit):
+def run_one(product, target, servo, time_limit, max_states=None):
     deps = depends_on(product, target)
     began = time.perf_counter()
     try:
-        plan = plan_optimal(product, target, servo, time_limit=time_limit)
+        kwargs = {} if max_states is None else {"max_expansions": max_states}
+        plan = plan_optimal(product, target, servo, time_limit=time_limit, **kwargs)
     except UnreachableTarget as exc:
         return {"target": target, "time": time.perf_counter() - began, "unreachable": True,
                 "why": exc.reasons[0] if exc.reasons else "", "deps": deps}
@@ -121,6 +127,32 @@ def bench_generated(sizes, seeds, n_targets, time_limit):
         summary(f"{n} components", rows)
 
 
+def modular_targets(product, seed, n_targets):
+    """Targets of a modular product: parts (deep ones included), sampled with the seed."""
+    rng = random.Random(1000 + seed)
+    parts = [c for c in product.component_ids() if c.startswith("part")]
+    return rng.sample(parts, min(n_targets, len(parts)))
+
+
+def bench_modular(sizes, seeds, n_targets, time_limit, free_changes, max_states=None):
+    """Products shaped like real ones (issue 12): modules, covers with routes, neighbours."""
+    for free in free_changes:
+        for n in sizes:
+            label = f"modular, {n} components, tool changes {'free' if free else 'on'}"
+            print(f"{label} ({seeds} seeds x {n_targets} targets)")
+            print(HEADER)
+            rows = []
+            for seed in range(seeds):
+                product = generate_modular_product(n, seed, free_tool_changes=free)
+                servo = random_servo_table(product, seed, inf_share=0.0)  # failures: none
+                for target in modular_targets(product, seed, n_targets):
+                    r = run_one(product, target, servo, time_limit, max_states)
+                    rows.append(r)
+                    print_row(f"seed {seed} {target}", r)
+            summary(label, rows)
+            sys.stdout.flush()
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bundled", action="store_true")
@@ -130,7 +162,16 @@ def main(argv=None):
     ap.add_argument("--targets", type=int, default=5)
     ap.add_argument("--time-limit", type=float, default=10.0)
     ap.add_argument("--no-servo", action="store_true", help="bundled products without servo costs")
+    ap.add_argument("--modular", action="store_true",
+                    help="products shaped like real ones (generate_modular_product), issue 12")
+    ap.add_argument("--modular-sizes", type=int, nargs="+", default=[80, 160, 320])
+    ap.add_argument("--changes", choices=["free", "on", "both"], default="both",
+                    help="modular: tool changes free, on, or both")
     args = ap.parse_args(argv)
+    if args.modular:
+        free = {"free": [True], "on": [False], "both": [True, False]}[args.changes]
+        bench_modular(args.modular_sizes, args.seeds, args.targets, args.time_limit, free)
+        return
     both = not args.bundled and not args.generated
     if args.bundled or both:
         bench_bundled(args.time_limit, not args.no_servo)

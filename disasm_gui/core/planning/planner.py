@@ -324,7 +324,14 @@ class Search:
                     for of, ou in rows:
                         span_f |= of
                         span_u |= ou
-                    extra.append((tuple(rows), span_f, span_u))
+                    # per option: the unions' cheapest costs (fixed) and its fasteners with
+                    # their cheapest costs (those already removed drop out per state)
+                    priced = tuple(
+                        (math.fsum(self._cheapest_union(k) for k in bits(ou)),
+                         tuple((1 << j, self._cheapest_fastener(j)) for j in bits(of)))
+                        for of, ou in rows
+                    )
+                    extra.append((priced, span_f, span_u))
             got = self.required_memo[E] = (fmask, umask, L, tuple(extra))
         return got
 
@@ -340,12 +347,15 @@ class Search:
         if not extra:
             return 0.0
         values = []
-        for rows, span_f, span_u in extra:
+        for priced, span_f, span_u in extra:
             best = INF
-            for of, ou in rows:
-                v = sum(self._cheapest_fastener(j) for j in bits(of & ~Fr))
-                v += sum(self._cheapest_union(k) for k in bits(ou))
-                best = min(best, v)
+            for ucost, fasteners in priced:
+                v = ucost
+                for bit, c in fasteners:
+                    if not Fr & bit:
+                        v += c
+                if v < best:
+                    best = v
             values.append((best, span_f & ~Fr, span_u))
         values.sort(key=lambda x: -x[0])
         used_f = used_u = 0

@@ -757,13 +757,13 @@ def _mask(indices) -> int:
 
 
 def _bits(mask: int) -> list:
+    """The set bit positions of a non-negative mask, lowest first: one step per set bit
+    (the lowest set bit is ``mask & -mask``), not per bit position."""
     out = []
-    i = 0
     while mask:
-        if mask & 1:
-            out.append(i)
-        mask >>= 1
-        i += 1
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
     return out
 
 

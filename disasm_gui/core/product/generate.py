@@ -248,3 +248,171 @@ def random_offenders(product: Product, seed: int = 0, share: float = 0.2, most: 
             table[(x, t)] = {o: f"{o} {rng.choice(('occludes', 'collides with'))} the move of {x} "
                                 f"with {t} (sample {rng.randint(0, 40)})" for o in chosen}
     return table
+
+
+# --- products shaped like real ones ---------------------------------------------------------
+
+REAL_TOOLS = (("screwdriver", 3.0), ("gripper", 2.0), ("suction", 1.5), ("spudger", 1.0),
+              ("hex_key", 2.5))
+
+
+def generate_modular_product(n_components: int = 80, seed: int = 0, *, n_tools: int = 4,
+                             free_tool_changes: bool = False, two_route_share: float = 0.35,
+                             neighbour_fastener_share: float = 0.25, max_depth: int = 3,
+                             list_route_share: float = 0.2, poses: bool = True) -> Product:
+    """A valid product shaped like a real one, with about ``n_components`` components.
+
+    A chassis at the root holds modules (subassemblies) nested up to ``max_depth``; each
+    module has a frame, parts and submodules in contact with the frame, and one or two
+    covers screwed to the frame. A module's covers close what lies under them (its parts,
+    the covers of its submodules, some parts deeper down): a part under one cover is closed
+    without route; a part under two (``two_route_share``) is closed by each cover along its
+    own route ("top", "side"), sometimes a cover by a list of labels (``list_route_share``).
+    Parts are screwed or clipped to the frame, some to a neighbour in another module
+    (``neighbour_fastener_share``; the fastener then sits in the lowest common module).
+    ``free_tool_changes``: every change cost is 0. Same arguments, same product.
+    """
+    rng = random.Random(seed)
+    n_target = max(8, int(n_components))
+    tools = [Tool(id=name, change_cost=0.0 if free_tool_changes else cost,
+                  standoff=0.25 + 0.05 * (i % 3))
+             for i, (name, cost) in enumerate(REAL_TOOLS[:max(2, min(n_tools, len(REAL_TOOLS)))])]
+    tool_ids = [t.id for t in tools]
+    screw, grip = tool_ids[0], tool_ids[1]
+    others = tool_ids[1:]
+
+    components, fasteners, subassemblies, unions = [], [], [], []
+    parent = {}  # item -> module id (None: root)
+    pairs = set()
+
+    def comp(cid, module):
+        components.append(Component(id=cid, pose=_random_pose(rng) if poses else None))
+        parent[cid] = module
+        return cid
+
+    def union(a, b, kind=CONTACT, route=None, tools_from=None):
+        key = frozenset((a, b))
+        if a == b or key in pairs:
+            return
+        pairs.add(key)
+        pool = tools_from or others
+        k = 1 if rng.random() < 0.6 else min(2, len(pool))
+        costs = {t: _cost(rng) for t in rng.sample(pool, k)}
+        unions.append(Union(between=(a, b), kind=kind, costs=costs, route=route))
+
+    def line(m):
+        out = []
+        while m is not None:
+            out.append(m)
+            m = parent.get(m)
+        return out
+
+    def fasten(parts, module_hint=None):
+        lines = [line(parent[c]) for c in parts]
+        common = [m for m in lines[0] if all(m in ln for ln in lines[1:])]
+        home = common[0] if common else None
+        fid = f"f{len(fasteners)}"
+        kind = rng.random()
+        if kind < 0.7:
+            costs = {screw: _cost(rng)}
+        elif kind < 0.9:
+            costs = {t: _cost(rng) for t in rng.sample(others, min(2, len(others)))}
+        else:
+            costs = {screw: _cost(rng), rng.choice(others): _cost(rng)}
+        fasteners.append(Fastener(id=fid, fastens=list(parts), costs=costs,
+                                  pose=_random_pose(rng) if poses else None))
+        parent[fid] = home
+        return fid
+
+    counter = [0]
+
+    def name(prefix):
+        counter[0] += 1
+        return f"{prefix}{counter[0]}"
+
+    budget = [n_target]
+
+    def module(mid, depth, frame_of_parent, size):
+        """Build a module of about ``size`` components under ``mid`` (None: root)."""
+        frame = comp(name("frame"), mid)
+        budget[0] -= 1
+        if frame_of_parent is not None:
+            union(frame, frame_of_parent)
+            for _ in range(rng.randint(1, 2)):
+                fasten([frame, frame_of_parent])
+        n_covers = 1 if size < 6 or rng.random() < 0.4 else 2
+        covers = []
+        for ci in range(n_covers):
+            cov = comp(name("cover"), mid)
+            budget[0] -= 1
+            covers.append(cov)
+            union(cov, frame)
+            for _ in range(rng.randint(1, 3)):
+                fasten([cov, frame])
+        left = max(0, size - 1 - n_covers)
+        parts, subs = [], []
+        while left > 0 and budget[0] > 0:
+            if depth < max_depth and left >= 6 and rng.random() < 0.3:
+                sub_size = rng.randint(4, max(4, min(left, size // 2 + 2)))
+                sid = f"m{len(subassemblies) + len(pending)}"
+                pending.append(sid)
+                parent[sid] = mid
+                sub_frame, sub_covers = module(sid, depth + 1, frame, sub_size)
+                subs.append((sid, sub_frame, sub_covers))
+                left -= sub_size
+            else:
+                p = comp(name("part"), mid)
+                budget[0] -= 1
+                parts.append(p)
+                left -= 1
+                union(p, frame)
+                if parts[:-1] and rng.random() < 0.5:
+                    union(p, rng.choice(parts[:-1]))
+                if rng.random() < 0.6:
+                    fasten([p, frame])
+        # covers close what lies under them
+        under = parts + [c for _s, _f, cs in subs for c in cs]
+        deeper = [c.id for c in components if c.id.startswith("part") and parent[c.id] != mid
+                  and mid in line(parent[c.id])[1:] + ([] if mid is None else [])]
+        for item in under + rng.sample(deeper, min(len(deeper), len(under) // 4)):
+            if len(covers) == 2 and rng.random() < two_route_share:
+                for cov, label in zip(covers, ("top", "side")):
+                    route = label
+                    if rng.random() < list_route_share:
+                        route = [label, "front"]
+                    union(cov, item, CLOSURE, route, tools_from=[grip])
+            else:
+                union(rng.choice(covers), item, CLOSURE, None, tools_from=[grip])
+        return frame, covers
+
+    pending = []
+    # the root: chassis and its modules
+    chassis_frame, _covers = module(None, 0, None, n_target)
+    # fasteners to neighbours in other modules
+    part_ids = [c.id for c in components if c.id.startswith("part")]
+    for _ in range(int(neighbour_fastener_share * len(part_ids))):
+        a, b = rng.sample(part_ids, 2)
+        if parent[a] != parent[b]:
+            union(a, b)
+            fasten([a, b])
+
+    members = {}
+    for x, m in parent.items():
+        if m is not None:
+            members.setdefault(m, []).append(x)
+    for sid in pending:
+        subassemblies.append(Subassembly(id=sid, members=sorted(members.get(sid, []), key=_order(parent)),
+                                         pose=_random_pose(rng) if poses else None))
+    return Product(
+        name=f"Modular product {len(components)} (seed {seed}"
+             + (", free tool changes)" if free_tool_changes else ")"),
+        tools=tools, components=components, fasteners=fasteners, subassemblies=subassemblies,
+        unions=unions, planner=PlannerSettings(initial_tool=None),
+    )
+
+
+def _order(parent):
+    def key(x):
+        digits = "".join(ch for ch in x if ch.isdigit())
+        return (x.rstrip("0123456789"), int(digits) if digits else 0)
+    return key
