@@ -236,11 +236,19 @@ def test_cli_servo_failure_is_exit_0_with_converged_false(tmp_path):
 @pytest.mark.parametrize("product, args, message", [
     (PC, ("--item", "nope", "--tool", "gripper"), "unknown item 'nope'"),
     (PC, ("--item", "hdd", "--tool", "hammer"), "unknown tool 'hammer'"),
-    (PUMP, ("--item", "body", "--tool", "gripper"), "no pose"),
 ])
 def test_cli_servo_bad_usage_exit_2(product, args, message):
     out = disasm("servo", product, *args)
     assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_cli_servo_item_without_pose_exit_2(tmp_path):
+    # every bundled item has a pose now (the pump body got one with its shape): drop the board's
+    text = (ROOT / "products" / "minimal.yaml").read_text()
+    path = tmp_path / "p.yaml"
+    path.write_text(text.replace("    pose: {xyz: [0.48, 0.10, 0.08], rpy: [0, 0, -1.5708]}\n", "", 1))
+    out = disasm("servo", path, "--item", "board", "--tool", "gripper")
+    assert out.returncode == 2 and "no pose" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_cli_invalid_product_exit_2(tmp_path):
