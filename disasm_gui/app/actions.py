@@ -9,10 +9,14 @@ Plan menu: planpanels.py) before Help.
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt
+import PySide6
+from PySide6.QtCore import Qt, qVersion
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import QMenu, QMessageBox, QStyle
+from PySide6.QtWidgets import (
+    QDialog, QDialogButtonBox, QMenu, QMessageBox, QStyle, QTreeWidget, QTreeWidgetItem, QVBoxLayout,
+)
 
+from .. import __version__
 from .icons import icon
 
 
@@ -54,16 +58,24 @@ def install_actions(w) -> None:
                                       "Add a component to the selected subassembly", "component")
     w.act_add_fastener = make_action(w, "Add &fastener", lambda: w.add_item("fastener"), "Ctrl+Shift+F",
                                      "Add a fastener to the selected subassembly", "fastener")
-    w.act_add_subassembly = make_action(w, "Add &subassembly", lambda: w.add_item("subassembly"), "Ctrl+Shift+S",
+    # Ctrl+G ("group"): Ctrl+Shift+S is the platform's Save As
+    w.act_add_subassembly = make_action(w, "Add &subassembly", lambda: w.add_item("subassembly"), "Ctrl+G",
                                         "Group the selected items into a new subassembly (or start one "
                                         "with a new component)", "subassembly")
     w.act_add_tool = make_action(w, "Add &tool", lambda: w.add_item("tool"), "Ctrl+Shift+T", "Add a tool", "tool")
+    w.act_add_union = make_action(w, "Add &union…", w.add_union_dialog, "Ctrl+Shift+U",
+                                  "Add a contact or a closure between two components (or double-click a cell "
+                                  "of a U matrix)", "union")
     w.act_duplicate = make_action(w, "D&uplicate", w.duplicate_selected, "Ctrl+D", "Duplicate the selected item",
                                   context=tree_ctx)
     w.act_rename = make_action(w, "&Rename", w.rename_selected, "F2", "Edit the selected item's id", context=tree_ctx)
     w.act_delete = make_action(w, "&Delete", w.delete_selected, QKeySequence.Delete,
                                "Delete the selected items", context=tree_ctx)
     w.act_delete.setIcon(st.standardIcon(QStyle.SP_TrashIcon))
+    w.act_reset_layout = make_action(w, "&Reset layout", w.reset_layout,
+                                     tip="Put every panel back where it starts, at its starting size")
+    w.act_shortcuts = make_action(w, "&Keyboard shortcuts", lambda: ShortcutsDialog(w).exec(), QKeySequence.HelpContents,
+                                  "Every command with its keys")
     w.act_about = make_action(w, "&About", lambda: about(w))
     for act in (w.act_duplicate, w.act_rename, w.act_delete):
         w.tree.addAction(act)
@@ -93,13 +105,17 @@ def install_menus(w) -> None:
     edit.addActions([w.act_undo, w.act_redo])
     edit.addSeparator()
     edit.addActions(add_actions(w))
+    edit.addAction(w.act_add_union)
     edit.addSeparator()
     edit.addActions(item_actions(w))
     w.view_menu = mb.addMenu("&View")
     w.view_menu.addAction(w.tree_dock.toggleViewAction())
     w.view_menu.addAction(w.inspector_dock.toggleViewAction())
+    w.view_menu.addSeparator()
+    w.view_menu.addAction(w.act_reset_layout)
+    w.view_menu.addSeparator()  # the toggles of the panels added later go below
     help_menu = mb.addMenu("&Help")
-    help_menu.addAction(w.act_about)
+    help_menu.addActions([w.act_shortcuts, w.act_about])
 
     tb = w.addToolBar("Main")
     tb.setObjectName("toolbar-main")
@@ -120,5 +136,49 @@ def tree_menu(w) -> QMenu:
     return menu
 
 
+def about_text() -> str:
+    return (f"<b>disasm-gui {__version__}</b><br>Robotic disassembly planning with visual-servoing costs."
+            f"<br>Qt {qVersion()}, PySide6 {PySide6.__version__}")
+
+
 def about(w) -> None:
-    QMessageBox.about(w, "About disasm-gui", "disasm-gui: robotic disassembly planning with visual-servoing costs.")
+    QMessageBox.about(w, "About disasm-gui", about_text())
+
+
+def shortcut_rows(w) -> list:
+    """(menu, command, keys) of every action in the menu bar that has a shortcut, menu order."""
+    rows = []
+
+    def walk(menu, path):
+        for act in menu.actions():
+            if act.menu() is not None:
+                walk(act.menu(), path + [act.menu().title().replace("&", "")])
+            elif not act.isSeparator() and act.shortcuts():
+                keys = ", ".join(k.toString(QKeySequence.NativeText) for k in act.shortcuts())
+                rows.append((" › ".join(path), act.text().replace("&", ""), keys))
+
+    for top in w.menuBar().actions():
+        if top.menu() is not None:
+            walk(top.menu(), [top.menu().title().replace("&", "")])
+    return rows
+
+
+class ShortcutsDialog(QDialog):
+    """Help › Keyboard shortcuts: every menu command with its keys."""
+
+    def __init__(self, w):
+        super().__init__(w)
+        self.setWindowTitle("Keyboard shortcuts")
+        lay = QVBoxLayout(self)
+        self.table = QTreeWidget()
+        self.table.setHeaderLabels(["Menu", "Command", "Keys"])
+        self.table.setRootIsDecorated(False)
+        for row in shortcut_rows(w):
+            QTreeWidgetItem(self.table, list(row))
+        for c in range(3):
+            self.table.resizeColumnToContents(c)
+        lay.addWidget(self.table)
+        buttons = QDialogButtonBox(QDialogButtonBox.Close)
+        buttons.rejected.connect(self.reject)
+        lay.addWidget(buttons)
+        self.resize(640, 520)

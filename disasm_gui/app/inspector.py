@@ -71,7 +71,9 @@ class Inspector(QScrollArea):
         self.item_id = None
         self.section = "product"
         self.setWidgetResizable(True)
-        self.setHorizontalScrollBarPolicy(Qt.ScrollBarAlwaysOff)
+        # never clipped: a panel narrower than its fields scrolls sideways too
+        self.setHorizontalScrollBarPolicy(Qt.ScrollBarAsNeeded)
+        self.setMinimumWidth(220)
         body = QWidget()
         self.setWidget(body)
         lay = QVBoxLayout(body)
@@ -209,6 +211,17 @@ class Inspector(QScrollArea):
         editor.changed.connect(self._on_change)
         editor.documentReplaced.connect(lambda _doc: self.show_item(None))
         self.show_item(None)
+
+    def comfortable_width(self) -> int:
+        """A width showing every section without a sideways scroll bar (the widest section's
+        minimum, the vertical scroll bar and the frame), at least 340 px."""
+        body = self.widget()
+        widest = body.minimumSizeHint().width()
+        for box in (self.item_box, self.member_box, self.pose_box, self.features_box, self.tool_box,
+                    self.cost_box, self.settings_box):
+            widest = max(widest, box.minimumSizeHint().width() + 12)
+        bar = self.style().pixelMetric(self.style().PixelMetric.PM_ScrollBarExtent)
+        return max(340, widest + bar + 2 * self.frameWidth() + 4)
 
     def _setting_widget(self, section, name, kind):
         if kind == "bool":

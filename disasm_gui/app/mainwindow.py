@@ -11,7 +11,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtCore import QItemSelectionModel, QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QGuiApplication
 from PySide6.QtWidgets import QAbstractItemView, QDockWidget, QHeaderView, QLabel, QMainWindow, QTreeView
 
 from ..core.document import Document
@@ -21,12 +22,14 @@ from ..core.product.problems import ProductError
 from .actions import install_actions, install_menus, tree_menu
 from .icons import icon
 from .inspector import Inspector
-from .itemediting import add_command, added_id, target_parent
+from .itemediting import add_command, added_id, deletion_effects, target_parent
 from .matrixtabs import MatrixTabs
 from .prompter import PRODUCT_SUFFIXES, Prompter
 from .treemodel import ProductTreeModel
 from .undo import Editor
-from .windowstate import add_recent, has_layout, recent_files, restore_layout, save_layout
+from .windowstate import (
+    SPLITTER_HANDLE, add_recent, dock_size, first_geometry, layout_problems, recent_files, restore_layout, save_layout,
+)
 from .worker import Worker
 
 APP_NAME = "disasm-gui"
@@ -56,9 +59,13 @@ class MainWindow(QMainWindow):
         self._syncing = False
         self._shown_once = False
         self._autosaved_path = None  # the original path of the autosave this window wrote
+        self._dock_defaults = {}  # dock -> (area, share, minimum): where reset_layout puts it
+        self._layout_restored = False
         self.setWindowIcon(icon("app"))
         self.setObjectName("MainWindow")
         self.setDockNestingEnabled(True)
+        # dock separators wide enough to grab (the style's are 1-4 px)
+        self.setStyleSheet(f"QMainWindow::separator {{ width: {SPLITTER_HANDLE}px; height: {SPLITTER_HANDLE}px; }}")
         # the tree and the inspector run the full height; bottom panels sit under the centre
         self.setCorner(Qt.BottomLeftCorner, Qt.LeftDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
@@ -73,7 +80,8 @@ class MainWindow(QMainWindow):
         self._make_matrices()
         self.inspector = Inspector(self.editor, self)
         self.inspector.selectRequested.connect(lambda i: self.select(i))
-        self.inspector_dock = self._dock(self.inspector, "Inspector", "inspector", Qt.RightDockWidgetArea)
+        self.inspector_dock = self._dock(self.inspector, "Inspector", "inspector", Qt.RightDockWidgetArea,
+                                         share=0.23, minimum=self.inspector.comfortable_width())
         install_actions(self)
         install_menus(self)
         self.status_label = QLabel()
@@ -87,23 +95,28 @@ class MainWindow(QMainWindow):
         self.servo_state = "off"  # "off", "computing", "ready", "failed"
 
         self.setAcceptDrops(True)
-        self.resize(1400, 880)
-        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
-        restore_layout(self, self.settings)
+        self.resize(first_geometry(self._available()).size())
         self._on_replaced(self.editor.document)
         self.plan_panels = None
         if plan_panels:
             from .planpanels import install_plan_panels  # the plan view (a tab) and the servo playback (a dock)
 
             self.plan_panels = install_plan_panels(self)
-        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
+        # every dock exists now: restore the saved layout once (a dock restored on its own
+        # after the rest lands outside the dock areas), else start from the screen's size
+        self._layout_restored = restore_layout(self, self.settings)
+        if not self._layout_restored:
+            self.setGeometry(first_geometry(self._available()))
 
     # --- construction --------------------------------------------------------------------------
-    def _dock(self, widget, title, name, area):
+    def _dock(self, widget, title, name, area, share=0.2, minimum=0):
+        """The one place docks are made. ``share``: its default width (left, right) or
+        height (top, bottom) as a fraction of the window's, at least ``minimum`` pixels."""
         dock = QDockWidget(title, self)
         dock.setObjectName(f"dock-{name}")
         dock.setWidget(widget)
         self.addDockWidget(area, dock)
+        self._dock_defaults[dock] = (area, share, minimum)
         return dock
 
     def _make_tree(self):
@@ -125,7 +138,8 @@ class MainWindow(QMainWindow):
         tree.header().resizeSection(0, 190)
         tree.selectionModel().currentChanged.connect(self._on_tree_current)
         self.tree = tree
-        self.tree_dock = self._dock(tree, "Product", "tree", Qt.LeftDockWidgetArea)
+        tree.setMinimumWidth(200)
+        self.tree_dock = self._dock(tree, "Product", "tree", Qt.LeftDockWidgetArea, share=0.19, minimum=300)
 
     def _make_matrices(self):
         self.tabs = MatrixTabs(self.editor, self)
@@ -135,16 +149,17 @@ class MainWindow(QMainWindow):
         self.tool_combo = self.tabs.tool_combo
         self.setCentralWidget(self.tabs)
 
-    def add_panel(self, widget, title: str, area=Qt.RightDockWidgetArea, name: str = None):
+    def add_panel(self, widget, title: str, area=Qt.RightDockWidgetArea, name: str = None, share=0.25,
+                  minimum=0):
         """Add a panel: a dock widget in ``area``, or with ``area=None`` a tab next to the
-        matrices. Returns the dock (or the tab index). The View menu gets a toggle."""
+        matrices. Returns the dock (or the tab index). The View menu gets a toggle. Panels
+        added while the window is constructed (before the saved layout is restored) come
+        back where the user left them; ``share`` and ``minimum``: see ``_dock``."""
         name = name or title.lower().replace(" ", "-")
         if area is None:
             return self.tabs.addTab(widget, title)
-        dock = self._dock(widget, title, name, area)
+        dock = self._dock(widget, title, name, area, share, minimum)
         self.view_menu.addAction(dock.toggleViewAction())
-        if has_layout(self.settings):
-            self.restoreDockWidget(dock)
         return dock
 
     # --- document life ---------------------------------------------------------------------------
@@ -221,14 +236,53 @@ class MainWindow(QMainWindow):
             return self.save()
         return answer == "discard"
 
+    # --- layout ------------------------------------------------------------------------------
+    def _available(self):
+        screen = self.screen() or QGuiApplication.primaryScreen()
+        return screen.availableGeometry()
+
     def _default_dock_sizes(self):
-        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 360], Qt.Horizontal)
+        """Each docked panel at its default share of the window (windowstate.dock_size)."""
+        for horizontal in (True, False):
+            extent = self.width() if horizontal else self.height()
+            docks, sizes = [], []
+            for dock, (area, share, minimum) in self._dock_defaults.items():
+                if dock.isFloating() or (area in (Qt.LeftDockWidgetArea, Qt.RightDockWidgetArea)) != horizontal:
+                    continue
+                docks.append(dock)
+                sizes.append(dock_size(share, minimum, extent))
+            if docks:
+                self.resizeDocks(docks, sizes, Qt.Horizontal if horizontal else Qt.Vertical)
+
+    def reset_layout(self):
+        """View › Reset layout: every panel docked where it starts, shown, at its default
+        size; a window that is not maximized is sized from the screen again."""
+        for dock, (area, _share, _minimum) in self._dock_defaults.items():
+            dock.setFloating(False)
+            self.addDockWidget(area, dock)
+            dock.show()
+        self.addToolBar(Qt.TopToolBarArea, self.toolbar)
+        self.toolbar.show()
+        if not (self.isMaximized() or self.isFullScreen()):
+            self.setGeometry(first_geometry(self._available()))
+        self._default_dock_sizes()
+
+    def _check_layout(self):
+        """After showing a restored layout: reset it when it does not fit (windowstate.layout_problems)."""
+        problems = layout_problems(self)
+        if problems:
+            self.reset_layout()
+            self.statusBar().showMessage("The saved layout did not fit this screen (" + problems[0]
+                                         + "): the default layout is back.", 10000)
+        return problems
 
     def showEvent(self, event):
         super().showEvent(event)
         if not self._shown_once:
             self._shown_once = True
-            if not has_layout(self.settings):
+            if self._layout_restored:
+                QTimer.singleShot(0, self._check_layout)  # once the restored layout is laid out
+            else:
                 self._default_dock_sizes()
 
     def closeEvent(self, event):
@@ -370,8 +424,9 @@ class MainWindow(QMainWindow):
                 item_id = None
             if source is not self.tree:
                 ix = self.tree_model.index_for_id(item_id)
-                if ix.isValid():
-                    self.tree.setCurrentIndex(ix)
+                if ix.isValid():  # the item alone: a selection made before does not stay
+                    flags = QItemSelectionModel.ClearAndSelect | QItemSelectionModel.Rows
+                    self.tree.selectionModel().setCurrentIndex(ix, flags)
                     self.tree.scrollTo(ix)
             self.tabs.show_item(item_id, source)
             self.inspector.show_item(item_id, section)
@@ -422,10 +477,32 @@ class MainWindow(QMainWindow):
         self.select(new_id)
         return new_id
 
-    def delete_selected(self):
+    def delete_selected(self) -> bool:
+        """Delete the selected items; more than one, or one that takes unions, members,
+        fastener links or costs with it, only after the user agreed to the list of what goes."""
         ids = self.selected_ids()
-        if ids:
-            self.editor.push(DeleteItems(ids))
+        if not ids:
+            return False
+        lines, ask = deletion_effects(self.document.product, ids)
+        if ask:
+            text = "This deletes:\n" + "\n".join(f"• {line}" for line in lines) + "\n\n(Undo brings it all back.)"
+            if not self.prompter.confirm("Delete", text):
+                return False
+        return self.editor.push(DeleteItems(ids))
+
+    def add_union_dialog(self, a=None, b=None) -> bool:
+        """Edit › Add union…: ask for the union (the current component is the first end)."""
+        p = self.document.product
+        if len(p.components) < 2:
+            self.editor.refuse("a union joins two components: add another component first")
+            return False
+        if a is None and p.kind_of(self.current_id()) == "component":
+            a = self.current_id()
+        command = self.prompter.ask_union(p, a, b)
+        if command is None or not self.editor.push(command):
+            return False
+        self.select(command.a)
+        return True
 
     def duplicate_selected(self):
         key = self.tree_model.id_at(self.tree.currentIndex())

@@ -37,6 +37,7 @@ class MatrixTabs(QTabWidget):
                 top.addWidget(self.tool_combo)
             desc = QLabel(model.describe())
             desc.setStyleSheet("color: #555")
+            desc.setWordWrap(True)  # all of it, in a narrow window too
             top.addWidget(desc, 1)
             lay.addLayout(top)
             lay.addWidget(view, 1)

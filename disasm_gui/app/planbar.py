@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (
-    QCheckBox, QComboBox, QDoubleSpinBox, QHBoxLayout, QLabel, QProgressBar, QPushButton, QToolButton, QWidget,
+    QCheckBox, QComboBox, QDoubleSpinBox, QHBoxLayout, QLabel, QProgressBar, QPushButton, QToolButton, QVBoxLayout,
+    QWidget,
 )
 
 from .plancontroller import PlanRequest
@@ -15,8 +16,12 @@ from .planjobs import DEFAULT_TIME_LIMIT, PLANNERS
 class PlanRequestBar(QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
-        top = QHBoxLayout(self)
-        top.setContentsMargins(0, 0, 0, 0)
+        rows = QVBoxLayout(self)  # two rows: the panel fits a narrow window
+        rows.setContentsMargins(0, 0, 0, 0)
+        rows.setSpacing(2)
+        top, options = QHBoxLayout(), QHBoxLayout()
+        rows.addLayout(top)
+        rows.addLayout(options)
         self.target_combo = QComboBox()
         self.target_combo.setToolTip("the component or subassembly to get out")
         self.target_combo.setMinimumContentsLength(16)
@@ -52,11 +57,14 @@ class PlanRequestBar(QWidget):
         keep.setRetainSizeWhenHidden(True)  # shown while a job runs; the bar does not jump
         self.progress.setSizePolicy(keep)
         self.progress.setVisible(False)
-        for w in (QLabel("Target:"), self.target_combo, self.from_selection, QLabel("Planners:"), self.planner_combo,
-                  self.servo_check, self.live_check, QLabel("limit:"), self.time_limit, self.plan_button,
-                  self.cancel_button, self.progress):
+        for w in (QLabel("Target:"), self.target_combo, self.from_selection, self.plan_button, self.cancel_button,
+                  self.progress):
             top.addWidget(w)
         top.addStretch(1)
+        for w in (QLabel("Planners:"), self.planner_combo, self.servo_check, self.live_check, QLabel("time limit:"),
+                  self.time_limit):
+            options.addWidget(w)
+        options.addStretch(1)
 
     def fill_targets(self, product) -> None:
         """The product's components and subassemblies, keeping the current target if it stays."""

@@ -38,6 +38,7 @@ from .plancontroller import PlanController
 from .planjobs import PLANNERS, TITLES, plan_difference, replan_summary
 from .plansteps import PlanPane
 from .servopanel import ServoPanel
+from .windowstate import SPLITTER_HANDLE
 
 
 class PlanView(QWidget):
@@ -90,6 +91,8 @@ class PlanView(QWidget):
         for pane in self.panes.values():
             pane.stepChosen.connect(self._on_step_chosen)
         tables = QSplitter(Qt.Horizontal)
+        tables.setHandleWidth(SPLITTER_HANDLE)
+        tables.setChildrenCollapsible(False)
         for name in PLANNERS:
             tables.addWidget(self.panes[name])
         self.difference = QLabel()
@@ -126,6 +129,7 @@ class PlanView(QWidget):
         ul.addWidget(self.difference)
         ul.addLayout(actions)
         split = QSplitter(Qt.Horizontal)  # the plans, and the product graph on their right
+        split.setHandleWidth(SPLITTER_HANDLE)
         split.addWidget(upper)
         split.addWidget(self.graph)
         split.setStretchFactor(0, 5)

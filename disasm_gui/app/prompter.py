@@ -68,6 +68,19 @@ class Prompter:
         answer = box.exec()
         return {QMessageBox.Yes: "recover", QMessageBox.Discard: "discard"}.get(answer, "later")
 
+    def confirm(self, title, text) -> bool:
+        """A yes / cancel question (Cancel is the default)."""
+        box = QMessageBox(QMessageBox.Question, title, text, QMessageBox.Yes | QMessageBox.Cancel, self.window)
+        box.setDefaultButton(QMessageBox.Cancel)
+        return box.exec() == QMessageBox.Yes
+
+    def ask_union(self, product, a=None, b=None):
+        """The Add union dialog; the SetUnion command to push, or None (cancelled)."""
+        from .uniondialog import UnionDialog
+
+        dialog = UnionDialog(product, a, b, self.window)
+        return dialog.command if dialog.exec() == QDialog.Accepted else None
+
     def open_file(self, start) -> str:
         path, _ = QFileDialog.getOpenFileName(self.window, "Open product", start, "Products (*.yaml *.yml);;All files (*)")
         return path or None

@@ -34,9 +34,11 @@ from ..core.servo.tasks import ServoInputError, resolve_camera
 from .servoimage import ImagePlane
 from .servoplots import ServoPlots
 from .servotransport import Transport
+from .windowstate import SPLITTER_HANDLE
 from .worker import Worker
 
 TICK_MS = 40
+PLOT_MIN_HEIGHT = 95  # below this a plot's ticks overlap and its title is cut
 
 
 class ServoPanel(QWidget):
@@ -94,9 +96,13 @@ class ServoPanel(QWidget):
         top.addWidget(self.export_button)
 
         self.image = ImagePlane()
+        self.image.setMinimumSize(220, 200)
         self.plots = ServoPlots()
+        self.plots.setMinimumSize(260, 3 * PLOT_MIN_HEIGHT)  # three plots, each readable
         self.plots.seekRequested.connect(self.seek)
         split = QSplitter(Qt.Horizontal)
+        split.setHandleWidth(SPLITTER_HANDLE)
+        split.setChildrenCollapsible(False)
         split.addWidget(self.image)
         split.addWidget(self.plots)
         split.setStretchFactor(0, 5)

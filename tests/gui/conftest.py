@@ -63,6 +63,9 @@ class ScriptedPrompter:
         self.asked_recover = []
         self.open_answer = None
         self.save_answer = None
+        self.confirm_answers = []  # answers to give to yes / cancel questions, in turn; yes when none left
+        self.confirmations = []  # (title, text) asked
+        self.union_answer = None  # (product, a, b) -> a SetUnion command or None
 
     def warn(self, title, text):
         self.warnings.append(text)
@@ -77,6 +80,13 @@ class ScriptedPrompter:
     def ask_recover(self, recovery):
         self.asked_recover.append(recovery)
         return self.recover_answer
+
+    def confirm(self, title, text):
+        self.confirmations.append((title, text))
+        return self.confirm_answers.pop(0) if self.confirm_answers else True
+
+    def ask_union(self, product, a=None, b=None):
+        return self.union_answer(product, a, b) if self.union_answer is not None else None
 
     def open_file(self, start):
         return self.open_answer
