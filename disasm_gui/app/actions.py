@@ -23,7 +23,9 @@ from .icons import icon
 def make_action(parent, text, slot, shortcut=None, tip=None, icon_kind=None, context=None) -> QAction:
     """A QAction calling ``slot()`` (no arguments) when triggered."""
     act = QAction(text, parent)
-    if shortcut is not None:
+    if isinstance(shortcut, QKeySequence.StandardKey):
+        act.setShortcuts(shortcut)  # every binding the platform has for it
+    elif shortcut is not None:
         act.setShortcut(QKeySequence(shortcut))
     if tip:
         act.setStatusTip(tip)

@@ -111,6 +111,16 @@ def export_plan(plan, path) -> dict:
     return doc
 
 
+def export_trajectory(traj, cost, path) -> dict:
+    """Write a servo trajectory as its disasm-servo/1 JSON (SPEC §5): the CLI's document
+    (core servo.trajectory_to_json), written as the CLI writes it; returns the document."""
+    from ..core.servo.servo import trajectory_to_json
+
+    doc = trajectory_to_json(traj, cost)
+    write_text_atomic(json.dumps(doc, indent=2, allow_nan=False) + "\n", path)
+    return doc
+
+
 # --- images -----------------------------------------------------------------------------------
 def export_png(item, path, width: int | None = None) -> str:
     """A PlotItem (or a GraphicsScene) as a PNG of ``width`` pixels (default: its size on screen)."""

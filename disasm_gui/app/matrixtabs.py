@@ -44,6 +44,8 @@ class MatrixTabs(QTabWidget):
             self.addTab(page, TITLES[name])
             self.models[name] = model
             self.views[name] = view
+        # after the models' own handlers (connected above): the choice shows the tool they show
+        editor.documentReplaced.connect(lambda _doc: self.fill_tool_combo(editor.product.tool_ids()))
 
     def _on_current(self, view, current):
         if current.isValid():
@@ -63,6 +65,7 @@ class MatrixTabs(QTabWidget):
         if model.tool in tools:
             combo.setCurrentIndex(tools.index(model.tool))
         combo.blockSignals(False)
+        model.set_tool(combo.currentData())  # one truth: the table is the tool the choice says
 
     def _on_tool_chosen(self, row):
         if row >= 0:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (
-    QCheckBox, QComboBox, QDoubleSpinBox, QHBoxLayout, QLabel, QProgressBar, QPushButton, QToolButton, QVBoxLayout,
+    QCheckBox, QComboBox, QDoubleSpinBox, QHBoxLayout, QLabel, QProgressBar, QToolButton, QVBoxLayout,
     QWidget,
 )
 
@@ -45,10 +45,9 @@ class PlanRequestBar(QWidget):
         self.time_limit.setSuffix(" s")
         self.time_limit.setToolTip("time limit of the optimal search; past it, its best plan comes back "
                                    "with a lower bound")
-        self.plan_button = QPushButton("Plan")
-        self.plan_button.setDefault(True)
-        self.cancel_button = QPushButton("Cancel")
-        self.cancel_button.setEnabled(False)
+        # the plan view gives these their actions (Plan › Plan the target, Cancel planning)
+        self.plan_button = QToolButton()
+        self.cancel_button = QToolButton()
         self.progress = QProgressBar()
         self.progress.setRange(0, 1000)
         self.progress.setTextVisible(False)
@@ -111,5 +110,4 @@ class PlanRequestBar(QWidget):
         self.progress.setValue(int(round(1000 * fraction)))
 
     def set_busy(self, busy: bool) -> None:
-        self.cancel_button.setEnabled(busy)
         self.progress.setVisible(busy)

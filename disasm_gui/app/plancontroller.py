@@ -38,6 +38,17 @@ class PlanRequest:
     time_limit: float = DEFAULT_TIME_LIMIT
 
 
+def planned_text(res: PlanResults, elapsed: str = "") -> str:
+    """The status line after a planning job: planned, planned in part, or failed (with why)."""
+    if not any(not k.endswith(":base") for k in res.plans):
+        first = next(iter(res.errors.values()), "no planner ran")
+        return f"Planning {res.target} failed: {first}"
+    text = f"Planned {res.target}{elapsed}."
+    for name, why in res.errors.items():
+        text += f" The {'optimal' if name == 'optimal' else 'paper'} planner failed: {why}"
+    return text
+
+
 class PlanController(QObject):
     status = Signal(str)  # one line for the panel's status
     progress = Signal(float, str)  # fraction, message of the running job
@@ -49,6 +60,7 @@ class PlanController(QObject):
     replanDue = Signal()  # live replanning: the pause after an edit is over
     trajectoryReady = Signal(object, float, object)  # the trajectory, its servo cost, the product
     trajectoryFailed = Signal(str)
+    staleChanged = Signal()  # the results went stale (an edit, a failed replan) or fresh again
 
     def __init__(self, editor, parent=None):
         super().__init__(parent)
@@ -58,6 +70,8 @@ class PlanController(QObject):
         self.results: Optional[PlanResults] = None  # the last PlanResults
         self.replans = {}  # planner -> [Replan] (latest last)
         self.target = None  # what the results are for
+        self.stale = ""  # why the results shown no longer hold ("" while they do)
+        self.replan_failures = {}  # planner -> why the rest could not be replanned
         self.messages = []  # what went wrong, newest last
         self.debounce = QTimer(self)
         self.debounce.setSingleShot(True)
@@ -77,6 +91,15 @@ class PlanController(QObject):
         self.results = None
         self.replans = {}
         self.target = None
+        self._set_stale("")
+
+    def _set_stale(self, why: str, planner_failure=None) -> None:
+        if planner_failure is None:
+            self.replan_failures = {}
+        else:
+            self.replan_failures[planner_failure[0]] = planner_failure[1]
+        self.stale = why
+        self.staleChanged.emit()
 
     def edited(self, live: bool) -> None:
         """The product was edited: the plans are dropped (target gone) or stale (replanned when live)."""
@@ -84,6 +107,9 @@ class PlanController(QObject):
             self.drop(f"The target {self.target} is gone: pick another one.")
             return
         planning = self.results is not None or self.worker.is_busy("plan")  # a job on the old product is stale
+        if self.results is not None:
+            self._set_stale("Stale: the product changed after this plan was made"
+                            + (" — replanning shortly…" if live else ". Press Plan to replan."))
         if planning and self.target is not None and live:
             self.status.emit("Edited: replanning shortly…")
             self.debounce.start()
@@ -93,6 +119,7 @@ class PlanController(QObject):
         self.results = None
         self.replans = {}
         self.target = None
+        self._set_stale("")
         self.cleared.emit(message)
         self.busyChanged.emit()
 
@@ -138,10 +165,11 @@ class PlanController(QObject):
 
     def _on_planned(self, res: PlanResults, task, use_servo: bool):
         self.results = res
+        self._set_stale("")
         elapsed = f" in {task.elapsed_s:.2f} s" if task.elapsed_s is not None else ""
         note = "" if res.servo_used or not use_servo else (
             " Servo costs not used: " + (res.servo_error or "the servo is disabled in the product") + ".")
-        self.status.emit(f"Planned {res.target}{elapsed}.{note}")
+        self.status.emit(planned_text(res, elapsed) + note)
         self.resultsChanged.emit(True)
         self.planned.emit()
 
@@ -152,6 +180,7 @@ class PlanController(QObject):
     def _on_cancelled(self, res):
         if isinstance(res, PlanResults):
             self.results = res
+            self._set_stale("")
             self.resultsChanged.emit(True)
             self.status.emit("Cancelled: the best plan found so far is shown (not proven optimal).")
         else:
@@ -179,7 +208,8 @@ class PlanController(QObject):
         task.document = self.editor.document
         task.finished.connect(lambda rest, p=plan, t=task: self._current(t, "replan")
                               and self._on_replanned(planner, p, r, rest))
-        task.failed.connect(lambda exc, t=task: self._current(t, "replan") and self._on_replan_failed(r, exc))
+        task.failed.connect(lambda exc, t=task: self._current(t, "replan")
+                            and self._on_replan_failed(planner, r, exc))
         task.cancelled.connect(lambda _res, t=task: self._current(t, "replan")
                                and self.status.emit("Replanning cancelled."))
         task.ended.connect(self.busyChanged.emit)
@@ -196,11 +226,12 @@ class PlanController(QObject):
         self.results.plans[planner] = combine(plan, r, rest)
         self.results.rest[planner] = rest
         self.results.errors.pop(planner, None)
+        self.replan_failures.pop(planner, None)
         self.status.emit(f"Replanned the rest from step {len(r.kept) + 1}.")
         self.resultsChanged.emit(False)
         self.planned.emit()
 
-    def _on_replan_failed(self, r, exc):
+    def _on_replan_failed(self, planner, r, exc):
         if isinstance(exc, UnreachableTarget):
             msg = (f"After step {r.failed_index + 1} failed ({r.excluded} excluded), {exc.target} cannot be "
                    f"extracted any more: " + "; ".join(exc.reasons))
@@ -208,6 +239,9 @@ class PlanController(QObject):
             msg = f"Replanning failed: {exc}"
         self.status.emit(msg)
         self.messages.append(msg)
+        # the plan on screen is the one whose step failed: it no longer holds
+        self._set_stale(self.stale, (planner, f"{msg}. The plan shown is the one in which step "
+                                     f"{r.failed_index + 1} failed: it cannot be carried out as it stands."))
 
     def can_undo_replan(self, planner: str) -> bool:
         return bool(self.replans.get(planner)) and not self.busy()
@@ -220,6 +254,7 @@ class PlanController(QObject):
         if not rs:
             self.replans.pop(planner)
         self.results.plans[planner] = r.old_plan
+        self.replan_failures.pop(planner, None)
         self.resultsChanged.emit(False)
         return True
 

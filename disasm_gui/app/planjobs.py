@@ -15,14 +15,13 @@ from typing import Optional
 from ..core.servo import costs as core_costs
 from ..core.planning.paper_planner import plan_paper
 from ..core.planning.plan import SEPARATE, UNFASTEN, Plan, PlanState, state_after
-from ..core.planning.planner import plan_optimal, relevant_pairs
+from ..core.planning.planner import DEFAULT_TIME_LIMIT, plan_optimal, relevant_pairs
 from ..core.progress import Cancelled
 from ..core.planning.rules import PlanningError, UnreachableTarget
 from ..core.servo.tasks import ServoInputError
 
 PLANNERS = ("optimal", "paper")
 TITLES = {"optimal": "Optimal plan", "paper": "The paper's plan"}
-DEFAULT_TIME_LIMIT = 30.0
 FAILURES = {
     "tool": "the tool broke (exclude the tool)",
     "item": "the part is seized (exclude the item)",

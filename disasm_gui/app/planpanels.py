@@ -89,6 +89,7 @@ def install_plan_panels(window) -> PlanPanels:
 
     view.highlightChanged.connect(on_highlight)
     view.itemSelected.connect(lambda item_id: window.select(item_id))
+    window.itemSelected.connect(servo.follow_selection)
 
     def on_current(current, _previous):
         view.set_selection(window.tree_model.id_at(current))
@@ -99,30 +100,20 @@ def install_plan_panels(window) -> PlanPanels:
 
 
 def _add_plan_menu(window, view, servo) -> None:
-    """A Plan menu (before Help) with the plan view's actions and their shortcuts."""
+    """A Plan menu (before Help) with the plan view's own actions (the same QActions as its
+    buttons: one enablement) and the servo playback's play / pause."""
     from PySide6.QtGui import QKeySequence
 
     def show_plan_tab():
         window.tabs.setCurrentWidget(view)
 
-    def plan_now():
-        show_plan_tab()
-        view.run(reason="user")
-
     menu = QMenu("&Plan", window)
-    act_plan = menu.addAction("&Plan the target", plan_now)
-    act_plan.setObjectName("plan-run")
-    act_plan.setShortcut(QKeySequence("F5"))
-    act_cancel = menu.addAction("&Cancel planning", lambda: view.cancel() if view.busy() else None)
-    act_cancel.setShortcut(QKeySequence("Shift+F5"))
+    view.act_plan.triggered.connect(show_plan_tab)  # from the menu or F5: show what runs
+    menu.addActions([view.act_plan, view.act_cancel])
     menu.addSeparator()
-    menu.addAction(view.act_fail_tool)
-    menu.addAction(view.act_fail_item)
-    menu.addAction("&Undo replan", view.undo_replan)
+    menu.addActions([view.act_fail_tool, view.act_fail_item, view.act_undo_replan])
     menu.addSeparator()
-    act_export = menu.addAction("&Export plan…", view.export_dialog)
-    act_export.setShortcut(QKeySequence("Ctrl+E"))
-    menu.addAction("Export product &graph as PNG…", view.export_graph_dialog)
+    menu.addActions([view.act_export, view.act_export_graph])
     menu.addSeparator()
     act_play = menu.addAction("Play / pause the &trajectory", servo.toggle)
     act_play.setShortcut(QKeySequence("Ctrl+Space"))

@@ -14,6 +14,8 @@ from .planjobs import TITLES, Replan, totals_text
 
 COLUMNS = ("#", "action", "item", "union", "tool", "cost", "servo", "tool change", "running total")
 HEADERS = ("#", "action", "item", "union", "tool", "cost", "servo", "change", "total")  # short, on screen
+UNION_COLUMN = 3
+UNION_MAX_WIDTH = 260  # px: past it the union is elided (its tooltip has it whole)
 STATUS_TEXT = {"done": "done before the failure", "failed": "failed", "dropped": "replaced by the new rest",
                "new": "replanned", "normal": ""}
 
@@ -34,6 +36,13 @@ class PlanStepsModel(QAbstractTableModel):
         self.plan = None
         self._strike = QFont()
         self._strike.setStrikeOut(True)
+        self.dim = False  # a stale plan: every row greyed
+
+    def set_dim(self, dim: bool) -> None:
+        if dim != self.dim:
+            self.dim = dim
+            if self.rows:
+                self.dataChanged.emit(self.index(0, 0), self.index(len(self.rows) - 1, len(COLUMNS) - 1))
 
     def set_plan(self, plan: Optional[Plan], replan: Optional[Replan] = None) -> None:
         self.beginResetModel()
@@ -110,7 +119,7 @@ class PlanStepsModel(QAbstractTableModel):
         if role == Qt.BackgroundRole:
             return {"failed": QBrush(QColor(255, 205, 205)), "new": QBrush(QColor(214, 245, 214)),
                     "dropped": QBrush(QColor(243, 243, 243))}.get(status)
-        if role == Qt.ForegroundRole and status in ("done", "dropped"):
+        if role == Qt.ForegroundRole and (self.dim or status in ("done", "dropped")):
             return QBrush(QColor(130, 130, 130))
         if role == Qt.FontRole and status in ("failed", "dropped"):
             return self._strike
@@ -122,6 +131,8 @@ class PlanStepsModel(QAbstractTableModel):
                 tip += f"; mounting {s.tool} first costs {s.tool_change_cost:.3f}"
             if STATUS_TEXT[status]:
                 tip += f" — {STATUS_TEXT[status]}"
+            if self.dim:
+                tip += " — stale: see above the table"
             return tip
         return None
 
@@ -152,24 +163,46 @@ class PlanPane(QWidget):
         self.table.setAlternatingRowColors(False)
         hh = self.table.horizontalHeader()
         hh.setSectionResizeMode(QHeaderView.ResizeToContents)
-        hh.setSectionResizeMode(3, QHeaderView.Stretch)  # the union takes what is left (elided)
-        hh.setStretchLastSection(False)
+        # the union is as wide as its longest text up to UNION_MAX_WIDTH (then elided, the
+        # tooltip has it all), never squeezed by the others; the last column takes the rest
+        hh.setSectionResizeMode(UNION_COLUMN, QHeaderView.Interactive)
+        hh.setStretchLastSection(True)
         self.table.setTextElideMode(Qt.ElideRight)
         self.table.selectionModel().currentRowChanged.connect(
             lambda cur, _prev: self.stepChosen.emit(self.planner, cur.row()) if cur.isValid() else None)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
+        self.banner = QLabel()  # why the plan shown no longer holds
+        self.banner.setWordWrap(True)
+        self.banner.setStyleSheet("background: #fff1d6; color: #7a4a00; border: 1px solid #e0b060; padding: 3px")
+        self.banner.setVisible(False)
         lay.addWidget(self.title)
         lay.addWidget(self.totals)
+        lay.addWidget(self.banner)
         lay.addWidget(self.table, 1)
+        self.stale = ""
+
+    def set_stale(self, why: str) -> None:
+        """Mark the plan shown stale (greyed, with why above it), or fresh again with ""."""
+        self.stale = why if self.model.plan is not None else ""
+        self.banner.setText(self.stale)
+        self.banner.setVisible(bool(self.stale))
+        self.model.set_dim(bool(self.stale))
 
     def set_plan(self, plan, replan=None, message=""):
         self.model.set_plan(plan, replan)
+        self._fit_union_column()
         if plan is None:
             self.totals.setText(f"<span style='color:#a00'>{message}</span>" if message else "")
         else:
             extra = f"<br><i>{message}</i>" if message else ""
             self.totals.setText(totals_text(plan) + extra)
+
+    def _fit_union_column(self) -> None:
+        fm = self.table.fontMetrics()
+        texts = [union_text(s) for _st, s, _i in self.model.rows] + [HEADERS[UNION_COLUMN]]
+        widest = max(fm.horizontalAdvance(t) for t in texts) + 16
+        self.table.horizontalHeader().resizeSection(UNION_COLUMN, min(widest, UNION_MAX_WIDTH))
 
     def select_plan_index(self, index: int) -> None:
         row = self.model.row_of_plan_index(index)

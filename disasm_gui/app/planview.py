@@ -25,9 +25,9 @@ from __future__ import annotations
 from typing import Optional
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QColor
+from PySide6.QtGui import QAction, QColor, QKeySequence
 from PySide6.QtWidgets import (
-    QFileDialog, QHBoxLayout, QLabel, QMenu, QPushButton, QSizePolicy, QSplitter, QToolButton, QVBoxLayout, QWidget,
+    QFileDialog, QHBoxLayout, QLabel, QMenu, QSizePolicy, QSplitter, QToolButton, QVBoxLayout, QWidget,
 )
 
 from ..core.planning.plan import UNFASTEN, Plan
@@ -66,6 +66,7 @@ class PlanView(QWidget):
         c.cleared.connect(self._clear_plans)
         c.planned.connect(self.planned.emit)
         c.busyChanged.connect(self._update_buttons)
+        c.staleChanged.connect(self._show_stale)
         c.replanDue.connect(lambda: self.run(reason="edit"))
         c.trajectoryReady.connect(self._on_trajectory)
         c.trajectoryFailed.connect(lambda msg: self.servo_panel is not None and self.servo_panel.clear(msg))
@@ -81,9 +82,11 @@ class PlanView(QWidget):
         self.bar = PlanRequestBar()
         self.bar.from_selection.clicked.connect(self.use_selection)
         self.bar.planner_combo.currentIndexChanged.connect(self._on_planners_changed)
-        self.bar.plan_button.clicked.connect(lambda: self.run(reason="user"))
-        self.bar.cancel_button.clicked.connect(self.cancel)
+        self._make_actions()
+        self.bar.plan_button.setDefaultAction(self.act_plan)
+        self.bar.cancel_button.setDefaultAction(self.act_cancel)
         self.status = QLabel()
+        self.status.setWordWrap(True)  # a long message wraps instead of running off the panel
         self.status.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
         self.status.setStyleSheet("color: #444")
 
@@ -104,17 +107,11 @@ class PlanView(QWidget):
         self.fail_button.setToolTip("the selected step failed: replan the rest from the state before it")
         self.fail_button.setPopupMode(QToolButton.InstantPopup)
         fail_menu = QMenu(self.fail_button)
-        self.act_fail_tool = fail_menu.addAction("The tool broke: exclude it and replan",
-                                                 lambda: self.mark_failed(kind="tool"))
-        self.act_fail_item = fail_menu.addAction("The part is seized: exclude it and replan",
-                                                 lambda: self.mark_failed(kind="item"))
+        fail_menu.addActions([self.act_fail_tool, self.act_fail_item])
         self.fail_button.setMenu(fail_menu)
-        self.undo_replan_button = QPushButton("Undo replan")
-        self.undo_replan_button.clicked.connect(self.undo_replan)
-        self.export_button = QPushButton("Export plan…")
-        self.export_button.clicked.connect(self.export_dialog)
-        self.export_graph_button = QPushButton("Graph as PNG…")
-        self.export_graph_button.clicked.connect(self.export_graph_dialog)
+        self.undo_replan_button = self._button(self.act_undo_replan)
+        self.export_button = self._button(self.act_export)
+        self.export_graph_button = self._button(self.act_export_graph)
         self.replan_label = QLabel()
         self.replan_label.setWordWrap(True)
         self.replan_label.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Preferred)
@@ -142,6 +139,39 @@ class PlanView(QWidget):
         lay.addWidget(split, 1)
         self._update_buttons()
 
+    def _make_actions(self):
+        """One QAction per command, shared by this panel's buttons and the window's Plan menu
+        (planpanels.py), so both are enabled alike."""
+        def action(text, slot, shortcut=None, tip=None):
+            act = QAction(text, self)
+            act.triggered.connect(lambda _c=False: slot())
+            if shortcut is not None:
+                act.setShortcut(QKeySequence(shortcut))
+            if tip:
+                act.setToolTip(tip)
+                act.setStatusTip(tip)
+            return act
+
+        self.act_plan = action("&Plan the target", lambda: self.run(reason="user"), "F5",
+                               "plan for the target in the background")
+        self.act_plan.setIconText("Plan")
+        self.act_plan.setObjectName("plan-run")
+        self.act_cancel = action("&Cancel planning", self.cancel, "Shift+F5", "stop the planning that runs")
+        self.act_cancel.setIconText("Cancel")
+        self.act_fail_tool = action("The tool broke: exclude it and replan", lambda: self.mark_failed(kind="tool"))
+        self.act_fail_item = action("The part is seized: exclude it and replan", lambda: self.mark_failed(kind="item"))
+        self.act_undo_replan = action("&Undo replan", self.undo_replan, tip="back to the plan before the last failure")
+        self.act_export = action("&Export plan…", self.export_dialog, "Ctrl+E", "write the plan as JSON (SPEC §5)")
+        self.act_export_graph = action("Export product &graph as PNG…", self.export_graph_dialog)
+        self.act_export_graph.setIconText("Graph as PNG…")
+
+    @staticmethod
+    def _button(action):
+        b = QToolButton()
+        b.setDefaultAction(action)
+        b.setToolButtonStyle(Qt.ToolButtonTextOnly)
+        return b
+
     # --- document -----------------------------------------------------------------------------
     @property
     def product(self):
@@ -162,8 +192,10 @@ class PlanView(QWidget):
             return
         if change.structural:
             self.bar.fill_targets(self.product)
-            self.graph.set_product(self.product)
-            self.graph.set_plan(self.active_plan())
+        # every edit: a union or a fastener link added in a cell is an edge of the graph
+        # (the layout is recomputed only when the structure changed, graphview.layout_key)
+        self.graph.set_product(self.product)
+        self.graph.set_plan(self.active_plan())
         if self.servo_panel is not None:
             self.servo_panel.set_product(self.product)
         self.controller.edited(self.bar.live())
@@ -184,6 +216,8 @@ class PlanView(QWidget):
         self.graph.select(item_id)
         ok = item_id is not None and self.product.kind_of(item_id) in ("component", "subassembly")
         self.bar.from_selection.setEnabled(ok)
+        if ok and self.controller.results is None and not self.busy():
+            self.bar.set_target(item_id)  # nothing planned yet: the target is what is selected
 
     def use_selection(self) -> bool:
         if self.selection is None or self.product.kind_of(self.selection) not in ("component", "subassembly"):
@@ -233,15 +267,17 @@ class PlanView(QWidget):
     def _update_buttons(self):
         busy = self.busy()
         self.bar.set_busy(busy)
+        self.act_cancel.setEnabled(busy)
+        self.act_plan.setEnabled(self.bar.target() is not None)
         plan = self.active_plan()
         row = self._current_row()
         can_fail = plan is not None and row is not None and row[0] in ("normal", "new") and not busy
         self.fail_button.setEnabled(can_fail)
         self.act_fail_tool.setEnabled(can_fail and row[1].tool is not None)
         self.act_fail_item.setEnabled(can_fail)
-        self.undo_replan_button.setEnabled(self.controller.can_undo_replan(self.active))
-        self.export_button.setEnabled(plan is not None)
-        self.export_graph_button.setEnabled(self.product is not None)
+        self.act_undo_replan.setEnabled(self.controller.can_undo_replan(self.active))
+        self.act_export.setEnabled(plan is not None)
+        self.act_export_graph.setEnabled(self.product is not None)
 
     # --- showing plans ------------------------------------------------------------------------
     def plan(self, planner: str) -> Optional[Plan]:
@@ -271,6 +307,7 @@ class PlanView(QWidget):
             if name not in self.planners():
                 msg = msg or "not run"
             pane.set_plan(plan, rs[-1] if rs and plan is not None else None, msg if plan is None else "")
+            pane.set_stale(self.controller.replan_failures.get(name) or self.controller.stale)
         self.difference.setText(plan_difference(res.plans.get("optimal"), res.plans.get("paper")))
         self._replan_text()
         self._highlight()
@@ -284,6 +321,12 @@ class PlanView(QWidget):
                 pane.table.selectRow(row)
                 sel.blockSignals(False)
                 self._on_step_chosen(planner, row)
+
+    def _show_stale(self):
+        c = self.controller
+        for name, pane in self.panes.items():
+            pane.set_stale(c.replan_failures.get(name) or c.stale)
+        self._highlight()
 
     def _replan_text(self):
         res = self.controller.results
@@ -309,7 +352,8 @@ class PlanView(QWidget):
         plan = self.active_plan()
         self.graph.set_plan(plan)
         for name, pane in self.panes.items():
-            pane.title.setText(f"<b>{TITLES[name]}</b>" + (" — highlighted" if name == self.active and plan else ""))
+            pane.title.setText(f"<b>{TITLES[name]}</b>" + (" — highlighted" if name == self.active and plan else "")
+                               + (" — <span style='color:#a60'>stale</span>" if pane.stale else ""))
         self.highlightChanged.emit(self.highlight())
         self._replan_text()
 

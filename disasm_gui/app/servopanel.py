@@ -92,6 +92,7 @@ class ServoPanel(QWidget):
         self.act_export_plots = menu.addAction("Plots as PNG…", self.export_plots_dialog)
         self.act_export_image = menu.addAction("Image plane as PNG…", self.export_image_dialog)
         self.act_export_video = menu.addAction("Playback as video…", self.export_video_dialog)
+        self.act_export_json = menu.addAction("Trajectory as JSON (disasm-servo/1)…", self.export_json_dialog)
         self.export_button.setMenu(menu)
         top.addWidget(self.export_button)
 
@@ -153,6 +154,16 @@ class ServoPanel(QWidget):
         if i >= 0:
             combo.setCurrentIndex(i)
 
+    def follow_selection(self, item_id) -> None:
+        """The item selected in the window: the Item choice follows it (items with a pose) and,
+        when it is not the one shown, its trajectory with the chosen tool is asked for."""
+        i = self.item_combo.findData(item_id)
+        if i < 0:
+            return
+        self.item_combo.setCurrentIndex(i)
+        if self.traj is None or self.traj.item != item_id:
+            self._on_pick()
+
     def _on_pick(self):
         item, tool = self.item_combo.currentData(), self.tool_combo.currentData()
         if item is not None and tool is not None:
@@ -207,6 +218,7 @@ class ServoPanel(QWidget):
         self.act_export_plots.setEnabled(has)
         self.act_export_image.setEnabled(has)
         self.act_export_video.setEnabled(has and self.traj.samples > 0)
+        self.act_export_json.setEnabled(has)
 
     def camera(self):
         if self._camera is None and self.product is not None:
@@ -373,6 +385,26 @@ class ServoPanel(QWidget):
                          "Videos (*.avi *.mp4);;All files (*)")
         if path:
             self.export_video(path)
+        return path
+
+    def export_json(self, path) -> dict:
+        """Write the trajectory shown as SPEC §5's disasm-servo/1 JSON, byte for byte what
+        ``disasm servo --json`` writes for the same item and tool; returns the document."""
+        from .exporting import export_trajectory
+
+        return export_trajectory(self.traj, self.cost, path)
+
+    def export_json_dialog(self):
+        path = self._ask("Export the trajectory", f"{self._stem()}.json", "Servo JSON (*.json)")
+        if path:
+            from .exporting import ExportError
+
+            try:
+                self.export_json(path)
+            except ExportError as exc:
+                self._report(f"export failed: {exc}")
+                return None
+            self._report(f"wrote {path}")
         return path
 
     def export_video(self, path, fps: float | None = None, stride: int = 1):

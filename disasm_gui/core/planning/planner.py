@@ -612,8 +612,11 @@ class Search:
         return self.incumbent[0], self.incumbent[1], True, self.incumbent[0]
 
 
+DEFAULT_TIME_LIMIT = 10.0  # s: the optimal search's default time limit (the CLI's and the app's)
+
+
 def plan_optimal(product, target: str, servo=None, start: PlanState | None = None,
-                 exclude_tools=(), exclude_items=(), time_limit: float = 10.0, state=None,
+                 exclude_tools=(), exclude_items=(), time_limit: float = DEFAULT_TIME_LIMIT, state=None,
                  max_expansions=None) -> Plan:
     """The least-cost plan that extracts ``target`` (SPEC §2).
 
