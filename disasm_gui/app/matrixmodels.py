@@ -54,6 +54,7 @@ SERVO = QBrush(QColor("#f7dcb4"))
 COST = QBrush(QColor("#dcebd2"))
 
 
+_HOW_TO_ADD = ": double-click (or Space) to add it, or Edit › Add union… (Ctrl+Shift+U) to give its costs and route"
 _ROLES = frozenset((DISPLAY, EDIT, TOOLTIP, ALIGNMENT, BACKGROUND))
 
 
@@ -227,9 +228,9 @@ class MatrixModel(QAbstractTableModel):
         a, b = self._rows[r], self._cols[c]
         p = self.editor.product
         if self.name == "U_closure":
-            return f"{a} closes {b}" if v else f"{a} does not close {b}"
+            return f"{a} closes {b}" if v else f"{a} does not close {b}{_HOW_TO_ADD if a != b else ''}"
         if self.name == "U_contact":
-            return f"{a} and {b} touch" if v else f"{a} and {b} do not touch"
+            return f"{a} and {b} touch" if v else f"{a} and {b} do not touch{_HOW_TO_ADD if a != b else ''}"
         if self.name == "U":
             kinds = [k for k, x, y in ((CLOSURE, a, b), (CONTACT, a, b)) if find_union(p, x, y, k)]
             return f"{a} – {b}: {' + '.join(kinds) if kinds else 'no union'} (derived, read-only)"
