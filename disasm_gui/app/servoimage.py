@@ -49,7 +49,9 @@ class ImagePlane(pg.PlotWidget):
         self.image_message = pg.TextItem(color=(240, 240, 240), anchor=(0.5, 0.5))
         ip.addItem(self.image_message)
 
-    def clear(self) -> None:
+    def reset(self) -> None:
+        """No trajectory shown. (Not ``clear``: pyqtgraph's PlotWidget sets its own ``clear`` on
+        each instance, which removes every item from the plot.)"""
         self.frame_item.clear()
         self.border.setData([], [])
         for c in self.trace_items:

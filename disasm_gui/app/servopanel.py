@@ -99,7 +99,7 @@ class ServoPanel(QWidget):
         self.image = ImagePlane()
         self.image.setMinimumSize(220, 200)
         self.plots = ServoPlots()
-        self.plots.setMinimumSize(260, 3 * PLOT_MIN_HEIGHT)  # three plots, each readable
+        self.plots.setMinimumHeight(3 * PLOT_MIN_HEIGHT)  # three plots, each readable (its width: its titles)
         self.plots.seekRequested.connect(self.seek)
         split = QSplitter(Qt.Horizontal)
         split.setHandleWidth(SPLITTER_HANDLE)
@@ -176,8 +176,8 @@ class ServoPanel(QWidget):
         self.cost = None
         self.k = 0
         self.summary.setText(message)
-        self.image.clear()
-        self.plots.clear()
+        self.image.reset()
+        self.plots.reset()
         self.transport.set_range(0)
         self.transport.position_label.setText("")
         self._enable_controls(False)

@@ -51,9 +51,10 @@ class ServoPlots(pg.GraphicsLayoutWidget):
         self.setBackground("w")
         self.omega_plot = self.addPlot(row=0, col=0)
         _style_plot(self.omega_plot, "ω (log)")
-        self.omega_plot.setTitle(_legend_title([("ω_r (arm)", OMEGA_PENS["omega_r"].color().getRgb()),
-                                                ("ω_v (camera)", OMEGA_PENS["omega_v"].color().getRgb()),
-                                                ("ω = k_r·ω_r + k_v·ω_v", OMEGA_PENS["omega"].color().getRgb()),
+        # short titles: a title wider than the plots widget pushes the plots out of it
+        self.omega_plot.setTitle(_legend_title([("ω_r arm", OMEGA_PENS["omega_r"].color().getRgb()),
+                                                ("ω_v camera", OMEGA_PENS["omega_v"].color().getRgb()),
+                                                ("ω", OMEGA_PENS["omega"].color().getRgb()),
                                                 ("C_r = min ω", (200, 0, 0))]), size="9pt")
         self.omega_curves = {
             "omega_r": self.omega_plot.plot(pen=OMEGA_PENS["omega_r"], name="ω_r (arm)", antialias=True),
@@ -68,9 +69,8 @@ class ServoPlots(pg.GraphicsLayoutWidget):
         self.omega_plot.addItem(self.cr_point)
 
         self.velocity_plot = self.addPlot(row=1, col=0)
-        _style_plot(self.velocity_plot, "velocity")
-        self.velocity_plot.setTitle("camera velocity (m/s, rad/s): "
-                                    + _legend_title(list(zip(VELOCITY_NAMES, VELOCITY_COLOURS))), size="9pt")
+        _style_plot(self.velocity_plot, "camera m/s, rad/s")
+        self.velocity_plot.setTitle(_legend_title(list(zip(VELOCITY_NAMES, VELOCITY_COLOURS))), size="9pt")
         self.velocity_curves = [
             self.velocity_plot.plot(pen=pg.mkPen(c, width=1.5), name=n, antialias=True)
             for n, c in zip(VELOCITY_NAMES, VELOCITY_COLOURS)
@@ -99,11 +99,20 @@ class ServoPlots(pg.GraphicsLayoutWidget):
             plot.addItem(line, ignoreBounds=True)
             self.fail_lines.append(line)
 
+        self._fit_titles()
+
+    def _fit_titles(self) -> None:
+        """At least as wide as the widest title and its axis: narrower, pyqtgraph lays the
+        plots out wider than the widget and their right part is cut off."""
+        widest = max(p.titleLabel.minimumWidth() for p in self.plots())
+        self.setMinimumWidth(int(widest + self.omega_plot.getAxis("left").width() + 40))
+
     def plots(self) -> tuple:
         return (self.omega_plot, self.velocity_plot, self.joint_plot)
 
-    def clear(self) -> None:
-        """No curves, and sensible empty axes: ω over 0..100."""
+    def reset(self) -> None:
+        """No curves, and sensible empty axes: ω over 0..100. (Not ``clear``: pyqtgraph's
+        GraphicsLayoutWidget sets its own ``clear`` on each instance, which removes the plots.)"""
         for c in self.omega_curves.values():
             c.setData([], [])
         for c in self.velocity_curves + self.joint_curves:
@@ -158,7 +167,7 @@ class ServoPlots(pg.GraphicsLayoutWidget):
                                          pen=pg.mkPen(JOINT_COLOURS[i % len(JOINT_COLOURS)], width=1.5),
                                          name=f"q{i + 1}", antialias=True)
                 self.joint_curves.append(c)
-            self.joint_plot.setTitle("joint angles: " + _legend_title(
+            self.joint_plot.setTitle("joints: " + _legend_title(
                 [(f"q{i + 1}", JOINT_COLOURS[i % len(JOINT_COLOURS)]) for i in range(q.shape[1])]), size="9pt")
             self.joint_message.setText("")
         else:
@@ -172,6 +181,7 @@ class ServoPlots(pg.GraphicsLayoutWidget):
             line.setValue(max(0, n - 1))
         if failed and n > 0:
             self.fail_lines[0].label.setFormat(f"failed: {traj.failure}")
+        self._fit_titles()
         for plot in self.plots():
             plot.enableAutoRange()
         self.omega_plot.setXRange(0, max(1, n - 1), padding=0.02)

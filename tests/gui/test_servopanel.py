@@ -196,3 +196,22 @@ def test_playback_exports_as_a_video(qtbot, panel, ram_traj, tmp_path):
     assert frames == len(range(0, n, 4)) + (0 if (n - 1) % 4 == 0 else 1)  # every 4th sample and the last
     assert (w, h) == (640, 480)
     assert any("wrote" in m for m in panel.messages)
+
+
+def test_clearing_keeps_every_item_in_its_plot_and_the_plots_fit_the_panel(panel, product, ram_traj, qtbot):
+    """pyqtgraph widgets carry a ``clear`` of their own that removes every item: clearing the
+    panel must not use it (it once left the image plane and the plots blank)."""
+    panel.clear("nothing")
+    panel.show_trajectory(ram_traj, servo.servo_cost(ram_traj, product.servo))
+    panel.clear("again")
+    panel.show_trajectory(ram_traj, servo.servo_cost(ram_traj, product.servo))
+    plots = panel.plots
+    assert [p.scene() for p in plots.plots()] == [plots.scene()] * 3
+    assert plots.omega_curves["omega"] in plots.omega_plot.listDataItems()
+    assert all(c in plots.velocity_plot.listDataItems() for c in plots.velocity_curves)
+    image_items = panel.image.getPlotItem().items
+    assert panel.image.frame_item in image_items and panel.image.current_item in image_items
+    qtbot.wait(50)
+    # the three plots share the plots widget's height: none runs off its bottom
+    bottom = max(p.geometry().bottom() for p in plots.plots())
+    assert bottom <= plots.viewport().height() + 1
