@@ -401,6 +401,7 @@ def main(argv=None) -> int:
     input, an unwritable output or a standard output that is closed or full; 130 for
     Ctrl+C, whenever it comes (imports included)."""
     try:
+        _restore_sigint()
         if sys.stdout is None:  # started with stdout closed (>&-): nothing could be shown
             print("disasm: standard output is closed", file=sys.stderr)
             return EXIT_USAGE
@@ -418,6 +419,19 @@ def main(argv=None) -> int:
         _silence_stdout()
         print(f"disasm: cannot write to standard output: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
+
+
+def _restore_sigint() -> None:
+    """From here on Ctrl+C is Python's KeyboardInterrupt again (``disasm_gui`` set a
+    start-up handler that exits at once, for the imports before this guard)."""
+    import signal
+
+    try:
+        if signal.getsignal(signal.SIGINT) is not signal.default_int_handler and \
+                getattr(signal.getsignal(signal.SIGINT), "__name__", "") == "_interrupted_during_start_up":
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:
+        pass
 
 
 def _run(args) -> int:

@@ -86,7 +86,10 @@ def offer_recovery(window, store) -> bool:
 def main(argv=None) -> int:
     """The app; Ctrl+C while it starts (the Qt imports take a while) ends it with
     'disasm-gui: interrupted' and exit 130, as the command line does, not a traceback."""
+    from ..cli import _restore_sigint
+
     try:
+        _restore_sigint()
         return _main(argv)
     except KeyboardInterrupt:
         print("disasm-gui: interrupted", file=sys.stderr)

@@ -123,8 +123,8 @@ def explicit_tag(node):
     if node.__class__ is yaml.ScalarNode:
         if tag in _SCALAR_TAGS:
             return None
-        if tag == TIMESTAMP and not node.style and _RESOLVER.resolve(yaml.ScalarNode, node.value, (True, False)) == TIMESTAMP:
-            return None
+        if tag == TIMESTAMP and not node.style and node.end_mark.index - node.start_mark.index == len(node.value):
+            return None  # a date written plainly: its text is all there is (a tag would widen the span)
         return tag
     expected = MAP if node.__class__ is yaml.MappingNode else SEQ
     return None if tag == expected else tag
