@@ -110,14 +110,14 @@ class RecoveryStore:
         for suffix in (".yaml", ".json"):
             try:
                 (self.directory / f"{key}{suffix}").unlink()
-            except FileNotFoundError:
+            except OSError:  # gone already, or a folder that cannot be there
                 pass
 
     def discard(self, rec: Recovery) -> None:
         for p in (rec.text_path, rec.meta_path):
             try:
                 p.unlink()
-            except FileNotFoundError:
+            except OSError:
                 pass
 
     def pending(self) -> list:

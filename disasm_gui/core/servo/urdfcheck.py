@@ -29,7 +29,7 @@ def parse_urdf(text: str):
     """(frame names in Pinocchio's order without 'universe', joints [(name, type, axis)]).
 
     Pinocchio names a frame after the root link, then walks the tree depth first: each
-    joint (fixed ones too) and then its child link, children in file order."""
+    joint (fixed ones too) and then its child link, a link's joints in name order (urdfdom's)."""
     import xml.etree.ElementTree as ET
 
     try:
@@ -61,7 +61,8 @@ def parse_urdf(text: str):
     frames = [roots[0]]
 
     def walk(link):
-        for joint_name, child in children.get(link, ()):
+        # urdfdom keeps joints in a map by name: a link's child joints come in name order
+        for joint_name, child in sorted(children.get(link, ())):
             frames.append(joint_name)
             frames.append(child)
             walk(child)
