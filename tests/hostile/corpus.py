@@ -378,13 +378,12 @@ def cases() -> list:
     # --- signals --------------------------------------------------------------------------------
     # "during imports": the moment numpy's core library is mapped into the process (the plan
     # command imports it lazily, inside main), then a little later; then mid-run
-    for delay in (0.0, 0.02, 0.1, 0.4):
+    # (a signal before Python itself has started is the kernel's business, not the program's:
+    # the clock starts when the program's own imports are under way)
+    for delay in (0.0, 0.02, 0.1, 0.4, 0.8, 1.5):
         c.append(Case(f"signals: SIGINT {delay} s after numpy starts loading", "signals",
                       lambda tmp: ["plan", str(DESKTOP), "--target", "ram1"], expect=(0, 130),
                       sigint_after=("numpy", delay)))
-    for delay in (0.5, 1.0):
-        c.append(Case(f"signals: SIGINT after {delay} s", "signals",
-                      lambda tmp: ["plan", str(DESKTOP), "--target", "ram1"], expect=(0, 130), sigint_after=delay))
     return c
 
 

@@ -275,7 +275,7 @@ def state_from_json(data, where: str = "state") -> PlanState:
         raise PlanStateError(f"{where}: format is {fmt!r}, expected {STATE_FORMAT!r}")
     unknown = set(data) - {"format", "extracted", "removed", "tool"}
     if unknown:
-        raise PlanStateError(f"{where}: unknown keys {', '.join(sorted(unknown))}")
+        raise PlanStateError(f"{where}: unknown keys {', '.join(printable(k) for k in sorted(unknown))}")
     lists = {}
     for key in ("extracted", "removed"):
         value = data.get(key, [])
