@@ -51,6 +51,7 @@ import time
 import numpy as np
 
 from .plan import Plan, PlanState
+from ..product.model import CLOSURE
 from ..product.moves import relevant_pairs as planning_pairs
 from ..progress import Cancelled
 from .rules import (
@@ -211,6 +212,7 @@ class Search:
         self.zero_row = np.zeros(n_cols)
         self.f_rows = {}
         self.u_rows = {}
+        self.uw_rows = {}
         self.h_memo = {}
         self.vec_memo = {}
         self.required_memo = {}
@@ -234,18 +236,50 @@ class Search:
             row = self.f_rows[j] = self._row({t: b + s for t, (b, s) in self.rules.fcosts[j].items()})
         return row
 
+    def _can_separate(self, k: int, x: int) -> bool:
+        """Whether remove(x) can ever separate union k: x holds exactly one end, and not
+        only the closed end of a closure without route (while its closer is in the same
+        workpiece, x cannot come out; once it is not, the union is not open)."""
+        r = self.rules
+        p, q = r.uend[k]
+        pin, qin = r.inside[x] >> p & 1, r.inside[x] >> q & 1
+        if pin == qin:
+            return False
+        u = r.unions[k]
+        return not (qin and u.kind == CLOSURE and not u.route_labels())
+
+    def _movers_row(self, k: int, movers):
+        r = self.rules
+        lb = {}
+        for x in movers:
+            if self._can_separate(k, x):
+                for t, (b, s) in r.union_costs(k, x).items():
+                    if b + s < lb.get(t, INF):
+                        lb[t] = b + s
+        return self._row(lb)
+
     def _union_row(self, k: int):
+        """Least cost per tool column of separating union k, over every item that could."""
         row = self.u_rows.get(k)
         if row is None:
+            row = self.u_rows[k] = self._movers_row(k, self.item_list)
+        return row
+
+    def _union_row_in(self, k: int, w: int):
+        """As ``_union_row`` for union k with both ends in workpiece w: only items below w
+        on the two ends' lines can still separate it."""
+        key = (k, w)
+        row = self.uw_rows.get(key)
+        if row is None:
             r = self.rules
-            p, q = r.uend[k]
-            lb = {}
-            for x in self.item_list:
-                if (r.inside[x] >> p & 1) != (r.inside[x] >> q & 1):
-                    for t, (b, s) in r.union_costs(k, x).items():
-                        if b + s < lb.get(t, INF):
-                            lb[t] = b + s
-            row = self.u_rows[k] = self._row(lb)
+            movers = []
+            for end in r.uend[k]:
+                for x in (end, *r.anc[end]):
+                    if x == w:
+                        break
+                    if self.items >> x & 1 and not r.item_excluded[x]:
+                        movers.append(x)
+            row = self.uw_rows[key] = self._movers_row(k, movers)
         return row
 
     def landmarks(self, E: int):
@@ -332,7 +366,10 @@ class Search:
                         for of, ou in rows
                     )
                     extra.append((priced, span_f, span_u))
-            got = self.required_memo[E] = (fmask, umask, L, tuple(extra))
+            uvec = self.zero_row.copy()
+            for k in bits(umask):
+                uvec += self._union_row_in(k, r.workpiece(E, r.uend[k][0]))
+            got = self.required_memo[E] = (fmask, umask, L, tuple(extra), uvec)
         return got
 
     def _cheapest_fastener(self, j: int) -> float:
@@ -369,29 +406,26 @@ class Search:
         return total
 
     def heuristic(self, E: int, Fr: int, m: int) -> float:
-        fmask, umask, _L, extra = self.required(E)
+        fmask, _umask, _L, extra, uvec = self.required(E)
         if extra:
             key = (E, Fr)
             c = self.choice_memo.get(key)
             if c is None:
                 c = self.choice_memo[key] = self._choice_cost(extra, Fr)
-            return self._base_heuristic(fmask & ~Fr, umask, m) + c
-        return self._base_heuristic(fmask & ~Fr, umask, m)
+            return self._base_heuristic(fmask & ~Fr, E, uvec, m) + c
+        return self._base_heuristic(fmask & ~Fr, E, uvec, m)
 
-    def _base_heuristic(self, fmask: int, umask: int, m: int) -> float:
-        key = (fmask, umask, m)
+    def _base_heuristic(self, fmask: int, E: int, uvec, m: int) -> float:
+        key = (fmask, E, m)
         h = self.h_memo.get(key)
         if h is None:
-            vkey = (fmask, umask)
-            vec = self.vec_memo.get(vkey)
+            vec = self.vec_memo.get(fmask)
             if vec is None:
                 vec = self.zero_row.copy()
                 for j in bits(fmask):
                     vec += self._fastener_row(j)
-                for k in bits(umask):
-                    vec += self._union_row(k)
-                self.vec_memo[vkey] = vec
-            h = float(np.min(vec + self.change_rows[m]))
+                self.vec_memo[fmask] = vec
+            h = float(np.min(vec + uvec + self.change_rows[m]))
             self.h_memo[key] = h
         return h
 
@@ -424,7 +458,7 @@ class Search:
           still joins.
         """
         r = self.rules
-        fmask, _umask, L, _extra = self.required(E)
+        fmask, _umask, L, _extra, _uvec = self.required(E)
         if m >= 0:
             for j in bits(fmask & ~Fr):
                 costs = r.fcosts[j]
