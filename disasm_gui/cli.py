@@ -180,6 +180,8 @@ def cmd_plan(args) -> int:
         return EXIT_USAGE
     if args.time_limit is not None and not args.time_limit > 0:
         raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
+    if args.max_states is not None and args.max_states < 1:
+        raise UsageError(f"--max-states must be a positive number of states, not {args.max_states}")
     try:
         start = load_state(args.start) if args.start else None
         servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
@@ -188,7 +190,8 @@ def cmd_plan(args) -> int:
             plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
         else:
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                                args.exclude_item, time_limit=args.time_limit)
+                                args.exclude_item, time_limit=args.time_limit,
+                                max_expansions=args.max_states)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -272,6 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="OUT", help="write the plan JSON to OUT, or '-' for stdout")
     p.add_argument("--time-limit", type=float, default=10.0, metavar="S",
                    help="optimal planner: return the best plan so far after S seconds (default 10)")
+    p.add_argument("--max-states", type=int, default=None, metavar="N",
+                   help="optimal planner: return the best plan so far after expanding N states "
+                        "(a limit that gives the same plan on every run and machine)")
     p.add_argument("--from", dest="start", metavar="STATE.json",
                    help="start from this state (extracted, removed, tool) instead of the beginning")
     p.add_argument("--exclude-tool", action="append", default=[], metavar="ID",

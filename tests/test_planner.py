@@ -15,7 +15,12 @@ import jsonschema
 import pytest
 
 from brute_force import World, brute_force_cost, replay
-from disasm_gui.core.product.generate import generate_product, random_offenders, random_servo_table
+from disasm_gui.core.product.generate import (
+    generate_modular_product,
+    generate_product,
+    random_offenders,
+    random_servo_table,
+)
 from disasm_gui.core.product.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
 from disasm_gui.core.planning.plan import (
     PlanState,
@@ -531,3 +536,157 @@ def test_relevant_pairs_follow_the_offenders():
     items, fasteners = relevant(rules, rules.item_index["x"])
     assert items >> rules.item_index["far"] & 1 and fasteners == 1
     assert relevant_pairs(product, "x") == relevant_pairs(product, "x", offenders={})
+
+
+# --- products shaped like real ones (issue 12) ------------------------------------------------
+
+
+def modular_targets(product, seed, k):
+    parts = [c for c in product.component_ids() if c.startswith("part")]
+    return random.Random(seed).sample(parts, min(k, len(parts)))
+
+
+@pytest.mark.parametrize("seed", range(8000, 8016))
+def test_modular_products_equal_brute_force_when_small(seed):
+    """The shape class of the large benchmark (frames, covers with routes, neighbour
+    fasteners), small enough for the exhaustive reference."""
+    rng = random.Random(seed)
+    product = generate_modular_product(rng.randint(7, 10), seed, free_tool_changes=seed % 2 == 0,
+                                       n_tools=rng.randint(2, 4))
+    assert not validate_product(product)
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    for target in modular_targets(product, seed, 2):
+        check_against_brute_force(product, target, servo)
+
+
+def independent_lower_bound(product, target, servo):
+    """A bound computed without the planner: every item on the target's chain comes out, so
+    each fastener holding one of them is undone (at its cheapest tool) and each union with
+    exactly one end inside one of them and both ends in the product is separated (at its
+    cheapest tool and mover among the items holding exactly one end)."""
+    w = World(product, servo)
+    chain = w.ancestors(target)[::-1] + [target]
+    fasteners = {f for x in chain for f in w.holding(x)}
+    total = 0.0
+    for f in fasteners:
+        total += min(w.tool_costs(w.fasteners[f].costs, f).values())
+    crossing = {id(u): u for x in chain for u in w.unions
+                if (u.a in w.inside(x)) != (u.b in w.inside(x))}
+    for u in crossing.values():
+        movers = [y for y in w.removables if (u.a in w.inside(y)) != (u.b in w.inside(y))]
+        total += min(c for y in movers for c in w.tool_costs(u.costs, y).values())
+    return total
+
+
+@pytest.mark.parametrize("n, free", [(80, True), (80, False), (160, True)])
+def test_modular_products_at_scale_replay_and_respect_the_bounds(n, free):
+    from disasm_gui.core.planning.paper_planner import plan_paper
+
+    product = generate_modular_product(n, 1, free_tool_changes=free)
+    assert not validate_product(product) and len(product.components) == n
+    servo = random_servo_table(product, 1, inf_share=0.0)
+    for target in modular_targets(product, n, 2):
+        plan = plan_optimal(product, target, servo, time_limit=20.0)
+        doc = plan_to_json(plan)
+        PLAN_SCHEMA.validate(doc)
+        got = replay(product, doc, servo)
+        assert close(got["total_cost"], plan.total_cost)
+        assert plan.total_cost >= independent_lower_bound(product, target, servo) - 1e-9
+        if not plan.optimal:
+            assert plan.lower_bound <= plan.total_cost + 1e-9
+        # never worse than the paper planner's plan when that one is feasible
+        paper = plan_paper(product, target, servo)
+        if paper.feasible:
+            assert plan.total_cost <= paper.total_cost + 1e-9
+
+
+# --- limits, determinism, overflow (issues 12 and 16) ---------------------------------------
+
+
+def hard_modular():
+    product = generate_modular_product(80, 0, free_tool_changes=False)
+    servo = random_servo_table(product, 0, inf_share=0.0)
+    return product, servo, "part79"
+
+
+def test_max_states_gives_the_same_plan_every_run():
+    product, servo, target = hard_modular()
+    runs = [plan_to_json(plan_optimal(product, target, servo, max_expansions=700)) for _ in range(2)]
+    for doc in runs:
+        PLAN_SCHEMA.validate(doc)
+        assert doc["stopped_by"] == "max_states" and not doc["optimal"]
+        assert doc["timing_dependent"] == ["elapsed_s"]
+        assert doc["states_expanded"] == 700
+        replay(product, doc, servo)
+        assert doc["lower_bound"] <= doc["total_cost"]
+    a, b = ({k: v for k, v in d.items() if k not in d["timing_dependent"]} for d in runs)
+    assert a == b
+
+
+def test_memory_limit_stops_with_the_best_plan_and_says_so():
+    from disasm_gui.core.planning.planner import MEMORY_EVERY, resident_bytes
+
+    product, servo, target = hard_modular()
+    plan = plan_optimal(product, target, servo, memory_limit=resident_bytes() // 2)
+    assert plan.stopped_by == "memory" and not plan.optimal
+    assert plan.states_expanded <= 2 * MEMORY_EVERY + 1
+    doc = plan_to_json(plan)
+    PLAN_SCHEMA.validate(doc)
+    assert "steps" in doc["timing_dependent"]
+    replay(product, doc, servo)
+    assert "stopped by the memory limit" in plan_to_text_of(plan)
+
+
+def plan_to_text_of(plan):
+    from disasm_gui.core.planning.plan import plan_to_text
+
+    return plan_to_text(plan)
+
+
+def test_time_limit_stops_with_the_best_plan_and_says_so():
+    product, servo, target = hard_modular()
+    plan = plan_optimal(product, target, servo, time_limit=0.05)
+    assert plan.stopped_by == "time" and not plan.optimal
+    assert "total_cost" in plan.timing_dependent
+    replay(product, plan_to_json(plan), servo)
+
+
+def test_cost_sums_that_overflow_are_reported_not_raised():
+    from disasm_gui.core.planning.paper_planner import plan_paper
+
+    product = Product(name="huge", tools=[Tool("g")], components=[Component("a"), Component("b")],
+                      fasteners=[Fastener("s", fastens=["a", "b"], costs={"g": 1.5e308})],
+                      unions=[Union(("a", "b"), "contact", {"g": 1.5e308})])
+    paper = plan_paper(product, "a")
+    assert not paper.feasible and "overflows" in paper.reasons[-1]
+    doc = plan_to_json(paper)
+    PLAN_SCHEMA.validate(doc)
+    assert doc["total_cost"] is None
+    json.dumps(doc, allow_nan=False)
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "a")
+    assert "overflows" in info.value.reasons[0]
+    # one operation alone is fine
+    product.fasteners[0].costs["g"] = 1.0
+    assert close(plan_optimal(product, "a").total_cost, 1.5e308 + 1.0)
+
+
+def test_cli_max_states(tmp_path):
+    path = tmp_path / "p.yaml"
+    from disasm_gui.core.product.productfile import dump_product_text
+
+    product, _servo, target = hard_modular()
+    path.write_text(dump_product_text(product))
+    out = []
+    for _ in range(2):
+        res = subprocess.run([sys.executable, "-m", "disasm_gui.cli", "plan", str(path), "--target", target,
+                              "--no-servo", "--max-states", "300", "--json", "-"],
+                             capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        doc = json.loads(res.stdout)
+        assert doc["stopped_by"] == "max_states" and doc["states_expanded"] == 300
+        out.append({k: v for k, v in doc.items() if k not in doc["timing_dependent"]})
+    assert out[0] == out[1]
+    res = subprocess.run([sys.executable, "-m", "disasm_gui.cli", "plan", str(path), "--target", target,
+                          "--max-states", "0"], capture_output=True, text=True)
+    assert res.returncode == 2 and "--max-states" in res.stderr and "Traceback" not in res.stderr

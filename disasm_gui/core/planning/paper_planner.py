@@ -90,7 +90,7 @@ def plan_paper(product, target: str, servo=None, start: PlanState | None = None,
                                f"is present: {why}")
         actions.append(("remove", x, tuple(seps)))
         E |= 1 << x
-    return Plan(
+    plan = Plan(
         product=product.name,
         target=target,
         planner="paper",
@@ -104,3 +104,8 @@ def plan_paper(product, target: str, servo=None, start: PlanState | None = None,
         servo=servo is not None,
         elapsed_s=time.monotonic() - began,
     )
+    if plan.overflows:
+        plan.feasible = False
+        plan.reasons.append("the plan's costs add up to more than the largest number this machine "
+                            "holds (the cost sum overflows); make the costs smaller")
+    return plan

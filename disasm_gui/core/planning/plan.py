@@ -79,22 +79,29 @@ class Plan:
     excluded_items: tuple = ()
     servo: bool = True  # whether servo costs were used
     elapsed_s: float = 0.0
+    stopped_by: Optional[str] = None  # what cut the search short: time, memory, max_states, cancelled
+    timing_dependent: list = field(default_factory=lambda: ["elapsed_s"])  # fields a rerun may change
 
     @property
     def operations_cost(self) -> float:
-        return math.fsum(s.cost for s in self.steps)
+        return exact_sum(s.cost for s in self.steps)
 
     @property
     def tool_change_cost(self) -> float:
-        return math.fsum(s.tool_change_cost for s in self.steps)
+        return exact_sum(s.tool_change_cost for s in self.steps)
 
     @property
     def servo_cost(self) -> float:
-        return math.fsum(s.servo_cost for s in self.steps)
+        return exact_sum(s.servo_cost for s in self.steps)
 
     @property
     def total_cost(self) -> float:
-        return math.fsum([s.cost for s in self.steps] + [s.tool_change_cost for s in self.steps])
+        return exact_sum([s.cost for s in self.steps] + [s.tool_change_cost for s in self.steps])
+
+    @property
+    def overflows(self) -> bool:
+        """Whether the cost sum is too large for a float (reported as infeasible)."""
+        return not math.isfinite(self.total_cost)
 
     @property
     def removal_order(self) -> list:
@@ -103,6 +110,21 @@ class Plan:
     def end_state(self) -> PlanState:
         """The state after the whole plan."""
         return state_after(self.start, self.steps)
+
+
+def exact_sum(values) -> float:
+    """math.fsum, but inf (not OverflowError) when the sum is beyond the largest float."""
+    values = list(values)
+    try:
+        return math.fsum(values)
+    except OverflowError:
+        return math.inf
+
+
+def _number(x):
+    """A JSON number, or None for inf / nan (JSON has neither)."""
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def state_after(start: PlanState, steps) -> PlanState:
@@ -132,10 +154,10 @@ def step_to_json(step: Step, index: int) -> dict:
         "kind": step.kind,
         "route": list(step.route) if isinstance(step.route, (list, tuple)) else step.route,
         "tool": step.tool,
-        "cost": step.cost,
-        "base_cost": step.base_cost,
-        "servo_cost": step.servo_cost,
-        "tool_change_cost": step.tool_change_cost,
+        "cost": _number(step.cost),
+        "base_cost": _number(step.base_cost),
+        "servo_cost": _number(step.servo_cost),
+        "tool_change_cost": _number(step.tool_change_cost),
     }
 
 
@@ -163,10 +185,10 @@ def plan_to_json(plan: Plan) -> dict:
         "product": plan.product,
         "target": plan.target,
         "planner": plan.planner,
-        "total_cost": plan.total_cost,
-        "operations_cost": plan.operations_cost,
-        "tool_change_cost": plan.tool_change_cost,
-        "servo_cost": plan.servo_cost,
+        "total_cost": _number(plan.total_cost),
+        "operations_cost": _number(plan.operations_cost),
+        "tool_change_cost": _number(plan.tool_change_cost),
+        "servo_cost": _number(plan.servo_cost),
         "optimal": bool(plan.optimal),
         "feasible": bool(plan.feasible),
         "removal_order": plan.removal_order,
@@ -178,6 +200,8 @@ def plan_to_json(plan: Plan) -> dict:
         "excluded_items": list(plan.excluded_items),
         "servo": bool(plan.servo),
         "elapsed_s": float(plan.elapsed_s),
+        "stopped_by": plan.stopped_by,
+        "timing_dependent": list(plan.timing_dependent),
     }
     if not plan.optimal and plan.lower_bound is not None:
         out["lower_bound"] = float(plan.lower_bound)
@@ -221,6 +245,8 @@ def plan_from_json(data: dict) -> Plan:
         excluded_items=tuple(data.get("excluded_items", ())),
         servo=bool(data.get("servo", True)),
         elapsed_s=float(data.get("elapsed_s", 0.0)),
+        stopped_by=data.get("stopped_by"),
+        timing_dependent=list(data.get("timing_dependent", ["elapsed_s"])),
     )
 
 
@@ -229,6 +255,10 @@ def route_text(route) -> str:
     if isinstance(route, (list, tuple)):
         return ", ".join(str(x) for x in route)
     return "" if route is None else str(route)
+
+
+STOP_TEXT = {"time": "the time limit", "memory": "the memory limit",
+             "max_states": "the --max-states budget", "cancelled": "cancellation"}
 
 
 def plan_to_text(plan: Plan) -> str:
@@ -258,6 +288,8 @@ def plan_to_text(plan: Plan) -> str:
             proof = f"not proven optimal, lower bound {plan.lower_bound:.4f}"
         else:
             proof = "not proven optimal"
+        if plan.stopped_by is not None:
+            proof += f" (stopped by {STOP_TEXT.get(plan.stopped_by, plan.stopped_by)})"
         lines.append(f"search            {proof}, {plan.states_expanded} states expanded, {plan.elapsed_s:.3f} s")
     if not plan.feasible:
         lines.append("NOT FEASIBLE:")

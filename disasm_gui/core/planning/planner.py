@@ -46,6 +46,8 @@ import dataclasses
 import gc
 import heapq
 import math
+import os
+import sys
 import time
 
 import numpy as np
@@ -71,6 +73,22 @@ WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
 WEIGHTED_BUDGET = 20000  # ... expands at most this many states
 WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
 TOL = 1e-9
+MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of resident memory at which a search stops with its best plan
+MEMORY_EVERY = 512  # expansions between memory checks
+TIMING_FIELDS = ("states_expanded", "optimal", "lower_bound", "total_cost", "operations_cost",
+                 "tool_change_cost", "servo_cost", "removal_order", "steps")
+
+
+def resident_bytes() -> int:
+    """The resident memory of this process (Linux /proc; elsewhere the peak so far)."""
+    try:
+        with open("/proc/self/statm", "rb") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):
+        import resource
+
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return peak if sys.platform == "darwin" else peak * 1024
 
 
 def relevant(rules: Rules, target: int):
@@ -131,11 +149,15 @@ class Search:
     """One A* search for one target from one start state."""
 
     def __init__(self, rules: Rules, target: int, start, time_limit: float, state=None,
-                 max_expansions=None, on_incumbent=None):
+                 max_expansions=None, on_incumbent=None, deadline=None,
+                 memory_limit=MEMORY_LIMIT):
         self.rules = r = rules
         self.target = target
         self.start = start
-        self.deadline = time.monotonic() + float(time_limit)
+        self.deadline = time.monotonic() + float(time_limit) if deadline is None else deadline
+        self.memory_limit = memory_limit
+        self.stopped = None  # why the search stopped early: "time", "memory", "max_states", "cancelled"
+        self.timing_cut = False  # whether a clock or memory reading cut a phase short
         self.task = state
         self.max_expansions = max_expansions
         self.items, self.fasteners = relevant(r, target)
@@ -529,11 +551,15 @@ class Search:
         return got
 
     # --- search ------------------------------------------------------------------------------
-    def dive(self, E: int, Fr: int, m: int, g: float, actions: list):
-        """Greedy completion: always the successor with the least f = g + h."""
+    def dive(self, E: int, Fr: int, m: int, g: float, actions: list, bounded: bool = False):
+        """Greedy completion: always the successor with the least f = g + h. ``bounded``:
+        give up (None) at the deadline."""
         t = self.target
         actions = list(actions)
         while not (E >> t & 1):
+            if bounded and time.monotonic() > self.deadline:
+                self.timing_cut = True
+                return None
             best = None
             for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
                 f = g + cost + self.heuristic(nE, nFr, nm)
@@ -568,6 +594,19 @@ class Search:
         actions.reverse()
         return actions
 
+    def release(self):
+        """Drop the search tables (the memory goes back before the plan is returned)."""
+        for name in ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo",
+                     "vec_memo", "required_memo", "choice_memo", "uw_rows"):
+            setattr(self, name, {})
+
+    def _memory_full(self) -> bool:
+        if self.memory_limit is None or resident_bytes() < self.memory_limit:
+            return False
+        self.stopped = "memory"
+        self.timing_cut = True
+        return True
+
     def _stopped(self) -> bool:
         if self.max_expansions is not None and self.expanded >= self.max_expansions:
             return True
@@ -597,7 +636,12 @@ class Search:
                 return
             if self.max_expansions is not None and self.expanded >= self.max_expansions:
                 return
-            if time.monotonic() > until or (self.task is not None and self.task.cancelled):
+            if self.task is not None and self.task.cancelled:
+                return
+            if time.monotonic() > until:
+                self.timing_cut = True
+                return
+            if done % MEMORY_EVERY == 0 and done and self._memory_full():
                 return
             done += 1
             self.expanded += 1
@@ -623,7 +667,10 @@ class Search:
         self._offer(self.dive(E0, Fr0, m0, 0.0, []))
         if self.incumbent is None or self.incumbent[0] > h0 + TOL:
             span = max(0.0, self.deadline - time.monotonic())
-            self.weighted(WEIGHT, WEIGHTED_BUDGET, WEIGHTED_SHARE * span)
+            budget = WEIGHTED_BUDGET
+            if self.max_expansions is not None:
+                budget = min(budget, max(1, int(WEIGHTED_SHARE * self.max_expansions)))
+            self.weighted(WEIGHT, budget, WEIGHTED_SHARE * span)
         start_key = (E0, Fr0, m0)
         best_g = {start_key: 0.0}
         parents = {start_key: None}
@@ -645,16 +692,26 @@ class Search:
                 actions = self.path(key, parents)
                 self._offer((g, actions))
                 return g, actions, True, g
-            stop = self.max_expansions is not None and self.expanded >= self.max_expansions
-            # freeing the open list and the tables takes time too: stop early enough for it
-            stop = (stop or time.monotonic() + TEARDOWN_PER_ENTRY * len(heap) > self.deadline
-                    or (task is not None and task.cancelled))
+            stop = None
+            if self.max_expansions is not None and self.expanded >= self.max_expansions:
+                stop = "max_states"
+            elif task is not None and task.cancelled:
+                stop = "cancelled"
+            elif (time.monotonic() + TEARDOWN_PER_ENTRY * (len(heap) + len(best_g) + len(self.h_memo))
+                  > self.deadline):
+                # freeing the open list and the tables takes time too: stop early enough for it
+                stop = "time"
+            elif self.expanded % MEMORY_EVERY == 0 and self.expanded and self._memory_full():
+                stop = "memory"
             if task is not None and self.expanded % 1024 == 0 and self.expanded:
                 inc = self.incumbent[0] if self.incumbent else INF
                 frac = lower / inc if 0 < inc < INF else 0.0
                 task.progress(min(0.99, frac), f"{self.expanded} states; bound {lower:.3f}, best {inc:.3f}")
             if stop:
                 # f is the smallest f-value still open: no plan costs less
+                self.stopped = stop
+                if stop in ("time", "memory"):
+                    self.timing_cut = True
                 if self.incumbent is None:
                     if task is not None and task.cancelled:
                         raise Cancelled()
@@ -664,7 +721,7 @@ class Search:
                 return self.incumbent[0], self.incumbent[1], False, min(f, self.incumbent[0])
             self.expanded += 1
             if self.expanded % DIVE_EVERY == 0:
-                self._offer(self.dive(E, Fr, m, g, self.path(key, parents)))
+                self._offer(self.dive(E, Fr, m, g, self.path(key, parents), bounded=True))
             inc = self.incumbent[0] if self.incumbent is not None else INF
             for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
                 ng2 = g + cost
@@ -685,9 +742,14 @@ class Search:
 
 def plan_optimal(product, target: str, servo=None, start: PlanState | None = None,
                  exclude_tools=(), exclude_items=(), time_limit: float = 10.0, state=None,
-                 max_expansions=None, offenders=None) -> Plan:
+                 max_expansions=None, offenders=None, memory_limit=MEMORY_LIMIT) -> Plan:
     """The least-cost plan that extracts ``target`` (SPEC §2).
 
+    ``time_limit`` (s, counted from the call) and ``max_expansions`` (states expanded, a
+    reproducible limit) stop the search with its best plan, ``optimal: false`` and a lower
+    bound; so does ``memory_limit`` (bytes of resident memory, None: no limit). The plan
+    says which limit stopped it (``stopped_by``) and which of its fields depend on timing
+    (``timing_dependent``).
     ``servo``: {(item id, tool id): servo cost} (missing pairs cost 0; inf = unusable).
     ``offenders`` (SPEC §7): {(item id, tool id): {offender id: reason text}}; that tool
     cannot move that item (unfasten / separate) while an offender is present.
@@ -717,21 +779,29 @@ def plan_optimal(product, target: str, servo=None, start: PlanState | None = Non
                                        optimal=False, lower_bound=None)
             state.set_partial(best)
 
-    search = Search(rules, t, (E0, Fr0, m0), time_limit, state, max_expansions, partial)
+    search = Search(rules, t, (E0, Fr0, m0), time_limit, state, max_expansions, partial,
+                    deadline=began + float(time_limit), memory_limit=memory_limit)
     collecting = gc.isenabled()
     gc.disable()  # the search makes millions of small tuples and no cycles: skip the GC pauses
     try:
-        result = search.run()
+        with np.errstate(over="ignore", invalid="ignore"):  # overflowing bounds are inf: fine
+            result = search.run()
+        search.release()
     finally:
         if collecting:
             gc.enable()
-    if result is None:  # cannot happen after the reachability test; kept as a guard
-        raise UnreachableTarget(target, [f"no plan found for {target}"])
+    if result is None or not math.isfinite(result[0]):
+        # reachable (tested above), so every plan's cost sum overflows
+        raise UnreachableTarget(target, [
+            f"every plan for {target} costs more than the largest number this machine holds "
+            f"(the cost sum overflows); make the costs smaller"])
     cost, actions, proven, lower = result
     plan.steps = rules.make_steps(actions, m0)
     plan.optimal = bool(proven)
     plan.states_expanded = search.expanded
     plan.lower_bound = None if proven else float(lower)
+    plan.stopped_by = None if proven else search.stopped
+    plan.timing_dependent = ["elapsed_s"] + (list(TIMING_FIELDS) if search.timing_cut else [])
     plan.elapsed_s = time.monotonic() - began
     if state is not None:
         state.progress(1.0, "done")
