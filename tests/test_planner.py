@@ -690,3 +690,28 @@ def test_cli_max_states(tmp_path):
     res = subprocess.run([sys.executable, "-m", "disasm_gui.cli", "plan", str(path), "--target", target,
                           "--max-states", "0"], capture_output=True, text=True)
     assert res.returncode == 2 and "--max-states" in res.stderr and "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("seed", range(8100, 8180))
+def test_bound_with_tool_change_chains_is_admissible_from_random_states(seed):
+    """The heuristic (operation bound, tool-change chains, route choices) never exceeds the
+    exhaustive optimum from the state it is evaluated in."""
+    rng = random.Random(seed)
+    if seed % 2:
+        product = generate_modular_product(rng.randint(6, 8), seed, n_tools=rng.randint(2, 4))
+    else:
+        product = small_product(seed, 4, 7)
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    rules = Rules(product, servo)
+    for target in rng.sample(targets(product), min(2, len(targets(product)))):
+        start = random_start(product, rng, rng.randint(0, 4))
+        if target in start.extracted:
+            continue
+        want = brute_force_cost(product, target, servo, (start.extracted, start.removed, start.tool))
+        if want is None:
+            continue
+        E, Fr, m = rules.state_bits(start)
+        search = Search(rules, rules.target_index(target), (E, Fr, m), 10.0)
+        assert search.heuristic(E, Fr, m) <= want + 1e-9
+        if search.use_chains:
+            assert search.change_bound(E, Fr, m) >= 0.0

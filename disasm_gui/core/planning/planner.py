@@ -235,6 +235,9 @@ class Search:
         self.f_rows = {}
         self.u_rows = {}
         self.uw_rows = {}
+        self.movers_memo = {}
+        self.chain_memo = {}
+        self.use_chains = any(c > 0.0 for c in r.change) and len(self.columns) > 1
         self.h_memo = {}
         self.vec_memo = {}
         self.required_memo = {}
@@ -303,6 +306,150 @@ class Search:
                         movers.append(x)
             row = self.uw_rows[key] = self._movers_row(k, movers)
         return row
+
+    def _movers_in(self, k: int, w: int) -> tuple:
+        """The items that can still separate union k when both ends are in workpiece w."""
+        key = (k, w)
+        got = self.movers_memo.get(key)
+        if got is None:
+            r = self.rules
+            movers = []
+            for end in r.uend[k]:
+                for x in (end, *r.anc[end]):
+                    if x == w:
+                        break
+                    if self.items >> x & 1 and not r.item_excluded[x] and self._can_separate(k, x):
+                        movers.append(x)
+            got = self.movers_memo[key] = tuple(movers)
+        return got
+
+    # --- tool changes every completion pays ------------------------------------------------
+    def _chain_graph(self, E: int):
+        """The operations every completion from E must do, with a tool each must use, in a
+        precedence order every completion respects (a DAG, topologically sorted):
+
+        - a fastener node per required fastener (its tool when it has only one);
+        - a removal node per landmark item y: the tools y's removal must use, one per union
+          only y can still separate that has only one usable tool for y;
+        - edges: a holding fastener of y before y's removal; a subassembly's removal before
+          its members' removals and before undoing fasteners that are its members; an item
+          that must carry a closer (or the far end of a stuck union) away before y.
+
+        Returns (nodes, preds): nodes[i] = (kind, index, tools) with kind "f" or "x" and
+        tools a tuple (empty: no tool known); preds[i] = node indices that come before i.
+        None when the precedences form a cycle (then no bound is taken from them)."""
+        got = self.chain_memo.get(E, False)
+        if got is not False:
+            return got
+        r = self.rules
+        fmask, _umask, L, _extra, _uvec = self.required(E)
+        node_of = {}
+        nodes = []
+        for j in bits(fmask):
+            tools = tuple(r.fcosts[j])
+            node_of[("f", j)] = len(nodes)
+            nodes.append(("f", j, tools if len(tools) == 1 else ()))
+        for y in bits(L):
+            w = r.workpiece_above(E, y)
+            forced = set()
+            for k, o in r.touching[y]:
+                if r.workpiece(E, o) != w:
+                    continue
+                if self._movers_in(k, w) == (y,):
+                    usable = r.union_costs(k, y)
+                    if len(usable) == 1:
+                        forced.update(usable)
+            node_of[("x", y)] = len(nodes)
+            nodes.append(("x", y, tuple(sorted(forced))))
+        preds = [[] for _ in nodes]
+        for y in bits(L):
+            i = node_of[("x", y)]
+            for j in bits(r.holding[y]):
+                if ("f", j) in node_of:
+                    preds[i].append(node_of[("f", j)])
+            p = r.parent[y]
+            if p != ROOT and ("x", p) in node_of:
+                preds[i].append(node_of[("x", p)])
+            w = r.workpiece_above(E, y)
+            ins = r.inside[y]
+            for b in r.inside_list[y]:
+                for a, z in self.must_split[b]:
+                    if not (ins >> a & 1) and r.workpiece(E, a) == w and ("x", z) in node_of:
+                        preds[i].append(node_of[("x", z)])
+            for o, z in self.stuck[y]:
+                if r.workpiece(E, o) == w and ("x", z) in node_of:
+                    preds[i].append(node_of[("x", z)])
+        for j in bits(fmask):
+            p = r.fparent[j]
+            if p != ROOT and ("x", p) in node_of:
+                preds[node_of[("f", j)]].append(node_of[("x", p)])
+        # topological order (depth first); a cycle means no bound from here
+        order, state = [], [0] * len(nodes)
+        for start in range(len(nodes)):
+            if state[start]:
+                continue
+            stack = [(start, 0)]
+            while stack:
+                v, i = stack.pop()
+                if i == 0:
+                    if state[v] == 2:
+                        continue
+                    state[v] = 1
+                if i < len(preds[v]):
+                    stack.append((v, i + 1))
+                    u = preds[v][i]
+                    if state[u] == 1:
+                        self.chain_memo[E] = None
+                        return None
+                    if state[u] == 0:
+                        stack.append((u, 0))
+                else:
+                    state[v] = 2
+                    order.append(v)
+        pos = {v: i for i, v in enumerate(order)}
+        got = (tuple(nodes[v] for v in order), tuple(tuple(pos[u] for u in preds[v]) for v in order))
+        self.chain_memo[E] = got
+        return got
+
+    def change_bound(self, E: int, Fr: int, m: int) -> float:
+        """A lower bound of the tool-change cost every completion from (E, Fr, m) pays: the
+        most expensive chain of operations in precedence order whose tools are known. Along
+        any such chain, consecutive operations with different tools need a change to the
+        later one's tool in between (the first one: from the mounted tool); a removal that
+        must use several tools mounts each of them (and, ending on the tool it came in
+        with, that one again). Interleaving other operations cannot remove those changes."""
+        graph = self._chain_graph(E)
+        if graph is None:
+            return 0.0
+        nodes, preds = graph
+        change = self.rules.change
+        best = []
+        top = 0.0
+        for i, (kind, index, tools) in enumerate(nodes):
+            into = {m: 0.0}
+            for p in preds[i]:
+                for a, v in best[p].items():
+                    if v > into.get(a, -1.0):
+                        into[a] = v
+            if kind == "f" and Fr >> index & 1:
+                tools = ()
+            if not tools:
+                best.append(into)
+                continue
+            out = dict(into)  # chains that skip this node
+            total = math.fsum(change[t] for t in tools)
+            for a, v in into.items():
+                enter = total - (change[a] if a in tools else 0.0)
+                for e in tools:
+                    c = enter
+                    if e == a and len(tools) > 1:
+                        c += change[a]  # started on a, must come back to it
+                    if v + c > out.get(e, -1.0):
+                        out[e] = v + c
+                        if v + c > top:
+                            top = v + c
+            best.append(out)
+        return top
 
     def landmarks(self, E: int):
         """(L, choices): L = the items every completion from E must still extract — the
@@ -434,10 +581,10 @@ class Search:
             c = self.choice_memo.get(key)
             if c is None:
                 c = self.choice_memo[key] = self._choice_cost(extra, Fr)
-            return self._base_heuristic(fmask & ~Fr, E, uvec, m) + c
-        return self._base_heuristic(fmask & ~Fr, E, uvec, m)
+            return self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr) + c
+        return self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr)
 
-    def _base_heuristic(self, fmask: int, E: int, uvec, m: int) -> float:
+    def _base_heuristic(self, fmask: int, E: int, uvec, m: int, Fr: int = 0) -> float:
         key = (fmask, E, m)
         h = self.h_memo.get(key)
         if h is None:
@@ -447,7 +594,12 @@ class Search:
                 for j in bits(fmask):
                     vec += self._fastener_row(j)
                 self.vec_memo[fmask] = vec
-            h = float(np.min(vec + uvec + self.change_rows[m]))
+            ops = vec + uvec
+            h = float(np.min(ops + self.change_rows[m]))
+            if self.use_chains:
+                # operations at their cheapest tools plus the changes some chain forces
+                # (the last column holds every tool, so no change cost in it)
+                h = max(h, float(ops[-1]) + self.change_bound(E, Fr, m))
             self.h_memo[key] = h
         return h
 
@@ -597,7 +749,8 @@ class Search:
     def release(self):
         """Drop the search tables (the memory goes back before the plan is returned)."""
         for name in ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo",
-                     "vec_memo", "required_memo", "choice_memo", "uw_rows"):
+                     "vec_memo", "required_memo", "choice_memo", "uw_rows", "movers_memo",
+                     "chain_memo"):
             setattr(self, name, {})
 
     def _memory_full(self) -> bool:
