@@ -267,6 +267,8 @@ def cmd_plan(args) -> int:
     check_ids(product, args.exclude_item, args.exclude_tool, what="--exclude-item")
     check_output(args.json)
     deadline = _deadline(args)  # one limit for the servo phase and the search together
+    if args.max_states is not None and args.max_states < 1:
+        raise UsageError(f"--max-states must be a positive number of states, not {args.max_states}")
     try:
         start = load_state(args.start) if args.start else None
         servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
@@ -278,7 +280,7 @@ def cmd_plan(args) -> int:
 
             left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                                args.exclude_item, time_limit=left)
+                               args.exclude_item, time_limit=left, max_expansions=args.max_states)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -451,6 +453,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="servo costs and then the optimal planner within S seconds in all: servo trajectories "
                         "still running are cut short (named on stderr), the planner returns its best plan "
                         "so far (default 10)")
+    p.add_argument("--max-states", type=int, default=None, metavar="N",
+                   help="optimal planner: return the best plan so far after expanding N states "
+                        "(a limit that gives the same plan on every run and machine)")
     p.add_argument("--from", dest="start", metavar="STATE.json",
                    help="start from this state (extracted, removed, tool) instead of the beginning")
     p.add_argument("--exclude-tool", action="append", default=[], metavar="ID",
