@@ -1,6 +1,7 @@
 """Servo costs for planning, the batch of every trajectory, the trajectory cache, the CLI."""
 
 import json
+import shutil
 import math
 import subprocess
 import sys
@@ -223,10 +224,16 @@ def test_cli_servo_json_and_summary(tmp_path):
     assert plain.returncode == 0 and "C_r" in plain.stdout and "servo cost" in plain.stdout
 
 
-def test_cli_servo_failure_is_exit_0_with_converged_false(tmp_path):
-    text = PC.read_text().replace("max_iterations: 1000", "max_iterations: 5")
-    path = tmp_path / "pc.yaml"
+def pc_copy(tmp_path, text, name="pc.yaml"):
+    """A changed copy of the desktop PC in tmp_path, with the meshes its shapes need."""
+    shutil.copytree(ROOT / "products" / "meshes", tmp_path / "meshes", dirs_exist_ok=True)
+    path = tmp_path / name
     path.write_text(text)
+    return path
+
+
+def test_cli_servo_failure_is_exit_0_with_converged_false(tmp_path):
+    path = pc_copy(tmp_path, PC.read_text().replace("max_iterations: 1000", "max_iterations: 5"))
     out = disasm("servo", path, "--item", "hdd", "--tool", "suction", "--json", "-")
     assert out.returncode == 0
     doc = json.loads(out.stdout)
@@ -252,16 +259,14 @@ def test_cli_servo_item_without_pose_exit_2(tmp_path):
 
 
 def test_cli_invalid_product_exit_2(tmp_path):
-    bad = tmp_path / "bad.yaml"
-    bad.write_text(PC.read_text().replace("fastens: [side_cover, chassis]", "fastens: [side_cover, chasis]", 1))
+    bad = pc_copy(tmp_path, PC.read_text().replace("fastens: [side_cover, chassis]", "fastens: [side_cover, chasis]", 1), "bad.yaml")
     for cmd in (("servo", bad, "--item", "hdd", "--tool", "suction"), ("costs", bad)):
         out = disasm(*cmd)
         assert out.returncode == 2 and "chasis" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_cli_unusable_robot_exit_2(tmp_path):
-    path = tmp_path / "pc.yaml"
-    path.write_text(PC.read_text().replace("tip_frame: tool0", "tip_frame: flange"))
+    path = pc_copy(tmp_path, PC.read_text().replace("tip_frame: tool0", "tip_frame: flange"))
     for cmd in (("servo", path, "--item", "hdd", "--tool", "suction"), ("costs", path)):
         out = disasm(*cmd)
         assert out.returncode == 2 and "flange" in out.stderr and "Traceback" not in out.stderr

@@ -24,4 +24,4 @@ def test_inference_reproduces_the_bundled_unions(name):
     inferred = {inference.union_key(u) for u in r.unions()}
     assert {inference.union_key(u) for u in product.unions} == inferred
     for f in product.fasteners:
-        assert r.fastens[f.id] == f.fastens
+        assert set(r.fastens[f.id]) == set(f.fastens)  # (inference lists them in file order)

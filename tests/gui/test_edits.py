@@ -284,7 +284,8 @@ def test_inspector_name_and_id(window):
     assert ins.item_id == "power"
 
 
-def test_inspector_pose_and_features(window):
+def test_inspector_pose_and_features(minimal_window):
+    window = minimal_window  # its chassis has no shape (a shape needs a pose: SPEC §6)
     window.select("chassis")
     ins = window.inspector
     assert ins.has_pose.isChecked()

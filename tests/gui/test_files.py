@@ -21,6 +21,7 @@ from disasm_gui.core.loading import load_product
 def copy_of(tmp_path, name="minimal.yaml"):
     dst = tmp_path / name
     shutil.copy(products_dir() / name, dst)
+    shutil.copytree(products_dir() / "meshes", tmp_path / "meshes", dirs_exist_ok=True)  # what shapes need
     return dst
 
 
