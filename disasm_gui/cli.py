@@ -288,6 +288,52 @@ def cmd_infer(args) -> int:
 
 
 # --------------------------------------------------------------------------------------------
+# import (SPEC §6)
+# --------------------------------------------------------------------------------------------
+def _tool_cost(text):
+    tool, sep, cost = text.partition("=")
+    try:
+        value = float(cost)
+    except ValueError:
+        value = float("nan")
+    if not sep or not tool or not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected TOOL=COST with a cost > 0, not {text!r}")
+    return tool, value
+
+
+def cmd_import(args) -> int:
+    from .core.geometry import importing, inference
+    from .core.loading import check_file
+    from .core.product.productfile import save_product
+
+    src = Path(args.assembly)
+    out = Path(args.out) if args.out else Path.cwd() / (src.stem + ".yaml")
+    if out.exists() and not args.force:
+        raise UsageError(f"{out} exists: give another --out, or --force to replace it")
+    words = tuple(w.strip() for w in args.fastener_words.split(",") if w.strip()) if args.fastener_words is not None \
+        else importing.FASTENER_WORDS
+    costs = dict(args.cost) if args.cost else None
+    try:
+        product, result = importing.import_assembly(src, out, words, args.up, costs, args.tolerance)
+    except importing.AssemblyError as exc:
+        raise UsageError(str(exc)) from None
+    save_product(product, out)
+    problems = check_file(out)
+    print(f"wrote {out}: {len(product.components)} components, {len(product.fasteners)} fasteners, "
+          f"{len(product.subassemblies)} subassemblies, {len(product.unions)} unions "
+          f"(meshes in {out.parent / 'meshes'})")
+    if result.overlaps:
+        print(f"{len(result.overlaps)} pairs of parts overlap at rest by more than the tolerance: "
+              + ", ".join(f"{a}/{b}" for a, b, _ in result.overlaps[:5]) + (" ..." if len(result.overlaps) > 5 else ""))
+    uncosted = inference.uncosted_unions(product)
+    if uncosted or any(not f.costs for f in product.fasteners):
+        print("next: give tools and costs (in the app, or again with --cost TOOL=COST), then plan")
+    for p in problems:
+        print(p, file=sys.stderr)
+    return EXIT_USAGE if problems else EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
 # Parser and entry point
 # --------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
@@ -349,6 +395,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--write", metavar="OUT.yaml",
                    help="write the product with the suggestions added (nothing deleted; new unions without costs)")
     p.set_defaults(func=cmd_infer)
+
+    p = sub.add_parser("import", help="a product from a CAD or mesh assembly (glTF/GLB, 3MF, OBJ, STL/PLY folder, STEP)")
+    p.add_argument("assembly", metavar="ASSEMBLY", help="an assembly file, or a folder with one mesh file per part")
+    p.add_argument("--out", metavar="PRODUCT.yaml", help="the product to write (default: ./<assembly name>.yaml); "
+                   "meshes go to meshes/ beside it")
+    p.add_argument("--force", action="store_true", help="replace --out if it exists")
+    p.add_argument("--fastener-words", metavar="W1,W2", default=None,
+                   help="parts whose names hold one of these become fasteners (default: screw,bolt,nut,rivet,clip,pin)")
+    p.add_argument("--up", choices=("y", "z"), default=None,
+                   help="the file's up axis (default: y for glTF as its specification says, z otherwise)")
+    p.add_argument("--cost", type=_tool_cost, action="append", metavar="TOOL=COST",
+                   help="create TOOL and give every inferred union and every fastener this base cost (repeatable); "
+                        "without it unions and fasteners have no costs yet")
+    p.add_argument("--tolerance", type=_positive_length, metavar="T", help="contact tolerance (m), default 0.001")
+    p.set_defaults(func=cmd_import)
 
     return parser
 

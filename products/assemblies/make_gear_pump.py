@@ -6,7 +6,7 @@ writes ``products/meshes/gear_pump_body.stl`` (the housing: a floor and four cor
 five convex bodies, in mm, in the body's item frame) used by ``products/gear_pump.yaml``,
 and ``products/assemblies/gear_pump.glb``: the same pump as a glTF scene (node tree: the
 drive shaft assembly as a group node; node names are the product's ids; node transforms
-are the poses; each node's mesh is in its own frame, in metres). Each node carries its
+are the poses; each node's mesh is in its own frame, in metres; +Y up as glTF wants). Each node carries its
 extraction directions in glTF ``extras`` ({"extract": {label: [x, y, z]}}), which
 ``disasm import`` reads. The numbers are those of ``products/gear_pump.yaml``.
 """
@@ -14,6 +14,7 @@ extraction directions in glTF ``extras`` ({"extract": {label: [x, y, z]}}), whic
 from __future__ import annotations
 
 import json
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -74,21 +75,43 @@ def pose(xyz, yaw=YAW) -> np.ndarray:
     return m
 
 
+# glTF is +Y up: the scene is written turned by Rx(-90°), and `disasm import` turns it back.
+Z_TO_Y = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]], dtype=float)
+Y_TO_Z = np.linalg.inv(Z_TO_Y)
+
+
 def scene() -> trimesh.Scene:
-    sc = trimesh.Scene(base_frame="gear_pump")
+    """The pump as a glTF-ready scene: a top node 'gear_pump', the group node 'drive_asm'."""
+    sc = trimesh.Scene()
+    sc.graph.update(frame_from=sc.graph.base_frame, frame_to="gear_pump", matrix=np.eye(4))
     member_of = {m: g for g, (_, ms) in GROUPS.items() for m in ms}
     for g, (xyz, _) in GROUPS.items():
-        sc.graph.update(frame_from="gear_pump", frame_to=g, matrix=pose(xyz))
+        sc.graph.update(frame_from="gear_pump", frame_to=g, matrix=Z_TO_Y @ pose(xyz) @ Y_TO_Z)
     items = [(k, c, s, e) for k, (c, s, e) in PARTS.items()] + [(k, c, SCREW, None) for k, c in SCREWS.items()]
-    for name, centre, shape, extract in items:
+    for name, centre, shape, _ in items:
         parent = member_of.get(name, "gear_pump")
         world = pose(centre)
         local = world if parent == "gear_pump" else np.linalg.inv(pose(GROUPS[parent][0])) @ world
         mesh = shape_mesh(shape)
-        sc.add_geometry(mesh, geom_name=name, node_name=name, parent_node_name=parent, transform=local)
-        if extract:
-            sc.graph.transforms.node_data[name]["extras"] = {"extract": {k: list(v) for k, v in extract.items()}}
+        mesh.apply_transform(Z_TO_Y)
+        sc.add_geometry(mesh, geom_name=name, node_name=name, parent_node_name=parent,
+                        transform=Z_TO_Y @ local @ Y_TO_Z)
     return sc
+
+
+def with_extras(glb: bytes) -> bytes:
+    """The GLB with each node's extraction directions in its ``extras``."""
+    length = struct.unpack_from("<I", glb, 12)[0]
+    doc = json.loads(glb[20:20 + length])
+    for node in doc.get("nodes", []):
+        extract = PARTS.get(node.get("name"), (None, None, None))[2]
+        if extract:
+            node["extras"] = {"extract": {k: list(v) for k, v in extract.items()}}
+    text = json.dumps(doc, separators=(",", ":")).encode()
+    text += b" " * (-len(text) % 4)
+    rest = glb[20 + length:]
+    head = struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(text) + len(rest))
+    return head + struct.pack("<I4s", len(text), b"JSON") + text + rest
 
 
 def main() -> None:
@@ -96,7 +119,7 @@ def main() -> None:
     meshes.mkdir(exist_ok=True)
     body_mesh_mm().export(str(meshes / "gear_pump_body.stl"))
     data = trimesh.exchange.gltf.export_glb(scene(), include_normals=False)
-    (HERE / "gear_pump.glb").write_bytes(data)
+    (HERE / "gear_pump.glb").write_bytes(with_extras(data))
     print(f"wrote {meshes / 'gear_pump_body.stl'} and {HERE / 'gear_pump.glb'}")
 
 
