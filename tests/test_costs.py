@@ -104,9 +104,9 @@ class _Counter:
         self.n = 0
         real = sv.simulate
 
-        def counting(tasks, state=None):
+        def counting(tasks, state=None, deadline=None):
             self.n += len(tasks)
-            return real(tasks, state)
+            return real(tasks, state, deadline)
 
         monkeypatch.setattr(sv, "simulate", counting)
 
@@ -241,7 +241,7 @@ def test_cli_servo_failure_is_exit_0_with_converged_false(tmp_path):
 
 
 @pytest.mark.parametrize("product, args, message", [
-    (PC, ("--item", "nope", "--tool", "gripper"), "unknown item 'nope'"),
+    (PC, ("--item", "nope", "--tool", "gripper"), "item 'nope': no component"),
     (PC, ("--item", "hdd", "--tool", "hammer"), "unknown tool 'hammer'"),
 ])
 def test_cli_servo_bad_usage_exit_2(product, args, message):

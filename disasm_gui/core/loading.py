@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from .geometry.checks import mesh_problems
 from .product import productfile
-from .servo.robot import robot_problems
+from .servo.urdfcheck import robot_problems  # Pinocchio only for URDFs not bundled
 
 CHECKS = (robot_problems, mesh_problems)
 
