@@ -111,6 +111,12 @@ def _main(argv=None) -> int:
     from .mainwindow import MainWindow
     from .recovery import RecoveryStore
 
+    from PySide6.QtCore import QCoreApplication, Qt
+
+    # pyqtgraph's OpenGL items keep their shader programs per class: every GL widget (the 3D
+    # view, in each window) must share one set of GL resources. Only takes effect before the
+    # QApplication exists.
+    QCoreApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QApplication.instance() or QApplication([sys.argv[0]])
     app.setOrganizationName(APP_NAME)
     app.setApplicationName(APP_NAME)

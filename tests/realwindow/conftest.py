@@ -14,6 +14,11 @@ REAL = os.environ.get("DISASM_REAL_WINDOW") == "1"
 
 if REAL:
     os.environ["QT_QPA_PLATFORM"] = "xcb"
+    # as disasm_gui.app.main does: the 3D views of successive tests share GL resources
+    # (pyqtgraph keeps shader programs per class); must be set before the QApplication exists
+    from PySide6.QtCore import QCoreApplication, Qt
+
+    QCoreApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
 
 
 def pytest_collection_modifyitems(config, items):
