@@ -132,8 +132,11 @@ def export_png(item, path, width: int | None = None) -> str:
 
 
 # --- video ------------------------------------------------------------------------------------
-def export_video(product, traj, path, fps: float = 25.0, stride: int = 1, state=None) -> int:
-    """Render the trajectory's playback to a video file with OpenCV; returns frames written."""
+def export_video(product, traj, path, fps: float = 25.0, stride: int = 1, state=None, side=None) -> int:
+    """Render the trajectory's playback to a video file with OpenCV; returns frames written.
+
+    ``side(k)``: a BGR image put beside the camera image of sample k (the 3D view); it draws
+    with OpenGL, so a call with ``side`` runs in the GUI thread."""
     from ..core.servo.render import trajectory_video
 
     if traj.samples == 0:
@@ -141,7 +144,7 @@ def export_video(product, traj, path, fps: float = 25.0, stride: int = 1, state=
     if not Path(path).resolve().parent.is_dir():
         raise ExportError(f"cannot write {path}: its folder does not exist")
     try:
-        count = trajectory_video(product, traj, path, fps=fps, stride=stride, state=state)
+        count = trajectory_video(product, traj, path, fps=fps, stride=stride, state=state, side=side)
     except ValueError as exc:
         raise ExportError(str(exc)) from None
     if state is not None and state.cancelled:

@@ -1,5 +1,6 @@
 """The plan panels in the main window: the plan view (a tab beside the matrices), the servo
-playback (a dock), the removal order painted over the product tree, and the Plan menu.
+playback (a dock), the 3D scene (a tab: view3d.View3D, following the playback, the plan's
+steps and the selection), the removal order painted over the product tree, and the Plan menu.
 
 ``install_plan_panels(window)`` is the one place these are created and wired to the
 window's selection.
@@ -16,6 +17,7 @@ from PySide6.QtWidgets import QMenu, QStyledItemDelegate
 from .graphview import ProductGraph
 from .planview import PlanView
 from .servopanel import ServoPanel
+from .view3d import View3D, follow_playback
 
 class OrderDelegate(QStyledItemDelegate):
     """Paints the active plan's highlight on the tree's first column: a tinted background and,
@@ -67,6 +69,7 @@ class PlanPanels:
     servo: ServoPanel
     graph: ProductGraph
     delegate: OrderDelegate
+    scene3d: View3D = None
 
 
 def install_plan_panels(window) -> PlanPanels:
@@ -95,8 +98,54 @@ def install_plan_panels(window) -> PlanPanels:
         view.set_selection(window.tree_model.id_at(current))
 
     window.tree.selectionModel().currentChanged.connect(on_current)
+    scene3d = _install_scene3d(window, view, servo)
     _add_plan_menu(window, view, servo)
-    return PlanPanels(view, servo, graph, delegate)
+    return PlanPanels(view, servo, graph, delegate, scene3d)
+
+
+def _install_scene3d(window, view, servo) -> View3D:
+    """The 3D scene tab: the document's product, the playback's trajectory and sample, the
+    active plan (its plan slider; choosing a step shows the product before that step), the
+    window's selection both ways."""
+    import os
+
+    scene3d = View3D()
+    window.add_panel(scene3d, "3D scene", area=None, name="scene3d")
+    servo.side_view = scene3d  # the playback's video puts the 3D view beside the camera image
+    follow_playback(scene3d, servo)
+
+    def base_dir():
+        path = window.document.path
+        return os.path.dirname(os.path.abspath(path)) if path else None
+
+    def on_replaced(_doc):
+        scene3d.clear_trajectory()
+        scene3d.set_plan(None)
+        scene3d.set_product(window.editor.product, base_dir())
+
+    def on_change(change):
+        if change.kind == "edit":
+            scene3d.set_product(window.editor.product, base_dir(), keep_view=True)
+
+    window.editor.documentReplaced.connect(on_replaced)
+    window.editor.changed.connect(on_change)
+    on_replaced(window.document)
+    view.planned.connect(lambda: scene3d.set_plan(view.active_plan()))
+
+    def on_step(planner, row):
+        entry = view.panes[planner].model.step_at(row)
+        plan = view.plan(planner)
+        if entry is None or plan is None or entry[2] is None:
+            return
+        if scene3d.plan is not plan:
+            scene3d.set_plan(plan)
+        scene3d.show_plan_step(plan, entry[2])  # the product as the step finds it
+
+    for pane in view.panes.values():
+        pane.stepChosen.connect(on_step)
+    window.itemSelected.connect(scene3d.set_selected)
+    scene3d.itemPicked.connect(lambda item_id: window.select(item_id))
+    return scene3d
 
 
 def _add_plan_menu(window, view, servo) -> None:

@@ -378,12 +378,42 @@ class ServoPanel(QWidget):
         if fps is None:  # the trajectory's own time at 1×
             fps = min(60.0, max(1.0, 1.0 / self._dt()))
         traj, product = self.traj, self.product
+        side_view = getattr(self, "side_view", None)  # the 3D view (planpanels sets it)
+        if side_view is not None and side_view.can_render():
+            return self._export_video_beside(side_view, path, fps, stride)
         task = self.worker.start("video", export_video, product, traj, str(path), fps, stride)
         task.progress.connect(lambda f, _m: self.show_message(f"writing {path}: {100 * f:.0f} %"))
         task.finished.connect(lambda n: self._video_done(path, n))
         task.failed.connect(lambda exc: self._report(f"video export failed: {exc}"))
         task.cancelled.connect(lambda _r: self._report("video export cancelled"))
         return task
+
+    def _export_video_beside(self, side_view, path, fps, stride):
+        """The video with the 3D view beside the camera image: OpenGL draws in this (the GUI)
+        thread, so this runs here, frame by frame, keeping the window responsive."""
+        from PySide6.QtWidgets import QApplication
+
+        from ..core.progress import TaskState
+        from .exporting import ExportError, export_video
+
+        height = int(self.camera().height)
+        k_now = self.k
+        state = TaskState()
+
+        def side(k):
+            self.show_message(f"writing {path}: sample {k + 1}/{self.traj.samples}")
+            QApplication.processEvents()
+            return side_view.frame_bgr(k, height)
+
+        try:
+            frames = export_video(self.product, self.traj, str(path), fps, stride, state=state, side=side)
+        except ExportError as exc:
+            self._report(f"video export failed: {exc}")
+            return None
+        finally:
+            side_view.set_sample(k_now)
+        self._video_done(path, frames)
+        return None
 
     def _video_done(self, path, frames):
         self._report(f"wrote {path} ({frames} frames)")

@@ -34,7 +34,7 @@ from typing import Optional
 import numpy as np
 from PySide6.QtCore import QPoint, Qt, Signal
 from PySide6.QtGui import QGuiApplication, QMatrix4x4, QVector3D
-from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QToolButton, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QSlider, QToolButton, QVBoxLayout, QWidget
 
 from ..core.servo import scene as sc
 from ..core.servo.robotgeometry import RobotGeometry, robot_geometry
@@ -59,7 +59,7 @@ ARM = (0.8, 0.8, 0.82, 1.0)  # a link whose URDF gives no colour
 FRUSTUM = (0.95, 0.75, 0.1, 1.0)
 GOAL = (0.1, 0.65, 0.3, 1.0)
 PATH = (0.0, 0.6, 0.85, 1.0)
-SIGHT = (0.95, 0.75, 0.1, 0.6)
+SIGHT = (0.97, 0.85, 0.45, 1.0)
 START_GHOST = (0.25, 0.45, 1.0, 0.25)
 END_GHOST = (0.15, 0.75, 0.3, 0.25)
 BACKGROUND = (246, 247, 250)
@@ -183,8 +183,11 @@ def _ghost_options() -> dict:
     from OpenGL import GL
 
     return {GL.GL_DEPTH_TEST: True, GL.GL_BLEND: True, GL.GL_CULL_FACE: False, GL.GL_POLYGON_OFFSET_FILL: True,
-            "glPolygonOffset": (2.0, 2.0),
-            "glBlendFunc": (GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA), "glDepthMask": (GL.GL_FALSE,)}
+            "glPolygonOffset": (2.0, 8.0),
+            # colour blended, the framebuffer's alpha left at 1 (Qt composes the GL widget with
+            # it: a lower alpha would let the window show through)
+            "glBlendFuncSeparate": (GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA, GL.GL_ZERO, GL.GL_ONE),
+            "glDepthMask": (GL.GL_FALSE,)}
 
 
 def _mesh_item(V, F, colour, ghost: bool = False):
@@ -228,7 +231,10 @@ if gl is not None:
             from OpenGL import GL
 
             t0 = time.perf_counter()
-            GL.glDepthMask(GL.GL_TRUE)  # the ghosts turn depth writes off; the clear needs them
+            # the ghosts turn depth writes off and polygon offset on, and pyqtgraph's presets
+            # set neither back: the clear needs depth writes, the opaque items no offset
+            GL.glDepthMask(GL.GL_TRUE)
+            GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
             super().paintGL(*args, **kwargs)
             t1 = time.perf_counter()
             self.paint_ms.append(1000.0 * (t1 - t0))
@@ -255,6 +261,7 @@ class View3D(QWidget):
         self.extracted = frozenset()
         self.removed = frozenset()
         self.mode = sc.HIDE
+        self.plan = None
         self.scene = None  # TrajectoryScene
         self.traj = None  # the servo Trajectory shown
         self.geometry = None  # RobotGeometry of the trajectory's arm
@@ -312,6 +319,15 @@ class View3D(QWidget):
         self.ghost_box.setChecked(True)
         self.ghost_box.toggled.connect(self.set_ghosts)
         self.bar.addWidget(self.ghost_box)
+        self.plan_label = QLabel("", self)
+        self.bar.addWidget(self.plan_label)
+        self.plan_slider = QSlider(Qt.Horizontal, self)
+        self.plan_slider.setToolTip("Step through the plan: the items extracted so far are hidden (or moved out)")
+        self.plan_slider.setMinimumWidth(160)
+        self.plan_slider.valueChanged.connect(lambda done: self.show_plan_step(self.plan, done))
+        self.bar.addWidget(self.plan_slider)
+        self.plan_label.setVisible(False)
+        self.plan_slider.setVisible(False)
         self.bar.addStretch(1)
         self.status = QLabel("", self)
         self.bar.addWidget(self.status)
@@ -327,11 +343,14 @@ class View3D(QWidget):
         self.view.addItem(gl.GLLinePlotItem(pos=axes, color=colours, mode="lines", width=2, antialias=True))
 
     # --- product ---------------------------------------------------------------------------------
-    def set_product(self, product, base_dir=None) -> None:
-        """Draw ``product`` (its shapes; a marker polygon for an item without one)."""
+    def set_product(self, product, base_dir=None, keep_view: bool = False) -> None:
+        """Draw ``product`` (its shapes; a marker polygon for an item without one).
+
+        ``keep_view``: the same product edited: keep the camera and the plan state."""
         self.product = product
         self.base_dir = base_dir
-        self.extracted, self.removed = frozenset(), frozenset()
+        if not keep_view:
+            self.extracted, self.removed = frozenset(), frozenset()
         if not self.available:
             return
         for item in self.item_gl.values():
@@ -358,7 +377,8 @@ class View3D(QWidget):
             self.view.addItem(item)
             self.item_gl[i] = item
         self._place_items()
-        self.fit()
+        if not keep_view:
+            self.fit()
 
     def _colour(self, item_id):
         if item_id == self.selected:
@@ -391,12 +411,39 @@ class View3D(QWidget):
         if self.available:
             self._place_items()
 
+    def set_plan(self, plan) -> None:
+        """Step through ``plan`` with the toolbar's plan slider (None: no plan, all present)."""
+        self.plan = plan
+        if not self.available:
+            return
+        n = len(plan.steps) if plan is not None else 0
+        self.plan_slider.blockSignals(True)
+        self.plan_slider.setRange(0, n)
+        self.plan_slider.setValue(0)
+        self.plan_slider.blockSignals(False)
+        self.plan_slider.setVisible(plan is not None)
+        self.plan_label.setVisible(plan is not None)
+        if plan is None:
+            self.set_plan_state()
+        else:
+            self.show_plan_step(plan, 0)
+
     def show_plan_step(self, plan, done: int) -> None:
         """The product after the first ``done`` steps of ``plan`` (0: as it starts)."""
         from ..core.planning.plan import state_after
 
-        state = state_after(plan.start, plan.steps[: max(0, int(done))])
+        if plan is None:
+            return
+        done = int(np.clip(done, 0, len(plan.steps)))
+        state = state_after(plan.start, plan.steps[:done])
         self.set_plan_state(state.extracted, state.removed)
+        if self.available and plan is self.plan:
+            self.plan_slider.blockSignals(True)
+            self.plan_slider.setValue(done)
+            self.plan_slider.blockSignals(False)
+            nxt = plan.steps[done] if done < len(plan.steps) else None
+            self.plan_label.setText(f"plan: {done}/{len(plan.steps)} steps done"
+                                    + (f" · next: {nxt.action} {nxt.item}" if nxt is not None else ""))
 
     def set_mode(self, mode: str) -> None:
         self.mode = mode
@@ -550,9 +597,9 @@ class View3D(QWidget):
         lo, hi = self.bounds()
         centre = (lo + hi) / 2.0
         radius = max(0.05, float(np.linalg.norm(hi - lo)) / 2.0)
-        fov = math.radians(self.view.opts["fov"])
-        aspect = max(self.view.width(), 1) / max(self.view.height(), 1)
-        half = math.atan(math.tan(fov / 2) * min(1.0, aspect))
+        fov = math.radians(self.view.opts["fov"])  # pyqtgraph's fov is the horizontal one
+        h_over_w = max(self.view.height(), 1) / max(self.view.width(), 1)
+        half = math.atan(math.tan(fov / 2) * min(1.0, h_over_w))
         self.view.setCameraPosition(pos=QVector3D(*[float(c) for c in centre]),
                                     distance=1.1 * radius / math.sin(half))
 
@@ -621,17 +668,31 @@ class View3D(QWidget):
             raise ExportError(f"cannot write {path}")
         return str(path)
 
-    def frame_bgr(self, k: int, height: int) -> np.ndarray:
-        """The view at sample k as a BGR array ``height`` pixels high (for the video)."""
+    def can_render(self) -> bool:
+        """True when the view can draw images now (OpenGL, and its GL context made: the view
+        has been shown once)."""
+        return self.available and self.view.isValid() and self.scene is not None
+
+    def frame_bgr(self, k: int, height: int, width: Optional[int] = None) -> np.ndarray:
+        """The view at sample k as a BGR array of ``height`` × ``width`` pixels (default width
+        4/3 of the height), the view scaled to fit and centred on the background colour: every
+        frame of a video has the same size whatever the widget's."""
         import cv2
 
+        width = int(width) if width else int(round(height * 4 / 3))
         self.set_sample(k)
-        img = self.image().convertToFormat(self.image().Format.Format_RGB888)
+        img = self.image()
+        img = img.convertToFormat(img.Format.Format_RGB888)
         arr = np.frombuffer(img.constBits(), dtype=np.uint8).reshape(img.height(), img.bytesPerLine())
         arr = arr[:, : img.width() * 3].reshape(img.height(), img.width(), 3)[:, :, ::-1]
-        scale = height / arr.shape[0]
-        return cv2.resize(np.ascontiguousarray(arr), (max(1, round(arr.shape[1] * scale)), int(height)),
-                          interpolation=cv2.INTER_AREA)
+        scale = min(height / arr.shape[0], width / arr.shape[1])
+        w, h = max(1, int(arr.shape[1] * scale)), max(1, int(arr.shape[0] * scale))
+        small = cv2.resize(np.ascontiguousarray(arr), (w, h), interpolation=cv2.INTER_AREA)
+        out = np.empty((int(height), width, 3), dtype=np.uint8)
+        out[:] = BACKGROUND[::-1]
+        y0, x0 = (int(height) - h) // 2, (width - w) // 2
+        out[y0:y0 + h, x0:x0 + w] = small
+        return out
 
     def _note(self, message: str):
         self.messages.append(message)

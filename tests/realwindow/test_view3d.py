@@ -164,3 +164,39 @@ def test_a_click_on_an_item_picks_it(qtbot, view, ram1):
     x, y = view.project((0.0, -0.4, 0.0))
     qtbot.mouseClick(view.view, Qt.LeftButton, pos=QPoint(int(round(x)), int(round(y))))
     assert view.selected == "motherboard"
+
+
+def test_the_video_puts_the_3d_view_beside_the_camera_image(qtbot, view, ram1, tmp_path):
+    import cv2
+
+    from disasm_gui.app.servopanel import ServoPanel
+
+    product, task, traj = ram1
+    panel = ServoPanel()
+    qtbot.addWidget(panel)
+    panel.side_view = view
+    follow_playback(view, panel)
+    panel.show_trajectory(traj, product=product)
+    panel.seek(12)
+    path = tmp_path / "beside.avi"
+    with qtbot.waitSignal(panel.videoWritten, timeout=60000):
+        panel.export_video(path, stride=10)
+    assert view.k == 12  # the view is back where the playback is
+    cap = cv2.VideoCapture(str(path))
+    frames = []
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        frames.append(frame)
+    cap.release()
+    H, W = task.camera.height, task.camera.width
+    assert len(frames) == len(range(0, traj.samples, 10)) + (0 if (traj.samples - 1) % 10 == 0 else 1)
+    assert frames[0].shape == (H, W + round(H * 4 / 3), 3)
+    # the right part is the 3D view (its background, the grey arm), not the camera image
+    right = frames[0][:, W:].astype(int)
+    assert (np.abs(right - BACKGROUND[::-1]).sum(axis=2) < 30).mean() > 0.3
+    assert np.any([arm_grey(px[::-1]) for px in right.reshape(-1, 3)[::97]])
+    # the 3D half changes with the sample (the arm moves)
+    assert np.abs(frames[-1][:, W:].astype(int) - right).sum() > 0
+    panel.shutdown()

@@ -161,8 +161,21 @@ def write_video(frames, path, fps: float = 25.0) -> int:
     return count
 
 
-def trajectory_video(product: Product, traj, path, fps: float = 25.0, stride: int = 1, state=None) -> int:
-    """Render every ``stride``-th sample of a trajectory to a video file. Returns frames written."""
+def beside(frame: np.ndarray, side: np.ndarray) -> np.ndarray:
+    """``side`` (BGR) to the right of ``frame``, scaled to its height."""
+    h = frame.shape[0]
+    if side.shape[0] != h:
+        w = max(1, int(round(side.shape[1] * h / side.shape[0])))
+        side = cv2.resize(side, (w, h), interpolation=cv2.INTER_AREA)
+    return np.hstack([frame, np.ascontiguousarray(side[:, :, :3])])
+
+
+def trajectory_video(product: Product, traj, path, fps: float = 25.0, stride: int = 1, state=None,
+                     side=None) -> int:
+    """Render every ``stride``-th sample of a trajectory to a video file. Returns frames written.
+
+    ``side``: a function of the sample index giving a BGR image put to the right of the
+    camera image (the app's 3D view), or None."""
     scene = scene_items(product)
     n = traj.features_px.shape[0]
     indices = list(range(0, n, max(1, int(stride))))
@@ -175,6 +188,7 @@ def trajectory_video(product: Product, traj, path, fps: float = 25.0, stride: in
                 if state.cancelled:
                     return
                 state.progress(i / max(1, len(indices)), f"frame {i + 1}/{len(indices)}")
-            yield trajectory_frame(product, traj, k, scene)
+            frame = trajectory_frame(product, traj, k, scene)
+            yield frame if side is None else beside(frame, side(k))
 
     return write_video(frames(), path, fps)
