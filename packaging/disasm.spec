@@ -37,7 +37,8 @@ ROOT = Path(SPECPATH).resolve().parent  # SPECPATH: the folder of this file (pac
 HERE = ROOT / "packaging"
 
 # --- the build environment must hold what the programs import -------------------------------
-REQUIRED = ["disasm_gui", "pinocchio", "eigenpy", "coal", "cv2", "numpy", "yaml", "PySide6", "pyqtgraph"]
+REQUIRED = ["disasm_gui", "pinocchio", "eigenpy", "coal", "cv2", "numpy", "yaml", "PySide6", "pyqtgraph",
+            "OpenGL"]
 missing = [name for name in REQUIRED if importlib.util.find_spec(name) is None]
 if missing:
     raise SystemExit(f"disasm.spec: not importable in {sys.prefix}: {', '.join(missing)} "
@@ -71,7 +72,7 @@ NOT_SHIPPED = [
     "pinocchio.visualize", "coal.viewer", "hppfcl.viewer",
 ]
 # The command line never imports Qt.
-NO_QT = ["PySide6", "shiboken6", "pyqtgraph"]
+NO_QT = ["PySide6", "shiboken6", "pyqtgraph", "OpenGL"]
 
 # Imported by compiled code or through cmeel's path, which the import analysis may not see.
 HIDDEN = ["pinocchio", "eigenpy", "coal", "cv2", "yaml", "numpy"]
@@ -80,7 +81,7 @@ gui = Analysis(
     [str(HERE / "entry_disasm_gui.py")],
     pathex=[str(ROOT)],
     datas=datas,
-    hiddenimports=HIDDEN + ["PySide6.QtSvg"],
+    hiddenimports=HIDDEN + ["PySide6.QtSvg", "pyqtgraph.opengl", "OpenGL.GL"],  # the 3D view
     excludes=QT_UNUSED + NOT_SHIPPED,
 )
 cli = Analysis(
