@@ -257,6 +257,7 @@ class View3D(QWidget):
         self.poses = {}  # id -> 4x4 or None (hidden)
         self.selected = None
         self.offenders = set()
+        self.offence_text = ""  # the offences of the trajectory shown, in words
         self.uncosted = set()
         self.extracted = frozenset()
         self.removed = frozenset()
@@ -501,7 +502,24 @@ class View3D(QWidget):
             geometry = self.geometry
         self.scene = sc.trajectory_scene(traj, task, geometry)
         self._build_trajectory_items(geometry)
+        self.set_offenders(self._offenders_of(traj))
         self.set_sample(0)
+
+    def _offenders_of(self, traj) -> set:
+        """The SPEC §7 offenders of the trajectory shown (none when the product has no
+        shapes or servo.geometry is off)."""
+        if self.product is None or traj is None or traj.samples == 0:
+            return set()
+        from ..core.servo.costs import compute_offenders
+
+        try:
+            offences = compute_offenders(self.product, {(traj.item, traj.tool): traj})
+        except Exception as exc:  # a shape the checks cannot use: validation reports it
+            self._note(f"offenders not checked: {exc}")
+            return set()
+        found = offences.get((traj.item, traj.tool), [])
+        self.offence_text = "; ".join(o.reason() for o in found)
+        return {o.item for o in found}
 
     def clear_trajectory(self) -> None:
         if not self.available:
@@ -569,7 +587,11 @@ class View3D(QWidget):
         self.frustum_item.setData(pos=_frustum_lines(wMc[:3, 3], s.frustums[k]))
         if len(s.points_w):
             self.sight_item.setData(pos=s.lines_of_sight(k).reshape(-1, 3))
-        self.status.setText(f"{s.item} / {s.tool} · sample {k}/{s.samples - 1}")
+        text = f"{s.item} / {s.tool} · sample {k}/{s.samples - 1}"
+        if self.offenders:
+            text += " · offenders (red): " + ", ".join(sorted(self.offenders))
+        self.status.setText(text)
+        self.status.setToolTip(self.offence_text)
 
     # --- camera of the view ----------------------------------------------------------------------
     def bounds(self):

@@ -200,3 +200,20 @@ def test_the_video_puts_the_3d_view_beside_the_camera_image(qtbot, view, ram1, t
     # the 3D half changes with the sample (the arm moves)
     assert np.abs(frames[-1][:, W:].astype(int) - right).sum() > 0
     panel.shutdown()
+
+
+def test_offenders_of_the_trajectory_are_drawn_red(qtbot, view, ram1):
+    """A box put across the camera's path to ram1 occludes or collides (SPEC §7): the view
+    marks it red, and only it."""
+    from disasm_gui.app.view3d import OFFENDER
+    from disasm_gui.core.product.model import Component, Pose
+
+    product, task, traj = ram1
+    p = shaped_desktop()
+    mid = traj.camera_poses[traj.samples // 2][:3, 3]
+    p.components.append(Component("blocker", pose=Pose(tuple(mid), (0, 0, 0)), shape=Shape(kind="box", size=(0.2, 0.2, 0.01))))
+    view.set_product(p)
+    view.set_trajectory(traj, task)
+    assert view.offenders == {"blocker"}
+    assert view.item_gl["blocker"].opts["color"] == OFFENDER
+    assert "blocker" in view.status.text()
