@@ -253,7 +253,7 @@ class View3D(QWidget):
         self.base_dir = None
         self.meshes = {}  # id -> ItemMesh (shapes and markers)
         self.shaped = set()  # ids drawn from a shape
-        self.item_gl = {}  # id -> GLMeshItem
+        self.product_item = None  # one GLMeshItem: every drawn item (see _draw_product)
         self.poses = {}  # id -> 4x4 or None (hidden)
         self.selected = None
         self.offenders = set()
@@ -354,13 +354,11 @@ class View3D(QWidget):
             self.extracted, self.removed = frozenset(), frozenset()
         if not self.available:
             return
-        for item in self.item_gl.values():
-            self.view.removeItem(item)
-        self.item_gl = {}
         self.meshes = {}
         self.shaped = set()
         if product is None:
             self.clear_trajectory()
+            self._draw_product()
             return
         try:
             self.meshes = sc.product_meshes(product, base_dir)
@@ -372,11 +370,6 @@ class View3D(QWidget):
         self.shaped = set(self.meshes)
         self.meshes.update(sc.item_markers(product, skip=self.shaped))
         self.uncosted = {c for u in product.unions if not getattr(u, "costs", None) for c in u.between}
-        for i, m in self.meshes.items():
-            item = _mesh_item(m.V, m.F, self._colour(i))
-            item.setTransform(_qmatrix(m.pose))
-            self.view.addItem(item)
-            self.item_gl[i] = item
         self._place_items()
         if not keep_view:
             self.fit()
@@ -392,8 +385,33 @@ class View3D(QWidget):
         return FASTENER if m is not None and m.kind == "fastener" else COMPONENT
 
     def _recolour(self):
-        for i, item in self.item_gl.items():
-            item.setColor(self._colour(i))
+        self._draw_product()
+
+    def item_colour(self, item_id):
+        """The colour an item is drawn in (RGBA 0..1), or None when it is not drawn."""
+        return self._colour(item_id) if self.poses.get(item_id) is not None else None
+
+    def _draw_product(self):
+        """All drawn items as one mesh in world coordinates, a colour per face: one draw
+        call for the whole product (redone when the plan state, a colour or the product
+        changes, never per frame)."""
+        Vs, Fs, Cs, base = [], [], [], 0
+        for i, m in self.meshes.items():
+            T = self.poses.get(i)
+            if T is None or m.F.shape[0] == 0:
+                continue
+            Vs.append(m.V @ T[:3, :3].T + T[:3, 3])
+            Fs.append(m.F + base)
+            Cs.append(np.tile(self._colour(i), (m.F.shape[0], 1)))
+            base += m.V.shape[0]
+        if self.product_item is not None:
+            self.view.removeItem(self.product_item)
+            self.product_item = None
+        if not Vs:
+            return
+        md = gl.MeshData(vertexes=np.vstack(Vs), faces=np.vstack(Fs), faceColors=np.vstack(Cs).astype(float))
+        self.product_item = gl.GLMeshItem(meshdata=md, smooth=False, shader=_headlight_shader(), glOptions="opaque")
+        self.view.addItem(self.product_item)
 
     def set_selected(self, item_id: Optional[str]) -> None:
         self.selected = item_id
@@ -455,13 +473,10 @@ class View3D(QWidget):
 
     def _place_items(self):
         if self.product is None:
+            self.poses = {}
             return
         self.poses = sc.item_poses(self.product, self.meshes, self.extracted, self.removed, self.mode)
-        for i, item in self.item_gl.items():
-            T = self.poses.get(i)
-            item.setVisible(T is not None)
-            if T is not None:
-                item.setTransform(_qmatrix(T))
+        self._draw_product()
 
     # --- trajectory ------------------------------------------------------------------------------
     def set_ghosts(self, on: bool) -> None:
@@ -546,11 +561,15 @@ class View3D(QWidget):
                 self.arm_meshes.append((V, F))
                 colour = tuple(shape.rgba) if any(c != 1.0 for c in shape.rgba[:3]) else ARM
                 self._add(_mesh_item(V, F, colour), self._arm_items)
-                for k, ghost_colour in ((0, START_GHOST), (n - 1, END_GHOST)):
-                    g = _mesh_item(V, F, ghost_colour, ghost=True)
-                    g.setTransform(_qmatrix(s.link_poses[k, i]))
-                    g.setVisible(self.ghost_box.isChecked())
-                    self._add(g, self._ghosts)
+            for k, ghost_colour in ((0, START_GHOST), (n - 1, END_GHOST)):  # one mesh per ghost
+                Vg, Fg, base = [], [], 0
+                for (V, F), T in zip(self.arm_meshes, s.link_poses[k]):
+                    Vg.append(V @ T[:3, :3].T + T[:3, 3])
+                    Fg.append(F + base)
+                    base += V.shape[0]
+                g = _mesh_item(np.vstack(Vg), np.vstack(Fg), ghost_colour, ghost=True)
+                g.setVisible(self.ghost_box.isChecked())
+                self._add(g, self._ghosts)
         self.segment_item = self._add(gl.GLLinePlotItem(pos=np.zeros((0, 3)), mode="lines",
                                                         color=(0.3, 0.3, 0.35, 1), width=4, antialias=True),
                                       self._traj_items)

@@ -134,10 +134,10 @@ def test_an_extracted_item_is_hidden_and_comes_back_before_its_step(qtbot, view,
     centre = product.component("ram1").pose.matrix()[:3, 3]
     i = next(j for j, s in enumerate(plan.steps) if s.action == EXTRACT and s.item == "ram1")
     view.show_plan_step(plan, i)  # before ram1's extraction: seen, orange
-    assert view.item_gl["ram1"].visible()
+    assert view.item_colour("ram1") == SELECTED
     assert _is_selected_colour(at(pixels(view, qtbot), view, centre))
     view.show_plan_step(plan, i + 1)  # after it: gone
-    assert not view.item_gl["ram1"].visible()
+    assert view.item_colour("ram1") is None
     assert not _is_selected_colour(at(pixels(view, qtbot), view, centre))
     # moved out instead: orange again, beside the product
     view.set_mode("move")
@@ -215,5 +215,5 @@ def test_offenders_of_the_trajectory_are_drawn_red(qtbot, view, ram1):
     view.set_product(p)
     view.set_trajectory(traj, task)
     assert view.offenders == {"blocker"}
-    assert view.item_gl["blocker"].opts["color"] == OFFENDER
+    assert view.item_colour("blocker") == OFFENDER
     assert "blocker" in view.status.text()
