@@ -5,8 +5,8 @@ PyOpenGL; Mesa's software GL is enough):
 
 - the product: every component and fastener with a shape (SPEC §6) at its pose, an item
   without a shape as the polygon of its feature points; colour by kind (component blue-grey,
-  fastener brass), the selected item orange, offenders (SPEC §7, ``set_offenders``) red, the
-  components of unions without costs purple; the items extracted so far in the plan hidden
+  fastener brass), the selected item orange, the offenders (SPEC §7) of the trajectory
+  shown red while they are present, the components of unions without costs purple; the items extracted so far in the plan hidden
   or moved out along their extraction direction (``show_plan_step``/``set_plan_state``);
 - a trajectory (``set_trajectory``): the arm at the current sample, translucent ghosts of
   the arm at the first (blue) and last (green) sample, the camera box (0.06 × 0.04 × 0.04 m)
@@ -254,6 +254,7 @@ class View3D(QWidget):
         self.meshes = {}  # id -> ItemMesh (shapes and markers)
         self.shaped = set()  # ids drawn from a shape
         self.product_item = None  # one GLMeshItem: every drawn item (see _draw_product)
+        self.present = set()  # the items present in the plan state shown
         self.poses = {}  # id -> 4x4 or None (hidden)
         self.selected = None
         self.offenders = set()
@@ -377,7 +378,7 @@ class View3D(QWidget):
     def _colour(self, item_id):
         if item_id == self.selected:
             return SELECTED
-        if item_id in self.offenders:
+        if item_id in self.offenders and item_id in self.present:  # an extracted one is in nobody's way
             return OFFENDER
         if item_id in self.uncosted:
             return UNCOSTED
@@ -476,6 +477,7 @@ class View3D(QWidget):
             self.poses = {}
             return
         self.poses = sc.item_poses(self.product, self.meshes, self.extracted, self.removed, self.mode)
+        self.present = sc.present_items(self.product, self.extracted, self.removed)
         self._draw_product()
 
     # --- trajectory ------------------------------------------------------------------------------

@@ -151,7 +151,14 @@ def test_a_click_on_an_item_picks_it(qtbot, view, ram1):
     product, task, traj = ram1
     view.set_view("top")
     view.set_selected("motherboard")  # orange: we see where it is drawn
-    point = np.array([0.45, 0.06, 0.042])  # on its top face, away from the RAM modules
+    # a point of its top face away from the RAM modules standing on it
+    mb = view.meshes["motherboard"]
+    rams = [view.meshes[r] for r in ("ram1", "ram2")]
+    top = mb.hi[2]
+    candidates = [np.array([x, y, top]) for x in np.linspace(mb.lo[0] + 0.02, mb.hi[0] - 0.02, 7)
+                  for y in np.linspace(mb.lo[1] + 0.02, mb.hi[1] - 0.02, 7)]
+    point = next(c for c in candidates
+                 if all(not np.all((c[:2] > r.lo[:2] - 0.02) & (c[:2] < r.hi[:2] + 0.02)) for r in rams))
     arr = pixels(view, qtbot)
     assert _is_selected_colour(at(arr, view, point))
     view.set_selected(None)
@@ -217,3 +224,6 @@ def test_offenders_of_the_trajectory_are_drawn_red(qtbot, view, ram1):
     assert view.offenders == {"blocker"}
     assert view.item_colour("blocker") == OFFENDER
     assert "blocker" in view.status.text()
+    view.set_plan_state(extracted={"blocker"})  # extracted, in nobody's way: not red
+    view.set_mode("move")
+    assert view.item_colour("blocker") not in (None, OFFENDER)
