@@ -221,12 +221,24 @@ def _out_dir(path) -> Path:
 def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True):
     """The servo costs a plan for ``target`` can use: None when the servo is off (--no-servo
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
-    if not enabled or not product.servo.enabled:
-        return None
-    from .core.planning.planner import relevant_pairs
+    return plan_tables(product, target, exclude_tools, exclude_items, enabled)[0]
 
-    pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
-    return servo_table_for(product, pairs=pairs)
+
+def plan_tables(product, target, exclude_tools=(), exclude_items=(), enabled=True):
+    """(servo table or None, SPEC §7 offenders {(item, tool): {offender: reason}}) for a plan."""
+    if not enabled or not product.servo.enabled:
+        return None, {}
+    from .core.planning.planner import relevant_pairs
+    from .core.servo.costs import planning_tables_for
+    from .core.servo.tasks import ServoInputError
+
+    def pairs_for(offenders):
+        return relevant_pairs(product, target, exclude_tools, exclude_items, offenders)
+
+    try:
+        return planning_tables_for(product, pairs_for)
+    except ServoInputError as exc:
+        raise UsageError(f"{product.source or product.name}: {exc}") from None
 
 
 def cmd_plan(args) -> int:
@@ -245,13 +257,14 @@ def cmd_plan(args) -> int:
     check_output(args.json)
     try:
         start = load_state(args.start) if args.start else None
-        servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
-                                 enabled=not args.no_servo)
+        servo, offenders = plan_tables(product, args.target, args.exclude_tool, args.exclude_item,
+                                       enabled=not args.no_servo)
         if args.planner == "paper":
-            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
+            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item,
+                              offenders=offenders)
         else:
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                                args.exclude_item, time_limit=args.time_limit)
+                                args.exclude_item, time_limit=args.time_limit, offenders=offenders)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -259,7 +272,10 @@ def cmd_plan(args) -> int:
         for line in blocking_lines(exc.reasons):
             print(f"  {line}", file=sys.stderr)
         return EXIT_UNREACHABLE
-    report(plan_to_json(plan), plan_to_text(plan), args.json)
+    from .core.planning.explain import notes_text, offender_notes
+
+    notes = notes_text(offender_notes(product, plan, offenders))
+    report(plan_to_json(plan), plan_to_text(plan) + ("\n" + notes if notes else ""), args.json)
     if not plan.feasible:
         for reason in plan.reasons:
             print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)

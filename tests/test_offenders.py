@@ -305,6 +305,8 @@ def _shaped_minimal(tmp_path):
     text = text.replace("    pose: {xyz: [0.48, 0.10, 0.08], rpy: [0, 0, -1.5708]}\n",
                         "    pose: {xyz: [0.48, 0.10, 0.08], rpy: [0, 0, -1.5708]}\n    shape: {box: [0.1, 0.1, 0.004]}\n")
     assert text.count("shape:") == 2
+    # the screw's features (its head) just above the cover's top face, not inside the cover
+    text = text.replace("pose: {xyz: [0.52, 0.14, 0.12], rpy", "pose: {xyz: [0.52, 0.14, 0.1225], rpy")
     path = tmp_path / "minimal_shapes.yaml"
     path.write_text(text)
     return path
@@ -335,3 +337,34 @@ def test_servo_and_costs_json_carry_the_offenders(tmp_path):
     assert doc["offenders"] == by_pair[("board", "gripper")]
     out = run("servo", path, "--item", "board", "--tool", "gripper")
     assert "offender cover: the camera's view of feature 0 is blocked by cover from sample 0" in out.stdout
+
+
+def test_the_plan_takes_the_cover_off_first_though_a_cheaper_plan_without_geometry_exists(tmp_path):
+    from disasm_gui.core.planning.explain import offender_notes
+    from disasm_gui.core.planning.planner import plan_optimal, relevant_pairs
+    from disasm_gui.core.product.model import Fastener
+
+    product = _free_camera_product([("cover", (0.5, 0.0, 0.1), Shape("box", size=(0.3, 0.3, 0.004))),
+                                    ("base", (0.5, 0.0, -0.05), Shape("box", size=(0.4, 0.4, 0.02)))])
+    product.tools.append(Tool("screwdriver", standoff=0.25))
+    # no closure: without geometry nothing says the cover is in the way
+    product.unions = [Union(("part", "base"), "contact", {"gripper": 1.0}),
+                      Union(("cover", "base"), "contact", {"gripper": 1.0})]
+    product.fasteners = [Fastener("s", fastens=["cover", "base"], costs={"screwdriver": 5.0},
+                                  pose=Pose((0.62, 0.1, 0.1025)))]
+
+    def plan(p):
+        table, offenders = costs.planning_tables_for(p, lambda o: relevant_pairs(p, "part", offenders=o))
+        return plan_optimal(p, "part", table, offenders=offenders), offenders
+
+    flat = product.copy()
+    flat.servo.geometry = False
+    cheap, none = plan(flat)
+    assert none == {} and cheap.removal_order == ["part"]
+    shaped, offenders = plan(product)
+    assert list(offenders[("part", "gripper")]) == ["cover"]
+    assert [(s.action, s.item) for s in shaped.steps] == [
+        ("unfasten", "s"), ("separate", "cover"), ("extract", "cover"), ("separate", "part"), ("extract", "part")]
+    assert shaped.total_cost > cheap.total_cost
+    [note] = offender_notes(product, shaped, offenders)
+    assert note.startswith("part with gripper (step 4) only once cover is out (step 3): the camera's view")

@@ -182,7 +182,10 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
         links = cache.robot("links:" + tasks._digest(setting.key["robot"]), lambda: geo.robot_link_shapes(robot))
     else:
         links = geo.robot_link_shapes(robot)
-    obstacles = geo.product_obstacles(product, tasks.product_dir(product))
+    try:
+        obstacles = geo.product_obstacles(product, tasks.product_dir(product))
+    except geo.ObstacleError as exc:
+        raise tasks.ServoInputError(str(exc)) from None
     T = float(product.geometry.tolerance)
     items = tasks.items_by_id(product)
     out = {}
@@ -256,6 +259,25 @@ def one_to_json(traj, cost, offences) -> dict:
 
 def one_text(traj, cost, offences) -> str:
     return "\n".join([sv.summary_text(traj, cost)] + geo.offences_text(offences))
+
+
+def planning_tables_for(product: Product, pairs_for, state=None, cache: Optional[TrajectoryCache] = None) -> tuple:
+    """(servo table, offenders table) for the pairs ``pairs_for(offenders)`` names, grown
+    until it names no new pair: offenders make more items relevant to a plan (planning's
+    ``relevant_pairs(..., offenders=...)`` is the usual ``pairs_for``; it stays in planning,
+    which this package does not import)."""
+    if cache is None:
+        cache = TrajectoryCache()
+    pairs = list(dict.fromkeys(pairs_for(None)))
+    while True:
+        table, offenders = planning_tables(product, pairs, state, cache)
+        if state is not None and state.cancelled:
+            return table, offenders
+        known = set(pairs)
+        more = [p for p in pairs_for(offenders or None) if p not in known]
+        if not more:
+            return table, offenders
+        pairs.extend(dict.fromkeys(more))
 
 
 # --------------------------------------------------------------------------------------

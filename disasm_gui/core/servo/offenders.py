@@ -35,14 +35,17 @@ import hashlib
 import json
 import re
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Optional
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from ..geometry.meshes import MeshError
+from ..geometry.shapes import coal_pieces, mesh_path
 from ..product.hierarchy import build_hierarchy
-from ..product.model import BOX, CYLINDER, SPHERE, Product
+from ..product.model import MESH, Product
 
 CAMERA = "camera"  # the link name of the camera's box in messages and JSON
 CAMERA_BOX = (0.06, 0.04, 0.04)  # SPEC §6, centred on the camera frame
@@ -129,26 +132,20 @@ def reasons(offences) -> dict:
 @dataclass
 class Obstacle:
     id: str
-    geometry: object  # coal.CollisionGeometry in the item frame
+    pieces: tuple  # convex Coal geometries in the item frame (core.geometry.shapes.coal_pieces)
     pose: np.ndarray  # 4×4 world pose of the item frame
-    lo: np.ndarray  # local bounding box of the geometry (item frame)
+    lo: np.ndarray  # local bounding box of the pieces (item frame)
     hi: np.ndarray
-    box: bool  # the geometry is a box: the slab test is exact and erosion is sure
+    box: bool  # one box: the separating-axis depths are exact, no Coal call needed
     key: str  # hash of what the checks against it depend on (shape and pose)
+
+
+class ObstacleError(ValueError):
+    """A shape that cannot be turned into Coal geometry (a bad mesh, a size <= 0)."""
 
 
 def _digest(obj) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode("utf-8")).hexdigest()
-
-
-def _coal_primitive(shape):
-    if shape.kind == BOX:
-        return coal.Box(*(float(a) for a in shape.size))
-    if shape.kind == CYLINDER:
-        return coal.Cylinder(float(shape.radius), float(shape.length))
-    if shape.kind == SPHERE:
-        return coal.Sphere(float(shape.radius))
-    return None
 
 
 def _local_box(geometry) -> tuple:
@@ -157,35 +154,40 @@ def _local_box(geometry) -> tuple:
     return np.array(box.min_, dtype=float), np.array(box.max_, dtype=float)
 
 
+def _mesh_stamp(shape, base_dir) -> list:
+    """What a mesh file's content is known by: its path, size and modification time."""
+    if shape.kind != MESH:
+        return []
+    try:
+        path = mesh_path(shape, base_dir)
+        st = path.stat()
+        return [str(path), st.st_size, st.st_mtime_ns]
+    except (OSError, ValueError):
+        return [shape.mesh, str(base_dir)]
+
+
 def product_obstacles(product: Product, base_dir=None) -> list:
-    """Every component and fastener with a shape and a pose, as an Obstacle (file order)."""
+    """Every component and fastener with a shape and a pose, as an Obstacle (components
+    first, file order, as ``core.geometry.shapes.item_geometries``). Raises ObstacleError."""
+    if base_dir is None and product.source:
+        base_dir = str(Path(product.source).resolve().parent)
     out = []
     for item in list(product.components) + list(product.fasteners):
         shape = getattr(item, "shape", None)
         if shape is None or item.pose is None:
             continue
-        geometry = _coal_primitive(shape)
-        if geometry is None:
-            geometry = _mesh_geometry(shape, base_dir)
-            if geometry is None:
-                continue
-        lo, hi = _local_box(geometry)
+        try:
+            pieces = tuple(coal_pieces(shape, base_dir))
+        except (MeshError, ValueError, OSError) as exc:
+            raise ObstacleError(f"{item.id}: shape: {exc}") from None
+        boxes = [_local_box(g) for g in pieces]
+        lo = np.min([b[0] for b in boxes], axis=0)
+        hi = np.max([b[1] for b in boxes], axis=0)
         key = _digest([shape.kind, list(shape.size), shape.radius, shape.length, shape.mesh, shape.scale,
-                       str(base_dir) if shape.mesh else "", list(item.pose.xyz), list(item.pose.rpy)])
-        out.append(Obstacle(item.id, geometry, item.pose.matrix(), lo, hi, shape.kind == BOX, key))
+                       _mesh_stamp(shape, base_dir), list(item.pose.xyz), list(item.pose.rpy)])
+        box = len(pieces) == 1 and isinstance(pieces[0], coal.Box)
+        out.append(Obstacle(item.id, pieces, item.pose.matrix(), lo, hi, box, key))
     return out
-
-
-def _mesh_geometry(shape, base_dir):
-    """A mesh shape as a Coal convex hull (None when the mesh cannot be read)."""
-    try:
-        from ..geometry.shapes import coal_geometry
-    except ImportError:
-        return None
-    try:
-        return coal_geometry(shape, base_dir)
-    except Exception:  # a located problem already reported by validation
-        return None
 
 
 @dataclass
@@ -528,7 +530,12 @@ def segment_box_depths(A, B, h):
 
 def _segment_penetration(a, b, ob) -> float:
     seg, Ts = _segment(a, b)
-    return _penetration(seg, Ts, ob.geometry, ob.pose)
+    return _obstacle_penetration(seg, Ts, ob)
+
+
+def _obstacle_penetration(g, T, ob) -> float:
+    """penetration(g at T, ob): the deepest over ob's convex pieces (core.geometry.shapes)."""
+    return max(_penetration(g, T, piece, ob.pose) for piece in ob.pieces)
 
 
 def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray, T: float) -> dict:
@@ -560,7 +567,7 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
             continue
         ob, k = obstacles[mm[r]], kk[r]
         for i in np.flatnonzero(possible[r]):
-            if _penetration(geoms[i], sweep.shape_poses[k, i], ob.geometry, ob.pose) > T:
+            if _obstacle_penetration(geoms[i], sweep.shape_poses[k, i], ob) > T:
                 out[key] = Collision(int(sweep.sample[k]), names[i])
                 break
     return out
