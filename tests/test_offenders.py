@@ -368,3 +368,39 @@ def test_the_plan_takes_the_cover_off_first_though_a_cheaper_plan_without_geomet
     assert shaped.total_cost > cheap.total_cost
     [note] = offender_notes(product, shaped, offenders)
     assert note.startswith("part with gripper (step 4) only once cover is out (step 3): the camera's view")
+
+
+def test_separating_axis_depths_equal_coal_on_random_segments_and_boxes():
+    import coal
+
+    rng = np.random.default_rng(11)
+    n_deep = 0
+    for _ in range(300):
+        h = rng.uniform(0.005, 0.2, 3)
+        a, b = rng.uniform(-0.25, 0.25, (2, 3))
+        depth = float(geo.segment_box_depths(a[None], b[None], h[None])[0])
+        seg, Ts = geo._segment(a, b)
+        d = coal.distance(seg, geo._tf(Ts), coal.Box(*(2 * h)), geo._tf(np.eye(4)),
+                          coal.DistanceRequest(), coal.DistanceResult())
+        if d < 0:
+            n_deep += 1
+            assert depth == pytest.approx(-d, abs=1e-7)
+        else:
+            assert depth <= 1e-9
+    assert n_deep > 50
+
+
+def test_cylinder_and_sphere_obstacles_go_through_coal():
+    # a disc over the part hides it; a ball beside the path does not
+    product = _free_camera_product([("disc", (0.5, 0.0, 0.1), Shape("cylinder", radius=0.15, length=0.004)),
+                                    ("ball", (0.8, -0.2, 0.1), Shape("sphere", radius=0.03))])
+    trajs, offs = _run(product)
+    [o] = offs[("part", "gripper")]
+    assert (o.item, o.occludes, o.collides) == ("disc", geo.Occlusion(0, 0), None)
+    # the ball: its distance to every line of sight, by the closed form, stays > its radius
+    traj = trajs[("part", "gripper")]
+    centre = np.array([0.8, -0.2, 0.1])
+    for c in traj.camera_poses[:, :3, 3]:
+        for p in _points(product):
+            u = np.clip((centre - c) @ (p - c) / ((p - c) @ (p - c)), 0, 1)
+            assert np.linalg.norm(c + u * (p - c) - centre) > 0.03
