@@ -191,7 +191,12 @@ FOREARM_BOX = (0.08, 0.08, 0.40)  # along the forearm link's z, from the elbow
 
 
 def _ur5_with_forearm_box(tmp_path):
+    import re
+
     text = (ROOT / "resources" / "robots" / "ur5.urdf").read_text()
+    # the forearm's box alone: the bundled shapes of the other links out of the way
+    text = re.sub(r"<!--.*?-->", "", text, flags=re.S)
+    text = re.sub(r"<(collision|visual)>.*?</\1>", "", text, flags=re.S)
     head, sep, tail = text.partition('<link name="forearm_link">')
     assert sep
     text = head + sep + (
@@ -248,14 +253,19 @@ def test_the_forearm_sweeps_a_tall_part_at_a_known_sample(tmp_path):
 
 
 def test_vectorised_joint_poses_equal_pinocchio():
-    model = pin.buildModelFromUrdf(str(ROOT / "resources" / "robots" / "ur5.urdf"))
-    data = model.createData()
-    Q = np.random.default_rng(3).uniform(-3, 3, size=(7, model.nq))
-    got = geo.joint_poses(model, Q)
-    for k, q in enumerate(Q):
-        pin.forwardKinematics(model, data, q)
-        for j in range(model.njoints):
-            assert np.allclose(got[k, j], data.oMi[j].homogeneous, atol=1e-12)
+    from disasm_gui.core.product.model import Robot as RobotSettings
+    from disasm_gui.core.servo.robot import load_robot
+    from disasm_gui.core.servo.robotgeometry import joint_poses
+
+    for name in ("ur5", "panda"):
+        robot = load_robot(RobotSettings(urdf=name, home=(0.0,) * (6 if name == "ur5" else 7)))
+        model, data = robot.model, robot.model.createData()
+        Q = np.random.default_rng(3).uniform(-3, 3, size=(7, model.nq))
+        got = joint_poses(robot, Q)
+        for k, q in enumerate(Q):
+            pin.forwardKinematics(model, data, q)
+            for j in range(model.njoints):
+                assert np.allclose(got[k, j], data.oMi[j].homogeneous, atol=1e-12)
 
 
 # --------------------------------------------------------------------------------------

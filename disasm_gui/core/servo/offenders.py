@@ -40,12 +40,12 @@ from typing import Optional
 
 import coal
 import numpy as np
-import pinocchio as pin
 
 from ..geometry.meshes import MeshError
 from ..geometry.shapes import coal_pieces, mesh_path
 from ..product.hierarchy import build_hierarchy
 from ..product.model import MESH, Product
+from .robotgeometry import joint_poses, robot_geometry
 
 CAMERA = "camera"  # the link name of the camera's box in messages and JSON
 CAMERA_BOX = (0.06, 0.04, 0.04)  # SPEC §6, centred on the camera frame
@@ -195,72 +195,23 @@ class LinkShape:
     link: str  # the URDF link (frame) name
     joint: int  # the Pinocchio joint it moves with
     placement: np.ndarray  # 4×4 pose of the geometry in the joint frame
-    geometry: object
-    lo: np.ndarray
+    geometry: object  # Coal geometry
+    lo: np.ndarray  # its local bounding box
     hi: np.ndarray
 
 
 def robot_link_shapes(robot) -> list:
-    """The arm's link shapes: URDF ``<collision>`` elements, ``<visual>`` for a link without
-    any (SPEC §6). ``robot`` is a servo.robot.RobotModel; [] for a free camera (None)."""
+    """The arm's link shapes as ``robotgeometry.robot_geometry`` reads them (URDF
+    ``<collision>``, ``<visual>`` for a link without), with their Coal geometry and local
+    boxes; [] for a free camera (None). Raises RobotError for a mesh it cannot read."""
     if robot is None:
         return []
-    model = robot.model
+    rg = robot_geometry(robot)
     out = []
-    have = set()
-    for kind in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL):
-        try:
-            gmodel = pin.buildGeomFromUrdfString(model, robot.urdf_text, kind)
-        except Exception:
-            continue
-        for g in gmodel.geometryObjects:
-            link = model.frames[g.parentFrame].name if g.parentFrame < len(model.frames) else g.name
-            if kind == pin.GeometryType.VISUAL and link in have:
-                continue
-            if g.geometry is None:
-                continue
-            lo, hi = _local_box(g.geometry)
-            out.append(LinkShape(link, int(g.parentJoint), g.placement.homogeneous.copy(), g.geometry, lo, hi))
-        have |= {s.link for s in out}
-    return out
-
-
-def joint_poses(model, Q: np.ndarray) -> np.ndarray:
-    """World poses oMi (S, njoints, 4, 4) of every joint for joint vectors Q (S, nq),
-    vectorised over samples for revolute and prismatic joints, Pinocchio otherwise."""
-    Q = np.asarray(Q, dtype=float).reshape(-1, model.nq)
-    S = Q.shape[0]
-    out = np.empty((S, model.njoints, 4, 4))
-    out[:, 0] = np.eye(4)
-    for j in range(1, model.njoints):
-        joint = model.joints[j]
-        name = joint.shortname()
-        motion = np.tile(np.eye(4), (S, 1, 1))
-        q = Q[:, joint.idx_q] if joint.nq == 1 else None
-        if name in ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"):
-            axis = {"JointModelRX": (1, 0, 0), "JointModelRY": (0, 1, 0), "JointModelRZ": (0, 0, 1)}.get(name)
-            axis = np.array(axis if axis is not None else joint.extract().axis, dtype=float)
-            axis = axis / np.linalg.norm(axis)
-            K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-            s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
-            motion[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
-        elif name in ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"):
-            axis = {"JointModelPX": (1, 0, 0), "JointModelPY": (0, 1, 0), "JointModelPZ": (0, 0, 1)}.get(name)
-            axis = np.array(axis if axis is not None else joint.extract().axis, dtype=float)
-            motion[:, :3, 3] = q[:, None] * axis
-        else:
-            return _joint_poses_pinocchio(model, Q)
-        out[:, j] = out[:, model.parents[j]] @ model.jointPlacements[j].homogeneous @ motion
-    return out
-
-
-def _joint_poses_pinocchio(model, Q):
-    data = model.createData()
-    out = np.empty((Q.shape[0], model.njoints, 4, 4))
-    for k, q in enumerate(Q):
-        pin.forwardKinematics(model, data, q)
-        for j in range(model.njoints):
-            out[k, j] = data.oMi[j].homogeneous
+    for shape, obj in zip(rg.shapes, rg.geometry_model.geometryObjects):
+        lo, hi = _local_box(obj.geometry)
+        out.append(LinkShape(shape.link, int(shape.joint), np.asarray(shape.placement, dtype=float),
+                             obj.geometry, lo, hi))
     return out
 
 
@@ -348,7 +299,7 @@ def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
     shape_poses = np.empty((K, L + 1, 4, 4))
     if L and K:
         Q = np.concatenate([np.asarray(t.q, dtype=float).reshape(-1, robot.n) for t in trajectories])
-        oMi = joint_poses(robot.model, Q)
+        oMi = joint_poses(robot, Q)
         for i, s in enumerate(links):
             shape_poses[:, i] = oMi[:, s.joint] @ s.placement
     shape_poses[:, L] = poses
@@ -549,15 +500,32 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
     wlo, whi = _world_boxes(sweep.shape_poses, los, his)  # (K, L+1, 3)
     olo, ohi = _world_boxes(np.array([o.pose for o in obstacles]),
                             np.array([o.lo for o in obstacles]), np.array([o.hi for o in obstacles]))  # (M, 3)
-    slo, shi = wlo.min(1), whi.max(1)  # (K, 3)
-    near = np.ones((len(obstacles), slo.shape[0]), bool)
-    for a in range(3):
-        near &= (slo[None, :, a] <= ohi[:, None, a]) & (shi[None, :, a] >= olo[:, None, a])
-    near &= allowed[sweep.traj].T
-    mm, kk = np.nonzero(near)
+    # shapes that never come near an obstacle over the whole sweep are out at once
+    glo, ghi = wlo.min(0), whi.max(0)  # (L+1, 3)
+    pair_ok = np.all((glo[:, None] <= ohi[None]) & (ghi[:, None] >= olo[None]), axis=-1)  # (L+1, M)
+    cand_m, cand_k, cand_i = [], [], []
+    for i, m in zip(*np.nonzero(pair_ok)):
+        lo_i, hi_i = wlo[:, i], whi[:, i]
+        ov = ((lo_i[:, 0] <= ohi[m, 0]) & (hi_i[:, 0] >= olo[m, 0]) & (lo_i[:, 1] <= ohi[m, 1])
+              & (hi_i[:, 1] >= olo[m, 1]) & (lo_i[:, 2] <= ohi[m, 2]) & (hi_i[:, 2] >= olo[m, 2]))
+        ks = np.flatnonzero(ov & allowed[sweep.traj, m])
+        if ks.size:
+            cand_m.append(np.full(ks.size, m))
+            cand_k.append(ks)
+            cand_i.append(np.full(ks.size, i))
     out = {}
-    if mm.size == 0:
+    if not cand_m:
         return out
+    mm, kk, ii = np.concatenate(cand_m), np.concatenate(cand_k), np.concatenate(cand_i)
+    order = np.lexsort((ii, kk, mm, sweep.traj[kk]))  # trajectory, obstacle, sample, shape
+    for r in order:
+        key = (int(sweep.traj[kk[r]]), int(mm[r]))
+        if key in out:
+            continue
+        ob, k, i = obstacles[mm[r]], kk[r], ii[r]
+        if _obstacle_penetration(geoms[i], sweep.shape_poses[k, i], ob) > T:
+            out[key] = Collision(int(sweep.sample[k]), names[i])
+    return out
     possible = np.all((wlo[kk] <= ohi[mm][:, None]) & (whi[kk] >= olo[mm][:, None]), axis=-1)  # (P, L+1)
     rows = np.flatnonzero(possible.any(1))
     order = rows[np.lexsort((kk[rows], mm[rows], sweep.traj[kk[rows]]))]
