@@ -21,7 +21,6 @@ from PySide6.QtCore import QObject, QTimer, Signal
 from ..core.planning.plan import Plan
 from ..core.planning.rules import UnreachableTarget
 from ..core.servo import costs as core_costs
-from ..core.servo.servo import servo_cost
 from .planjobs import PLANNERS, DEFAULT_TIME_LIMIT, PlanResults, combine, compute_plans, make_replan, plan_rest
 from .worker import Worker
 
@@ -47,7 +46,7 @@ class PlanController(QObject):
     planned = Signal()  # a planning or replanning job delivered
     busyChanged = Signal()  # a job started or ended
     replanDue = Signal()  # live replanning: the pause after an edit is over
-    trajectoryReady = Signal(object, float, object)  # the trajectory, its servo cost, the product
+    trajectoryReady = Signal(object, float, object, object)  # trajectory, servo cost, product, [Offence]
     trajectoryFailed = Signal(str)
 
     def __init__(self, editor, parent=None):
@@ -175,7 +174,8 @@ class PlanController(QObject):
             return None
         product = self.product.copy()
         table = self.results.servo_table if self.results.servo_used else None
-        task = self.worker.start("replan", plan_rest, product, planner, plan.target, r, table, time_limit)
+        task = self.worker.start("replan", plan_rest, product, planner, plan.target, r, table, time_limit,
+                                 offenders=self.results.offenders)
         task.document = self.editor.document
         task.finished.connect(lambda rest, p=plan, t=task: self._current(t, "replan")
                               and self._on_replanned(planner, p, r, rest))
@@ -228,19 +228,18 @@ class PlanController(QObject):
         """Compute (or take from the cache) the trajectory of moving ``item`` with ``tool``
         in the background; ``trajectoryReady`` or ``trajectoryFailed`` tells. Returns the Task."""
         product = self.product.copy()
-        task = self.worker.start("trajectory", core_costs.compute_trajectories, product, [(item, tool)],
-                                 cache=self.cache)
+        task = self.worker.start("trajectory", core_costs.run_one, product, item, tool, cache=self.cache)
         task.document = self.editor.document
-        task.finished.connect(lambda trajs, p=product, t=task: self._current(t, "trajectory")
-                              and self._on_trajectory(p, item, tool, trajs))
+        task.finished.connect(lambda one, p=product, t=task: self._current(t, "trajectory")
+                              and self._on_trajectory(p, one))
         task.failed.connect(lambda exc, t=task: self._current(t, "trajectory")
                             and self.trajectoryFailed.emit(f"{item} with {tool}: {exc}"))
         return task
 
-    def _on_trajectory(self, product, item, tool, trajs):
-        traj = trajs.get((item, tool))
+    def _on_trajectory(self, product, one):
+        traj, cost, offences = one
         if traj is not None:
-            self.trajectoryReady.emit(traj, servo_cost(traj, product.servo), product)
+            self.trajectoryReady.emit(traj, cost, product, offences)
 
     def shutdown(self) -> None:
         self.debounce.stop()

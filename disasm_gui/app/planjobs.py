@@ -67,6 +67,7 @@ class PlanResults:
     servo_table: dict = field(default_factory=dict)
     servo_error: str = ""
     servo_used: bool = False
+    offenders: dict = field(default_factory=dict)  # (item, tool) -> {offender: reason} (SPEC §7)
     rest: dict = field(default_factory=dict)  # planner -> the replanned rest (a Plan), if any
 
 
@@ -146,20 +147,20 @@ def combine(plan: Plan, r: Replan, rest: Plan) -> Plan:
 
 
 def plan_rest(product, planner: str, target: str, r: Replan, servo=None, time_limit=DEFAULT_TIME_LIMIT,
-              state=None) -> Plan:
+              state=None, offenders=None) -> Plan:
     """The rest of the plan after a failure, by the same planner (the optimal one proves it)."""
     if planner == "paper":
         return plan_paper(product, target, servo=servo, start=r.start,
-                          exclude_tools=r.exclude_tools, exclude_items=r.exclude_items)
+                          exclude_tools=r.exclude_tools, exclude_items=r.exclude_items, offenders=offenders)
     return plan_optimal(product, target, servo=servo, start=r.start, exclude_tools=r.exclude_tools,
-                        exclude_items=r.exclude_items, time_limit=time_limit, state=state)
+                        exclude_items=r.exclude_items, time_limit=time_limit, state=state, offenders=offenders)
 
 
 def replan_after_failure(product, plan: Plan, index: int, kind: str, servo=None, previous=None,
-                         time_limit=DEFAULT_TIME_LIMIT, state=None):
+                         time_limit=DEFAULT_TIME_LIMIT, state=None, offenders=None):
     """(Replan, the combined plan) when step ``index`` of ``plan`` fails (raises UnreachableTarget)."""
     r = make_replan(plan, index, kind, previous)
-    rest = plan_rest(product, plan.planner, plan.target, r, servo, time_limit, state)
+    rest = plan_rest(product, plan.planner, plan.target, r, servo, time_limit, state, offenders)
     return r, combine(plan, r, rest)
 
 
@@ -179,9 +180,9 @@ def compute_plans(product, target: str, planners=PLANNERS, use_servo: bool = Tru
     if use_servo and product.servo.enabled:
         servo_phase = 0.45
         try:
-            pairs = relevant_pairs(product, target)
             part = _Phase(state, 0.0, servo_phase, "servo trajectories: ") if state is not None else None
-            table = core_costs.servo_cost_table(product, pairs, state=part, cache=cache)
+            table, out.offenders = core_costs.planning_tables_for(
+                product, lambda found: relevant_pairs(product, target, offenders=found), state=part, cache=cache)
             out.servo_used = True
         except (ServoInputError, PlanningError) as exc:
             out.servo_error = str(exc)
@@ -195,15 +196,16 @@ def compute_plans(product, target: str, planners=PLANNERS, use_servo: bool = Tru
         try:
             if name == "optimal":
                 part = _Phase(state, lo, hi, "optimal search: ") if state is not None else None
-                base = plan_optimal(product, target, servo=table, time_limit=time_limit, state=part)
+                base = plan_optimal(product, target, servo=table, time_limit=time_limit, state=part,
+                                    offenders=out.offenders)
             else:
-                base = plan_paper(product, target, servo=table)
+                base = plan_paper(product, target, servo=table, offenders=out.offenders)
             out.plans[name + ":base"] = base
             r = replans.get(name)
             if r is None:
                 out.plans[name] = base
             else:
-                rest = plan_rest(product, name, target, r, table, time_limit, None)
+                rest = plan_rest(product, name, target, r, table, time_limit, None, out.offenders)
                 out.rest[name] = rest
                 out.plans[name] = combine(base, r, rest)
         except UnreachableTarget as exc:

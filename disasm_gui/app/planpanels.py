@@ -26,10 +26,14 @@ class OrderDelegate(QStyledItemDelegate):
         self.id_role = id_role
         self.marks = {}
         self.target = None
+        self.offenders = set()  # SPEC §7 offenders of the trajectory in the servo panel
 
     def set_marks(self, marks: dict, target=None) -> None:
         self.marks = dict(marks or {})
         self.target = target
+
+    def set_offenders(self, ids) -> None:
+        self.offenders = set(ids or ())
 
     def paint(self, painter, option, index):
         item_id = index.data(self.id_role)
@@ -40,6 +44,12 @@ class OrderDelegate(QStyledItemDelegate):
             tint.setAlpha(70)
             painter.fillRect(option.rect, tint)
         super().paint(painter, option, index)
+        if item_id in self.offenders:  # a red frame: this item hides the servoed one or is hit
+            painter.save()
+            painter.setPen(QPen(QColor(210, 60, 0), 2))
+            painter.setBrush(Qt.NoBrush)
+            painter.drawRect(option.rect.adjusted(1, 1, -1, -1))
+            painter.restore()
         if mark is None:
             return
         place, colour = mark
@@ -89,6 +99,12 @@ def install_plan_panels(window) -> PlanPanels:
         window.tree.viewport().update()
 
     view.highlightChanged.connect(on_highlight)
+
+    def on_offenders(ids):  # SPEC §7: what hides the item or is in the arm's way, red in the tree
+        delegate.set_offenders(ids)
+        window.tree.viewport().update()
+
+    servo.offendersShown.connect(on_offenders)
     view.itemSelected.connect(lambda item_id: window.select(item_id))
 
     def on_current(current, _previous):

@@ -356,9 +356,9 @@ class PlanView(QWidget):
         panel.show_message(f"computing the trajectory of {item} with {tool}…")
         return self.controller.load_trajectory(item, tool)
 
-    def _on_trajectory(self, traj, cost, product):
+    def _on_trajectory(self, traj, cost, product, offences=()):
         if self.servo_panel is not None:
-            self.servo_panel.show_trajectory(traj, cost, product)
+            self.servo_panel.show_trajectory(traj, cost, product, offences)
 
     def _on_graph_clicked(self, item_id):
         self.itemSelected.emit(item_id)

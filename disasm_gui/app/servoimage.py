@@ -12,6 +12,7 @@ from ..core.servo import render
 from ..core.servo.servo import FAILURES
 
 FAIL_COLOUR = (210, 30, 30)
+OFFENCE_COLOUR = (230, 110, 0)  # SPEC §7 occlusions and collisions
 DESIRED_COLOUR = tuple(reversed(render.DESIRED))
 
 
@@ -48,6 +49,14 @@ class ImagePlane(pg.PlotWidget):
         ip.addItem(self.fail_text)
         self.image_message = pg.TextItem(color=(240, 240, 240), anchor=(0.5, 0.5))
         ip.addItem(self.image_message)
+        self.offence_rings = pg.ScatterPlotItem(symbol="o", size=26, pen=pg.mkPen(OFFENCE_COLOUR, width=3), brush=None)
+        self.offence_rings.setZValue(15)
+        ip.addItem(self.offence_rings)
+        self.offence_text = pg.TextItem(color=OFFENCE_COLOUR, anchor=(0.0, 0.0), fill=pg.mkBrush(255, 255, 255, 215),
+                                        border=pg.mkPen(OFFENCE_COLOUR))
+        self.offence_text.setZValue(21)
+        self.offence_text.setVisible(False)
+        ip.addItem(self.offence_text)
 
     def clear(self) -> None:
         self.frame_item.clear()
@@ -59,6 +68,27 @@ class ImagePlane(pg.PlotWidget):
         self.fail_text.setText("")
         self.fail_text.setVisible(False)
         self.image_message.setText("")
+        self.offence_rings.setData([])
+        self.offence_text.setVisible(False)
+
+    def show_offences(self, traj, k: int, offences) -> list:
+        """SPEC §7 at sample k: a ring round each feature an offender hides (from the first
+        sample it does), and a note naming what occludes or collides since then; returns
+        the note's lines."""
+        rings, lines = [], []
+        for o in offences or ():
+            if o.occludes is not None and k >= o.occludes.sample:
+                n = o.occludes.feature
+                if traj.samples and n < traj.features_px.shape[1]:
+                    rings.append(np.asarray(traj.features_px[k, n], float))
+                lines.append(f"{o.item} hides feature {n} (since sample {o.occludes.sample})")
+            if o.collides is not None and k >= o.collides.sample:
+                lines.append(f"{o.collides.link} hits {o.item} (since sample {o.collides.sample})")
+        self.offence_rings.setData(pos=np.array(rings).reshape(-1, 2))
+        self.offence_text.setText("\n".join(lines))
+        self.offence_text.setPos(8.0, 8.0)
+        self.offence_text.setVisible(bool(lines))
+        return lines
 
     def frame_to(self, W: float, H: float, title: str = None) -> None:
         """The axes and the border of a W × H image."""

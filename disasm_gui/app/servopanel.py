@@ -43,12 +43,14 @@ class ServoPanel(QWidget):
     requestTrajectory = Signal(str, str)  # item, tool picked in the combos
     frameChanged = Signal(int)  # the sample shown
     videoWritten = Signal(str)  # a video export finished (its path)
+    offendersShown = Signal(object)  # the set of SPEC §7 offender ids of the trajectory shown
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.product = None
         self.traj = None
         self.cost = None
+        self.offences = []  # SPEC §7 offenders of the trajectory shown (core servo.offenders.Offence)
         self.k = 0
         self.speed = 1.0
         self._carry = 0.0
@@ -161,6 +163,10 @@ class ServoPanel(QWidget):
         self.summary.setText(message)
         self.image.clear()
         self.plots.clear()
+        self.plots.set_offences([])
+        if self.offences:
+            self.offences = []
+            self.offendersShown.emit(set())
         self.transport.set_range(0)
         self.transport.position_label.setText("")
         self._enable_controls(False)
@@ -173,13 +179,15 @@ class ServoPanel(QWidget):
         """A line above the plots (computing..., no pose...) without dropping the trajectory."""
         self.summary.setText(message)
 
-    def show_trajectory(self, traj, cost=None, product=None) -> None:
-        """Load a trajectory (a core servo.Trajectory) and show its first sample."""
+    def show_trajectory(self, traj, cost=None, product=None, offences=()) -> None:
+        """Load a trajectory (a core servo.Trajectory) and its SPEC §7 offences (a list of
+        core servo.offenders.Offence) and show its first sample."""
         if product is not None and product is not self.product:
             self.set_product(product)
         self.pause()
         self.traj = traj
         self.cost = cost
+        self.offences = list(offences or ())
         self.k = 0
         self._carry = 0.0
         self._set_combo(self.item_combo, traj.item)
@@ -191,6 +199,8 @@ class ServoPanel(QWidget):
         self.summary.setToolTip(self.describe())
         self.image.load(traj)
         self.plots.load(traj)
+        self.plots.set_offences(self.offences)
+        self.offendersShown.emit({o.item for o in self.offences})
         self.transport.set_range(traj.samples - 1)
         self._enable_controls(traj.samples > 1)
         self._update_frame()
@@ -230,6 +240,9 @@ class ServoPanel(QWidget):
             head += f" · C_r = {t.c_r:.4g}"
         if self.cost is not None:
             head += " · servo cost " + (f"{self.cost:.4g}" if math.isfinite(self.cost) else "∞ (tool unusable)")
+        if self.offences:
+            head += (" · <span style='color:#e06e00'>offenders (SPEC §7): "
+                     + "; ".join(o.reason() for o in self.offences) + "</span>")
         return head
 
     # --- playback -------------------------------------------------------------------------------
@@ -317,6 +330,7 @@ class ServoPanel(QWidget):
         camera = self.camera()
         img = self.frame_image(k) if n else render.render_frame(camera, None)
         err = self.image.show_sample(t, k, img, float(camera.width), float(camera.height))
+        self.image.show_offences(t, k, self.offences)
         self.plots.set_cursor(k)
         if n:
             self.transport.position_label.setText(

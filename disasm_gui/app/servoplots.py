@@ -11,7 +11,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
 
-from .servoimage import FAIL_COLOUR
+from .servoimage import FAIL_COLOUR, OFFENCE_COLOUR
 
 OMEGA_PENS = {
     "omega_r": pg.mkPen((40, 110, 220), width=1.5),
@@ -175,6 +175,25 @@ class ServoPlots(pg.GraphicsLayoutWidget):
         for plot in self.plots():
             plot.enableAutoRange()
         self.omega_plot.setXRange(0, max(1, n - 1), padding=0.02)
+
+    def set_offences(self, offences) -> None:
+        """SPEC §7: a line at the first sample of each offence (occlusion or collision), named
+        on the ω plot; none for an empty list."""
+        for plot, line in getattr(self, "offence_lines", []):
+            plot.removeItem(line)
+        self.offence_lines = []
+        for o in offences or ():
+            for what, hit in (("hides feature", o.occludes), ("is hit by", o.collides)):
+                if hit is None:
+                    continue
+                detail = f"{hit.feature}" if what == "hides feature" else f"{hit.link}"
+                for i, plot in enumerate(self.plots()):
+                    line = pg.InfiniteLine(angle=90, pos=hit.sample, pen=pg.mkPen(OFFENCE_COLOUR, width=1.6, style=Qt.DashDotLine),
+                                           label=f"{o.item} {what} {detail}" if i == 0 else None,
+                                           labelOpts={"position": 0.85, "color": OFFENCE_COLOUR,
+                                                      "anchors": [(0, 0), (0, 0)]})
+                    plot.addItem(line, ignoreBounds=True)
+                    self.offence_lines.append((plot, line))
 
     def set_cursor(self, k: int) -> None:
         for line in self.cursors:

@@ -252,12 +252,14 @@ def planning_tables(product: Product, pairs=None, state=None, cache: Optional[Tr
 
 
 def run_one(product: Product, item_id: str, tool_id: str, cache: Optional[TrajectoryCache] = None,
-            deadline: Optional[float] = None) -> tuple:
+            deadline: Optional[float] = None, state=None) -> tuple:
     """(Trajectory, servo cost, [Offence]) of one pair, for ``disasm servo``.
 
     Raises tasks.ServoInputError for an unknown item or tool or an item without a pose.
     """
-    traj = compute_trajectories(product, [(item_id, tool_id)], cache=cache, deadline=deadline)[(item_id, tool_id)]
+    traj = compute_trajectories(product, [(item_id, tool_id)], state, cache, deadline).get((item_id, tool_id))
+    if traj is None:  # cancelled
+        return None, math.inf, []
     offences = compute_offenders(product, {(item_id, tool_id): traj}, cache).get((item_id, tool_id), [])
     return traj, sv.servo_cost(traj, product.servo), offences
 
