@@ -414,3 +414,39 @@ def test_cylinder_and_sphere_obstacles_go_through_coal():
         for p in _points(product):
             u = np.clip((centre - c) @ (p - c) / ((p - c) @ (p - c)), 0, 1)
             assert np.linalg.norm(c + u * (p - c) - centre) > 0.03
+
+
+def test_the_culls_change_nothing_brute_force_on_random_boxes():
+    """Every sample × feature × obstacle by the plain-Python depths above, against the
+    culled, batched checks, on boxes strewn round the parts and the camera paths."""
+    rng = np.random.default_rng(5)
+    boxes = []
+    for i in range(18):
+        xyz = (0.5 + rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(0.03, 0.35))
+        size = tuple(rng.uniform(0.004, 0.05, 3))
+        boxes.append((f"b{i}", xyz, Shape("box", size=size)))
+    product = _free_camera_product(boxes, start=(0.1, -0.12, 0.55))
+    for i, (oid, xyz, shape) in enumerate(boxes):
+        product.component(oid).pose = Pose(xyz, tuple(rng.uniform(-1, 1, 3)))
+    pairs = [("part", "gripper"), ("b0", "gripper"), ("b1", "gripper")]
+    trajs = costs.compute_trajectories(product, pairs)
+    offs = costs.compute_offenders(product, trajs)
+    n_found = 0
+    for pair in pairs:
+        traj = trajs[pair]
+        points = _points(product, pair[0])
+        expected = {}
+        for oid, _xyz, shape in boxes:
+            if oid == pair[0]:
+                continue
+            pose = product.component(oid).pose.matrix()
+            occ = _first_segment_hit(traj, points, pose, shape.size)
+            col = next((k for k, P in enumerate(traj.camera_poses)
+                        if box_box_penetration(P, geo.CAMERA_BOX, pose, shape.size) > T), None)
+            if occ is not None or col is not None:
+                expected[oid] = (occ, col)
+        got = {o.item: ((o.occludes.sample, o.occludes.feature) if o.occludes else None,
+                        o.collides.sample if o.collides else None) for o in offs[pair]}
+        assert got == expected
+        n_found += len(expected)
+    assert n_found >= 4

@@ -307,6 +307,7 @@ def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
 
 
 _CAMERA_GEOMETRY = coal.Box(*CAMERA_BOX)
+_BLOCK = 8  # samples per time block of the occlusion cull
 _WINDOWS = ((0, 1), (1, 4), (4, 16), (16, 64), (64, np.inf))  # sample windows of the occlusion checks
 _CAMERA_LO = -np.array(CAMERA_BOX) / 2
 _CAMERA_HI = np.array(CAMERA_BOX) / 2
@@ -380,17 +381,30 @@ def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) ->
     if mm.size == 0:
         return out
     is_box = np.array([o.box for o in obstacles])
-    # tighter for boxes: the axis must meet the box grown by r_f on every side
     kb = is_box[mm]
+    # box obstacles, time blocks of _BLOCK samples: the lines of sight of a block stay within
+    # ρ (how far the camera gets from the block's first sample) of those of its first
+    # sample, so a block whose first lines of sight all clear a box by more than ρ (the
+    # separating-axis gap is a lower bound on the distance) is clear of it
     ib = np.flatnonzero(kb)
     if ib.size:
-        m, k = mm[ib], kk[ib]
-        c0 = ((lo + hi) / 2)[m]
-        A = ((C[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
-        B = ((pbar[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
-        grown = segment_box_depths(A, B, (hi - lo)[m] / 2 + r_f[k][:, None]) >= 0
+        starts = sweep.sample % _BLOCK == 0
+        first = np.flatnonzero(starts)
+        block = np.cumsum(starts) - 1  # (K,)
+        moved = np.sqrt(((C - C[first[block]]) ** 2).sum(1))
+        rho = np.maximum.reduceat(moved, first)  # (blocks,)
+        keys = mm[ib] * first.size + block[kk[ib]]
+        ukeys, inverse = np.unique(keys, return_inverse=True)
+        um, ub = ukeys // first.size, ukeys % first.size
+        k0 = first[ub]
+        c0 = ((lo + hi) / 2)[um][:, None, :]
+        A = (C[k0] - t[um])[:, None, :] @ R[um] - c0
+        B = (sweep.points[sweep.traj[k0]] - t[um][:, None, :]) @ R[um] - c0
+        depth = segment_box_depths(np.broadcast_to(A, B.shape), B, ((hi - lo) / 2)[um][:, None, :])
+        depth = np.where(sweep.valid[sweep.traj[k0]], depth, -np.inf).max(1)
+        clear = depth < -rho[ub]
         keep = np.ones(mm.size, bool)
-        keep[ib[~grown]] = False
+        keep[ib[clear[inverse.reshape(-1)]]] = False
         mm, kk, kb = mm[keep], kk[keep], kb[keep]
     # box obstacles, window by window of samples (most offenders hide X from the start, and
     # a (trajectory, obstacle) pair is done at its first hit), in blocks of segments
