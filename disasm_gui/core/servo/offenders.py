@@ -315,7 +315,11 @@ _CAMERA_HI = np.array(CAMERA_BOX) / 2
 
 def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> list:
     """Per trajectory j, {obstacle id: (Occlusion or None, Collision or None)} for the
-    obstacles ``wanted[j]`` (the caller leaves out X and what moves with it)."""
+    obstacles ``wanted[j]`` (the caller leaves out X and what moves with it).
+
+    Each obstacle is checked piece by piece (an item penetrates by > T where one of its
+    convex pieces does, SPEC §6 via core.geometry.shapes): the first hit of an item is the
+    earliest of its pieces' (sample, then feature or shape index)."""
     T = float(tolerance)
     obstacles, index = [], {}
     for group in wanted:
@@ -323,16 +327,55 @@ def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> li
             if o.id not in index:
                 index[o.id] = len(obstacles)
                 obstacles.append(o)
+    parts, owner = [], []
+    for m, o in enumerate(obstacles):
+        for piece in o.pieces:
+            parts.append(_part(o, piece))
+            owner.append(m)
+    owner = np.array(owner, dtype=int)
     J = len(wanted)
     allowed = np.zeros((J, len(obstacles)), bool)
     for j, group in enumerate(wanted):
         allowed[j, [index[o.id] for o in group]] = True
     occ, col = {}, {}
-    if obstacles and sweep.camera_centres.shape[0]:
-        occ = _occlusions(sweep, obstacles, allowed, T)
-        col = _collisions(sweep, links, obstacles, allowed, T)
-    return [{o.id: (occ.get((j, index[o.id])), col.get((j, index[o.id]))) for o in group}
-            for j, group in enumerate(wanted)]
+    if parts and sweep.camera_centres.shape[0]:
+        for source, target in ((_occlusions(sweep, parts, allowed[:, owner], T), occ),
+                               (_collisions(sweep, links, parts, allowed[:, owner], T), col)):
+            for (j, p), hit in source.items():
+                key = (j, int(owner[p]))
+                if key not in target or hit < target[key]:
+                    target[key] = hit
+    names = [s.link for s in links] + [CAMERA]
+    out = []
+    for j, group in enumerate(wanted):
+        row = {}
+        for o in group:
+            a, b = occ.get((j, index[o.id])), col.get((j, index[o.id]))
+            row[o.id] = (None if a is None else Occlusion(*a), None if b is None else Collision(b[0], names[b[1]]))
+        out.append(row)
+    return out
+
+
+@dataclass
+class _Part:
+    """One convex piece of an obstacle, for the checks."""
+
+    pieces: tuple  # (the piece,)
+    pose: np.ndarray
+    lo: np.ndarray  # the piece's local bounding box
+    hi: np.ndarray
+    box: bool  # the piece is its bounding box (a box, or a hull of its 8 corners)
+
+
+def _part(ob: Obstacle, piece) -> _Part:
+    lo, hi = _local_box(piece)
+    exact = isinstance(piece, coal.Box)
+    if not exact and type(piece).__name__.startswith("Convex"):
+        pts = np.array(piece.points(), dtype=float).reshape(-1, 3)
+        on_faces = np.isclose(pts, lo, atol=1e-12) | np.isclose(pts, hi, atol=1e-12)
+        corners = {tuple(np.isclose(p, hi, atol=1e-12)) for p in pts}
+        exact = bool(on_faces.all()) and len(corners) == 8
+    return _Part((piece,), ob.pose, lo, hi, exact)
 
 
 def _world_boxes(poses, lo, hi):
@@ -346,15 +389,18 @@ def _world_boxes(poses, lo, hi):
 
 
 def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) -> dict:
-    """(j, m) -> the first Occlusion of trajectory j by obstacle m.
+    """(j, m) -> the first (sample, feature) of trajectory j occluded by part m.
 
     1. cull (obstacle, sample) pairs: every line of sight of a sample lies within r_f (the
        features' spread about their centroid) of the axis from the camera centre to the
        centroid, so an obstacle whose bounding sphere is farther than its radius + r_f
        from that axis meets none of them;
-    2. box obstacles: the exact penetration depth of each remaining segment (separating
-       axes, ``segment_box_depths``); other shapes: the slab test against their local
-       bounding box, then Coal, in sample order, until the first hit.
+    2. the penetration depth of each remaining segment into the part's bounding box
+       (separating axes, ``segment_box_depths``; exact for a box, and an upper bound of the
+       depth into any shape inside the box: support functions grow with the set), with a
+       cull by time blocks, window by window of samples; a part that is not its box
+       confirms the segments deeper than T into its box with Coal, in (sample, feature)
+       order, until the first confirmed one.
     """
     C = sweep.camera_centres
     lo = np.array([o.lo for o in obstacles])
@@ -381,7 +427,7 @@ def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) ->
     if mm.size == 0:
         return out
     is_box = np.array([o.box for o in obstacles])
-    kb = is_box[mm]
+    kb = np.ones(mm.size, bool)
     # box obstacles, time blocks of _BLOCK samples: the lines of sight of a block stay within
     # ρ (how far the camera gets from the block's first sample) of those of its first
     # sample, so a block whose first lines of sight all clear a box by more than ρ (the
@@ -427,31 +473,28 @@ def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) ->
             hits_k.append(k[r])
             hits_n.append(n)
         if hits_m:
+            hm, hk, hn = np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n)
+            loose = ~is_box[hm]
+            if loose.any():  # confirm with Coal, in order, the first per (trajectory, part)
+                keep = ~loose
+                order = np.flatnonzero(loose)
+                order = order[np.lexsort((hn[order], hk[order], hm[order], sweep.traj[hk[order]]))]
+                done = set()
+                for r in order:
+                    key = (int(sweep.traj[hk[r]]), int(hm[r]))
+                    if key in done:
+                        continue
+                    if _segment_penetration(C[hk[r]], sweep.points[key[0], hn[r]], obstacles[hm[r]]) > T:
+                        keep[r] = True
+                        done.add(key)
+                hm, hk, hn = hm[keep], hk[keep], hn[keep]
+            hits_m, hits_k, hits_n = [hm], [hk], [hn]
             found = {}
-            _first_hits(found, sweep, np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n), Occlusion)
+            _first_hits(found, sweep, np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n),
+                        lambda sample, n: (sample, n))
             out.update(found)
             for j, m in found:
                 resolved[j, m] = True
-    # other shapes: slab test, then Coal, per (trajectory, obstacle) in sample order
-    idx_o = np.flatnonzero(~kb)
-    if idx_o.size:
-        m, k = mm[idx_o], kk[idx_o]
-        Rm, tm = R[m], t[m]
-        A = (C[k] - tm)[:, None, :] @ Rm
-        B = (sweep.points[sweep.traj[k]] - tm[:, None, :]) @ Rm
-        possible = _slab(np.broadcast_to(A, B.shape), B, lo[m][:, None, :], hi[m][:, None, :])
-        possible &= sweep.valid[sweep.traj[k]]
-        order = np.lexsort((k, m, sweep.traj[k]))  # by trajectory, obstacle, then sample
-        for r in order:
-            key = (int(sweep.traj[k[r]]), int(m[r]))
-            if key in out:
-                continue
-            ob = obstacles[m[r]]
-            a = C[k[r]]
-            for n in np.flatnonzero(possible[r]):
-                if _segment_penetration(a, sweep.points[key[0], n], ob) > T:
-                    out[key] = Occlusion(int(sweep.sample[k[r]]), int(n))
-                    break
     return out
 
 
@@ -504,9 +547,9 @@ def _obstacle_penetration(g, T, ob) -> float:
 
 
 def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray, T: float) -> dict:
-    """(j, m) -> the first Collision of trajectory j with obstacle m: world boxes of each
-    sample's shapes together, then of each shape, cull; Coal decides, in sample order and
-    link order (the camera last), until the first hit."""
+    """(j, m) -> the first (sample, shape index) of trajectory j colliding with part m:
+    world boxes per shape over the sweep, then per sample, cull; Coal decides, in sample
+    order and shape order (the camera last), until the first hit."""
     geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
     names = [s.link for s in links] + [CAMERA]
     los = np.array([s.lo for s in links] + [_CAMERA_LO])
@@ -538,7 +581,7 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
             continue
         ob, k, i = obstacles[mm[r]], kk[r], ii[r]
         if _obstacle_penetration(geoms[i], sweep.shape_poses[k, i], ob) > T:
-            out[key] = Collision(int(sweep.sample[k]), names[i])
+            out[key] = (int(sweep.sample[k]), int(i))
     return out
     possible = np.all((wlo[kk] <= ohi[mm][:, None]) & (whi[kk] >= olo[mm][:, None]), axis=-1)  # (P, L+1)
     rows = np.flatnonzero(possible.any(1))
