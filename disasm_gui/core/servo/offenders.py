@@ -300,8 +300,8 @@ def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
     if L and K:
         Q = np.concatenate([np.asarray(t.q, dtype=float).reshape(-1, robot.n) for t in trajectories])
         oMi = joint_poses(robot, Q)
-        for i, s in enumerate(links):
-            shape_poses[:, i] = oMi[:, s.joint] @ s.placement
+        for i, s in enumerate(links):  # (K·4, 4) @ (4, 4): one 2-D product per shape
+            shape_poses[:, i] = (oMi[:, s.joint].reshape(-1, 4) @ s.placement).reshape(K, 4, 4)
     shape_poses[:, L] = poses
     return Sweep(poses[:, :3, 3].copy(), traj, sample, P, valid, shape_poses)
 
@@ -380,11 +380,14 @@ def _part(ob: Obstacle, piece) -> _Part:
 
 def _world_boxes(poses, lo, hi):
     """World axis-aligned boxes of local boxes [lo, hi] (…, 3) placed at poses (…, 4, 4)."""
-    c = (lo + hi) / 2
-    e = (hi - lo) / 2
+    c = np.broadcast_to((lo + hi) / 2, poses.shape[:-2] + (3,))
+    e = np.broadcast_to((hi - lo) / 2, poses.shape[:-2] + (3,))
     R = poses[..., :3, :3]
-    wc = (R @ c[..., None])[..., 0] + poses[..., :3, 3]
-    we = (np.abs(R) @ e[..., None])[..., 0]
+    wc = poses[..., :3, 3].copy()
+    we = np.zeros_like(wc)
+    for a in range(3):
+        wc += R[..., :, a] * c[..., None, a]
+        we += np.abs(R[..., :, a]) * e[..., None, a]
     return wc - we, wc + we
 
 
@@ -421,7 +424,18 @@ def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) ->
     ww = np.einsum("mi,mi->m", centre_w, centre_w)[:, None] - 2.0 * (centre_w @ C.T) + np.einsum("ki,ki->k", C, C)
     u = np.clip(wd / dd, 0.0, 1.0)
     gap2 = ww - 2.0 * u * wd + u * u * dd
-    near = (gap2 <= (radius[:, None] + r_f) ** 2 + 1e-12) & allowed[sweep.traj].T  # (M, K)
+    # each trajectory's lines of sight lie in the box of its camera centres and feature
+    # points: parts outside it are out for that trajectory
+    J = sweep.points.shape[0]
+    tlo = np.full((J, 3), np.inf)
+    thi = np.full((J, 3), -np.inf)
+    np.minimum.at(tlo, sweep.traj, C)
+    np.maximum.at(thi, sweep.traj, C)
+    pts = np.where(sweep.valid[..., None], sweep.points, np.nan)
+    tlo, thi = np.fmin(tlo, np.nanmin(pts, 1)), np.fmax(thi, np.nanmax(pts, 1))
+    wlo, whi = _world_boxes(poses, lo, hi)  # (M, 3)
+    reach = np.all((tlo[:, None] <= whi[None]) & (thi[:, None] >= wlo[None]), axis=-1) & allowed  # (J, M)
+    near = (gap2 <= (radius[:, None] + r_f) ** 2 + 1e-12) & reach[sweep.traj].T  # (M, K)
     mm, kk = np.nonzero(near)
     out = {}
     if mm.size == 0:

@@ -199,15 +199,19 @@ def joint_poses(robot: RobotModel, Q) -> np.ndarray:
         else:
             return _joint_poses_pinocchio(model, Q)
         q = Q[:, joint.idx_q]
-        motion = np.tile(np.eye(4), (N, 1, 1))
+        # X = parent pose · joint placement (one 2-D product for all N), then X · motion(q):
+        # a rotation exp(q [axis]×) = I + sin q K + (1 − cos q) K², or a translation q·axis
+        X = (out[:, model.parents[j]].reshape(-1, 4) @ model.jointPlacements[j].homogeneous).reshape(N, 4, 4)
         if name.startswith("R"):
             axis = axis / np.linalg.norm(axis)
             K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-            s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
-            motion[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
+            R = X[:, :, :3].reshape(-1, 3)
+            XK = (R @ K).reshape(N, 4, 3)
+            XKK = (R @ (K @ K)).reshape(N, 4, 3)
+            X[:, :, :3] += np.sin(q)[:, None, None] * XK + (1.0 - np.cos(q))[:, None, None] * XKK
         else:
-            motion[:, :3, 3] = q[:, None] * axis
-        out[:, j] = out[:, model.parents[j]] @ model.jointPlacements[j].homogeneous @ motion
+            X[:, :, 3] += q[:, None] * (X[:, :, :3] @ axis)
+        out[:, j] = X
     return out
 
 
