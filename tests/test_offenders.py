@@ -377,7 +377,7 @@ def test_the_plan_takes_the_cover_off_first_though_a_cheaper_plan_without_geomet
         ("unfasten", "s"), ("separate", "cover"), ("extract", "cover"), ("separate", "part"), ("extract", "part")]
     assert shaped.total_cost > cheap.total_cost
     [note] = offender_notes(product, shaped, offenders)
-    assert note.startswith("part with gripper (step 4) only once cover is out (step 3): the camera's view")
+    assert note.startswith("part with gripper (step 4) needs cover out first (step 3): the camera's view")
 
 
 def test_separating_axis_depths_equal_coal_on_random_segments_and_boxes():

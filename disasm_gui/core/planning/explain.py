@@ -4,7 +4,7 @@
 unfastens a fastener) with a tool t whose trajectory has offenders, one line saying which
 earlier step got each offender out of the way and why it had to go, e.g.
 
-    ram1 (RAM module 1) with gripper (step 12) only once side_cover (Side cover) is out
+    ram1 (RAM module 1) with gripper (step 12) needs side_cover (Side cover) out first
     (step 5): the camera's view of feature 0 is blocked by side_cover from sample 0
 
 ``offenders`` is the plain {(item id, tool id): {offender id: reason text}} planning takes;
@@ -55,9 +55,9 @@ def offender_notes(product, plan, offenders: dict) -> list:
                 where = f"step {gone_at[oid]}"
             else:
                 where = "NOT out yet"
-            parts.append(f"{_label(product, oid)} is out ({where}): {printable(why)}")
-        lines.append(f"{_label(product, step.item)} with {printable(step.tool)} (step {i}) only once "
-                     + "; and once ".join(parts))
+            parts.append(f"{_label(product, oid)} out first ({where}): {printable(why)}")
+        lines.append(f"{_label(product, step.item)} with {printable(step.tool)} (step {i}) needs "
+                     + "; and ".join(parts))
     return lines
 
 
