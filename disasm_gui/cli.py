@@ -244,12 +244,28 @@ def _out_dir(path) -> Path:
 def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
     """The servo costs a plan for ``target`` can use: None when the servo is off (--no-servo
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
-    if not enabled or not product.servo.enabled:
-        return None
-    from .core.planning.planner import relevant_pairs
+    return plan_tables(product, target, exclude_tools, exclude_items, enabled, deadline)[0]
 
-    pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
-    return servo_table_for(product, pairs=pairs, deadline=deadline)
+
+
+def plan_tables(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
+    """(servo table or None, SPEC §7 offenders {(item, tool): {offender: reason}}) for a plan."""
+    if not enabled or not product.servo.enabled:
+        return None, {}
+    from .core.planning.planner import relevant_pairs
+    from .core.servo.costs import planning_tables_for
+    from .core.servo.tasks import ServoInputError
+
+    def pairs_for(offenders):
+        return relevant_pairs(product, target, exclude_tools, exclude_items, offenders)
+
+    short = []
+    try:
+        tables = planning_tables_for(product, pairs_for, deadline=deadline, cut_short=short)
+    except ServoInputError as exc:
+        raise UsageError(f"{product.source or product.name}: {exc}") from None
+    warn_cut_short(short)
+    return tables
 
 
 def cmd_plan(args) -> int:
@@ -271,16 +287,18 @@ def cmd_plan(args) -> int:
         raise UsageError(f"--max-states must be a positive number of states, not {args.max_states}")
     try:
         start = load_state(args.start) if args.start else None
-        servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
-                                 enabled=not args.no_servo, deadline=deadline)
+        servo, offenders = plan_tables(product, args.target, args.exclude_tool, args.exclude_item,
+                                       enabled=not args.no_servo, deadline=deadline)
         if args.planner == "paper":
-            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
+            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item,
+                              offenders=offenders)
         else:
             import time
 
             left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                               args.exclude_item, time_limit=left, max_expansions=args.max_states)
+                               args.exclude_item, time_limit=left, max_expansions=args.max_states,
+                               offenders=offenders)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -288,7 +306,10 @@ def cmd_plan(args) -> int:
         for line in blocking_lines(exc.reasons):
             print(f"  {line}", file=sys.stderr)
         return EXIT_UNREACHABLE
-    report(plan_to_json(plan), plan_to_text(plan), args.json)
+    from .core.planning.explain import notes_text, offender_notes
+
+    notes = notes_text(offender_notes(product, plan, offenders))
+    report(plan_to_json(plan), plan_to_text(plan) + ("\n" + notes if notes else ""), args.json)
     if not plan.feasible:
         for reason in plan.reasons:
             print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)

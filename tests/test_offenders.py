@@ -191,7 +191,12 @@ FOREARM_BOX = (0.08, 0.08, 0.40)  # along the forearm link's z, from the elbow
 
 
 def _ur5_with_forearm_box(tmp_path):
+    import re
+
     text = (ROOT / "resources" / "robots" / "ur5.urdf").read_text()
+    # the forearm's box alone: the bundled shapes of the other links out of the way
+    text = re.sub(r"<!--.*?-->", "", text, flags=re.S)
+    text = re.sub(r"<(collision|visual)>.*?</\1>", "", text, flags=re.S)
     head, sep, tail = text.partition('<link name="forearm_link">')
     assert sep
     text = head + sep + (
@@ -248,14 +253,19 @@ def test_the_forearm_sweeps_a_tall_part_at_a_known_sample(tmp_path):
 
 
 def test_vectorised_joint_poses_equal_pinocchio():
-    model = pin.buildModelFromUrdf(str(ROOT / "resources" / "robots" / "ur5.urdf"))
-    data = model.createData()
-    Q = np.random.default_rng(3).uniform(-3, 3, size=(7, model.nq))
-    got = geo.joint_poses(model, Q)
-    for k, q in enumerate(Q):
-        pin.forwardKinematics(model, data, q)
-        for j in range(model.njoints):
-            assert np.allclose(got[k, j], data.oMi[j].homogeneous, atol=1e-12)
+    from disasm_gui.core.product.model import Robot as RobotSettings
+    from disasm_gui.core.servo.robot import load_robot
+    from disasm_gui.core.servo.robotgeometry import joint_poses
+
+    for name in ("ur5", "panda"):
+        robot = load_robot(RobotSettings(urdf=name, home=(0.0,) * (6 if name == "ur5" else 7)))
+        model, data = robot.model, robot.model.createData()
+        Q = np.random.default_rng(3).uniform(-3, 3, size=(7, model.nq))
+        got = joint_poses(robot, Q)
+        for k, q in enumerate(Q):
+            pin.forwardKinematics(model, data, q)
+            for j in range(model.njoints):
+                assert np.allclose(got[k, j], data.oMi[j].homogeneous, atol=1e-12)
 
 
 # --------------------------------------------------------------------------------------
@@ -305,6 +315,8 @@ def _shaped_minimal(tmp_path):
     text = text.replace("    pose: {xyz: [0.48, 0.10, 0.08], rpy: [0, 0, -1.5708]}\n",
                         "    pose: {xyz: [0.48, 0.10, 0.08], rpy: [0, 0, -1.5708]}\n    shape: {box: [0.1, 0.1, 0.004]}\n")
     assert text.count("shape:") == 2
+    # the screw's features (its head) just above the cover's top face, not inside the cover
+    text = text.replace("pose: {xyz: [0.52, 0.14, 0.12], rpy", "pose: {xyz: [0.52, 0.14, 0.1225], rpy")
     path = tmp_path / "minimal_shapes.yaml"
     path.write_text(text)
     return path
@@ -335,3 +347,106 @@ def test_servo_and_costs_json_carry_the_offenders(tmp_path):
     assert doc["offenders"] == by_pair[("board", "gripper")]
     out = run("servo", path, "--item", "board", "--tool", "gripper")
     assert "offender cover: the camera's view of feature 0 is blocked by cover from sample 0" in out.stdout
+
+
+def test_the_plan_takes_the_cover_off_first_though_a_cheaper_plan_without_geometry_exists(tmp_path):
+    from disasm_gui.core.planning.explain import offender_notes
+    from disasm_gui.core.planning.planner import plan_optimal, relevant_pairs
+    from disasm_gui.core.product.model import Fastener
+
+    product = _free_camera_product([("cover", (0.5, 0.0, 0.1), Shape("box", size=(0.3, 0.3, 0.004))),
+                                    ("base", (0.5, 0.0, -0.05), Shape("box", size=(0.4, 0.4, 0.02)))])
+    product.tools.append(Tool("screwdriver", standoff=0.25))
+    # no closure: without geometry nothing says the cover is in the way
+    product.unions = [Union(("part", "base"), "contact", {"gripper": 1.0}),
+                      Union(("cover", "base"), "contact", {"gripper": 1.0})]
+    product.fasteners = [Fastener("s", fastens=["cover", "base"], costs={"screwdriver": 5.0},
+                                  pose=Pose((0.62, 0.1, 0.1025)))]
+
+    def plan(p):
+        table, offenders = costs.planning_tables_for(p, lambda o: relevant_pairs(p, "part", offenders=o))
+        return plan_optimal(p, "part", table, offenders=offenders), offenders
+
+    flat = product.copy()
+    flat.servo.geometry = False
+    cheap, none = plan(flat)
+    assert none == {} and cheap.removal_order == ["part"]
+    shaped, offenders = plan(product)
+    assert list(offenders[("part", "gripper")]) == ["cover"]
+    assert [(s.action, s.item) for s in shaped.steps] == [
+        ("unfasten", "s"), ("separate", "cover"), ("extract", "cover"), ("separate", "part"), ("extract", "part")]
+    assert shaped.total_cost > cheap.total_cost
+    [note] = offender_notes(product, shaped, offenders)
+    assert note.startswith("part with gripper (step 4) needs cover out first (step 3): the camera's view")
+
+
+def test_separating_axis_depths_equal_coal_on_random_segments_and_boxes():
+    import coal
+
+    rng = np.random.default_rng(11)
+    n_deep = 0
+    for _ in range(300):
+        h = rng.uniform(0.005, 0.2, 3)
+        a, b = rng.uniform(-0.25, 0.25, (2, 3))
+        depth = float(geo.segment_box_depths(a[None], b[None], h[None])[0])
+        seg, Ts = geo._segment(a, b)
+        d = coal.distance(seg, geo._tf(Ts), coal.Box(*(2 * h)), geo._tf(np.eye(4)),
+                          coal.DistanceRequest(), coal.DistanceResult())
+        if d < 0:
+            n_deep += 1
+            assert depth == pytest.approx(-d, abs=1e-7)
+        else:
+            assert depth <= 1e-9
+    assert n_deep > 50
+
+
+def test_cylinder_and_sphere_obstacles_go_through_coal():
+    # a disc over the part hides it; a ball beside the path does not
+    product = _free_camera_product([("disc", (0.5, 0.0, 0.1), Shape("cylinder", radius=0.15, length=0.004)),
+                                    ("ball", (0.8, -0.2, 0.1), Shape("sphere", radius=0.03))])
+    trajs, offs = _run(product)
+    [o] = offs[("part", "gripper")]
+    assert (o.item, o.occludes, o.collides) == ("disc", geo.Occlusion(0, 0), None)
+    # the ball: its distance to every line of sight, by the closed form, stays > its radius
+    traj = trajs[("part", "gripper")]
+    centre = np.array([0.8, -0.2, 0.1])
+    for c in traj.camera_poses[:, :3, 3]:
+        for p in _points(product):
+            u = np.clip((centre - c) @ (p - c) / ((p - c) @ (p - c)), 0, 1)
+            assert np.linalg.norm(c + u * (p - c) - centre) > 0.03
+
+
+def test_the_culls_change_nothing_brute_force_on_random_boxes():
+    """Every sample × feature × obstacle by the plain-Python depths above, against the
+    culled, batched checks, on boxes strewn round the parts and the camera paths."""
+    rng = np.random.default_rng(5)
+    boxes = []
+    for i in range(18):
+        xyz = (0.5 + rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(0.03, 0.35))
+        size = tuple(rng.uniform(0.004, 0.05, 3))
+        boxes.append((f"b{i}", xyz, Shape("box", size=size)))
+    product = _free_camera_product(boxes, start=(0.1, -0.12, 0.55))
+    for i, (oid, xyz, shape) in enumerate(boxes):
+        product.component(oid).pose = Pose(xyz, tuple(rng.uniform(-1, 1, 3)))
+    pairs = [("part", "gripper"), ("b0", "gripper"), ("b1", "gripper")]
+    trajs = costs.compute_trajectories(product, pairs)
+    offs = costs.compute_offenders(product, trajs)
+    n_found = 0
+    for pair in pairs:
+        traj = trajs[pair]
+        points = _points(product, pair[0])
+        expected = {}
+        for oid, _xyz, shape in boxes:
+            if oid == pair[0]:
+                continue
+            pose = product.component(oid).pose.matrix()
+            occ = _first_segment_hit(traj, points, pose, shape.size)
+            col = next((k for k, P in enumerate(traj.camera_poses)
+                        if box_box_penetration(P, geo.CAMERA_BOX, pose, shape.size) > T), None)
+            if occ is not None or col is not None:
+                expected[oid] = (occ, col)
+        got = {o.item: ((o.occludes.sample, o.occludes.feature) if o.occludes else None,
+                        o.collides.sample if o.collides else None) for o in offs[pair]}
+        assert got == expected
+        n_found += len(expected)
+    assert n_found >= 4

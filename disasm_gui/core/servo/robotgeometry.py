@@ -178,11 +178,44 @@ def _link_of_joint(model, joint: int) -> str:
 
 def joint_poses(robot: RobotModel, Q) -> np.ndarray:
     """World poses (N, njoints, 4, 4) of every Pinocchio joint frame for joint vectors Q (N, n)
-    (joint 0 is the fixed base: the identity)."""
+    (joint 0 is the fixed base: the identity). Revolute and prismatic joints (any axis) are
+    composed for all N at once in numpy; another joint type falls back to Pinocchio's
+    forward kinematics vector by vector (tests check both against Pinocchio)."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     if Q.shape[1] != robot.model.nq:
         raise RobotError(f"joint vectors of length {Q.shape[1]} for a robot with {robot.model.nq} joints")
     model = robot.model
+    N = Q.shape[0]
+    out = np.empty((N, model.njoints, 4, 4))
+    out[:, 0] = np.eye(4)
+    axes = {"RX": (1, 0, 0), "RY": (0, 1, 0), "RZ": (0, 0, 1), "PX": (1, 0, 0), "PY": (0, 1, 0), "PZ": (0, 0, 1)}
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        name = joint.shortname().replace("JointModel", "")
+        if name in ("RevoluteUnaligned", "PrismaticUnaligned"):
+            axis = np.array(joint.extract().axis, dtype=float)
+        elif name in axes:
+            axis = np.array(axes[name], dtype=float)
+        else:
+            return _joint_poses_pinocchio(model, Q)
+        q = Q[:, joint.idx_q]
+        # X = parent pose · joint placement (one 2-D product for all N), then X · motion(q):
+        # a rotation exp(q [axis]×) = I + sin q K + (1 − cos q) K², or a translation q·axis
+        X = (out[:, model.parents[j]].reshape(-1, 4) @ model.jointPlacements[j].homogeneous).reshape(N, 4, 4)
+        if name.startswith("R"):
+            axis = axis / np.linalg.norm(axis)
+            K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            R = X[:, :, :3].reshape(-1, 3)
+            XK = (R @ K).reshape(N, 4, 3)
+            XKK = (R @ (K @ K)).reshape(N, 4, 3)
+            X[:, :, :3] += np.sin(q)[:, None, None] * XK + (1.0 - np.cos(q))[:, None, None] * XKK
+        else:
+            X[:, :, 3] += q[:, None] * (X[:, :, :3] @ axis)
+        out[:, j] = X
+    return out
+
+
+def _joint_poses_pinocchio(model, Q) -> np.ndarray:
     data = model.createData()
     out = np.empty((Q.shape[0], model.njoints, 4, 4))
     for k, q in enumerate(Q):
