@@ -1,11 +1,15 @@
-"""Servo speed goals (issue 4), run on demand:
+"""Servo speed goals (issues 4 and 12), run on demand:
 
-    python tests/benchmarks/bench_servo.py [--repeat N]
+    python tests/benchmarks/bench_servo.py [--repeat N] [--components 640]
 
-1. one trajectory (UR5, desktop_pc items) through ``servo.run_servo``: goal >= 20,000 steps/s;
-2. ``disasm costs products/desktop_pc.yaml`` (``costs.run_all``, no cache): goal >= 100,000
-   steps/s aggregate;
-3. the same single trajectories with a straightforward per-step numpy loop (np.linalg.pinv
+1. one trajectory (UR5, desktop_pc items) through ``servo.run_servo``: goal (issue 12) >= 100,000
+   steps/s;
+2. ``costs.run_all`` (no cache) on products/desktop_pc.yaml and on a generated product of
+   ``--components`` components (poses spread over desktop_pc's, every tool of desktop_pc): goal
+   (issue 12) >= 500,000 steps/s aggregate on one core;
+3. set-up (everything ``compute_trajectories`` does besides stepping: settings, look-ups, cache
+   keys, tasks) per trajectory for 20 to 640 components: goal linear (constant per trajectory);
+4. the same single trajectories with a straightforward per-step numpy loop (np.linalg.pinv
    each step, np.linalg.det for ω_r and ω_v), checked to give the same trajectory, and the
    ratio of the two.
 
@@ -35,6 +39,7 @@ from disasm_gui.core.servo import costs  # noqa: E402
 from disasm_gui.core.servo import servo as sv  # noqa: E402
 from disasm_gui.core.servo import tasks as servo_tasks
 from disasm_gui.core.loading import load_product  # noqa: E402
+from disasm_gui.core.product.model import Component, Pose  # noqa: E402
 
 PAIRS = [("odd_screw", "screwdriver"), ("ram1", "gripper"), ("psu", "gripper"), ("side_cover", "suction")]
 
@@ -85,6 +90,32 @@ def naive_servo(task):
         k += 1
 
 
+def generated_product(base, components: int, seed: int = 0):
+    """``components`` components posed like desktop_pc's items (uniform over the box their
+    poses span, the same yaw), with desktop_pc's tools, robot, camera and servo settings."""
+    posed = [x.pose for g in (base.components, base.fasteners, base.subassemblies) for x in g if x.pose]
+    xyz = np.array([p.xyz for p in posed])
+    lo, hi = xyz.min(0), xyz.max(0)
+    rng = np.random.default_rng(seed)
+    product = base.copy()
+    product.fasteners, product.subassemblies, product.unions = [], [], []
+    product.components = [Component(f"c{i}", pose=Pose(tuple(rng.uniform(lo, hi)), posed[0].rpy))
+                          for i in range(components)]
+    return product
+
+
+def setup_per_trajectory(product, repeat):
+    """Seconds per trajectory of compute_trajectories without the stepping (simulate stubbed)."""
+    real = sv.simulate
+    sv.simulate = lambda tasks, state=None, deadline=None: [None] * len(tasks)
+    try:
+        pairs = costs.all_pairs(product)
+        _, wall, _, _ = timed(lambda: costs.compute_trajectories(product, pairs), repeat)
+    finally:
+        sv.simulate = real
+    return wall / len(pairs), len(pairs)
+
+
 def timed(fn, repeat):
     """(result, median wall s, best wall s, median cpu s)."""
     walls, cpus = [], []
@@ -100,6 +131,7 @@ def timed(fn, repeat):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--components", type=int, default=640)
     args = ap.parse_args(argv)
     product = load_product(ROOT / "products" / "desktop_pc.yaml")
     robot = servo_tasks.resolve_robot(product)
@@ -125,7 +157,7 @@ def main(argv=None) -> int:
               f"   naive {n / t_naive:8,.0f} steps/s   ratio {t_naive / t_fast:4.1f}x")
     single = steps_total / fast_total
     naive = steps_total / naive_total
-    print(f"  all four: {single:,.0f} steps/s (goal 20,000), cpu {steps_total / fast_cpu:,.0f}; "
+    print(f"  all four: {single:,.0f} steps/s (goal 100,000), cpu {steps_total / fast_cpu:,.0f}; "
           f"naive {naive:,.0f} steps/s, cpu {steps_total / naive_cpu:,.0f}; ratio {single / naive:.1f}x")
 
     long_product = product.copy()
@@ -135,13 +167,23 @@ def main(argv=None) -> int:
     print(f"  {traj.iterations} steps of one trajectory: {traj.iterations / t_long:,.0f} steps/s "
           f"[{traj.iterations / b_long:,.0f}] cpu {traj.iterations / c_long:,.0f}")
 
-    run, t_all, b_all, c_all = timed(lambda: costs.run_all(product), args.repeat)
-    assert all(t.converged for t in run.trajectories)
-    print(f"disasm costs products/desktop_pc.yaml: {len(run.trajectories)} trajectories, {run.total_steps} steps, "
-          f"{t_all * 1e3:.0f} ms: {run.total_steps / t_all:,.0f} steps/s aggregate "
-          f"[{run.total_steps / b_all:,.0f}] cpu {run.total_steps / c_all:,.0f} (goal 100,000); "
-          f"{run.total_steps / t_all / naive:.1f}x the naive loop")
-    ok = single >= 20000 and run.total_steps / t_all >= 100000
+    rates = []
+    big = generated_product(product, args.components)
+    for name, prod in (("products/desktop_pc.yaml", product), (f"generated, {args.components} components", big)):
+        costs.run_all(prod)  # warm up
+        run, t_all, b_all, c_all = timed(lambda: costs.run_all(prod), max(1, args.repeat // 2))
+        n_ok = sum(t.converged for t in run.trajectories)
+        rates.append(run.total_steps / t_all)
+        print(f"costs.run_all, {name}: {len(run.trajectories)} trajectories ({n_ok} converged), "
+              f"{run.total_steps} steps, {t_all * 1e3:.0f} ms: {run.total_steps / t_all:,.0f} steps/s "
+              f"[{run.total_steps / b_all:,.0f}] cpu {run.total_steps / c_all:,.0f} (goal 500,000)")
+    assert all(t.converged for t in costs.run_all(product).trajectories)
+
+    print("set-up per trajectory (compute_trajectories without the stepping):")
+    for n in (20, 80, 160, 320, 640):
+        per, count = setup_per_trajectory(generated_product(product, n), args.repeat)
+        print(f"  {n:4d} components, {count:5d} trajectories: {per * 1e6:6.1f} µs per trajectory")
+    ok = single >= 100000 and min(rates) >= 500000
     print("goals met" if ok else "GOALS NOT MET")
     return 0 if ok else 1
 

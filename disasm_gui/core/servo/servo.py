@@ -102,6 +102,9 @@ _CONDITION_LIMIT = 1e12
 # them at once (robot.chain_kinematics, checked against Pinocchio); below, Pinocchio is faster
 _CHAIN_BATCH = 2
 
+# at most this many trajectories are stepped together (see simulate)
+_MAX_BATCH = 512
+
 
 # --------------------------------------------------------------------------------------
 # geometry
@@ -219,12 +222,15 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
         groups.setdefault(_group_key(task), []).append(i)
     done = [0]
     total = max(len(tasks), 1)
-    for members in groups.values():
-        if state is not None and state.cancelled:
-            break
-        out = _run_group([tasks[i] for i in members], state, done, total, deadline)
-        for i, traj in zip(members, out):
-            results[i] = traj
+    for group in groups.values():
+        # a group is stepped in chunks: arrays of a few hundred trajectories stay in the cache
+        for c in range(0, len(group), _MAX_BATCH):
+            if state is not None and state.cancelled:
+                break
+            members = group[c : c + _MAX_BATCH]
+            out = _run_group([tasks[i] for i in members], state, done, total, deadline)
+            for i, traj in zip(members, out):
+                results[i] = traj
     return results
 
 

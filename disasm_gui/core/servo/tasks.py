@@ -29,13 +29,13 @@ class ServoInputError(Exception):
 
 
 def goal_pose(item_pose: np.ndarray, standoff: float, yaw: float) -> np.ndarray:
-    """wMc* = wMx · Tz(standoff) · Rx(π) · Rz(yaw)."""
-    tz = np.eye(4)
-    tz[2, 3] = standoff
-    rx = np.diag([1.0, -1.0, -1.0, 1.0])  # Rx(π), written exactly
+    """wMc* = wMx · Tz(standoff) · Rx(π) · Rz(yaw).
+
+    Tz(standoff) · Rx(π) · Rz(yaw) is written out (its entries are c, ±s, ±1, 0 and standoff,
+    exactly what the three products give), so one matrix product remains."""
     c, s = math.cos(yaw), math.sin(yaw)
-    rz = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-    return np.asarray(item_pose, dtype=float) @ tz @ rx @ rz
+    offset = np.array([[c, -s, 0.0, 0.0], [-s, -c, 0.0, 0.0], [0.0, 0.0, -1.0, standoff], [0.0, 0.0, 0.0, 1.0]])
+    return np.asarray(item_pose, dtype=float) @ offset
 
 
 @dataclass
@@ -61,6 +61,10 @@ class Setting:
     settings: ServoSettings
     start: Optional[np.ndarray]  # arm: q0; free camera: wMc0; None: no start
     key: dict  # the product-wide part of the cache key
+    key_text: str = ""  # ``key`` as canonical JSON, encoded once (trajectory_key adds to it)
+
+    def __post_init__(self):
+        self.key_text = json.dumps(self.key, sort_keys=True, separators=(",", ":"), allow_nan=True)
 
 
 def product_dir(product: Product) -> Optional[Path]:
@@ -180,11 +184,11 @@ def lookup(product: Product, items: dict, item_id: str, tool_id: str, tools: Opt
 
 
 def trajectory_key(setting: Setting, item, tool) -> str:
-    """The cache key of moving ``item`` with ``tool`` (ids excluded: they change no number)."""
-    key = dict(setting.key)
-    key["item"] = [_pose_key(item.pose), item.feature_points().tolist()]
-    key["tool"] = [float(tool.standoff), float(tool.yaw)]
-    return _digest(key)
+    """The cache key of moving ``item`` with ``tool`` (ids excluded: they change no number):
+    a hash of the setting's key, the item's pose and feature points, the tool's standoff and yaw."""
+    part = [_pose_key(item.pose), item.feature_points().tolist(), float(tool.standoff), float(tool.yaw)]
+    text = setting.key_text + json.dumps(part, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def make_task_for(setting: Setting, item, tool) -> ServoTask:
