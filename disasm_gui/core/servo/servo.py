@@ -47,6 +47,7 @@ import pinocchio as pin
 from ..product.model import Camera, ServoSettings
 from ..progress import TaskState
 from . import camera as cam
+from . import kernel
 from .robot import chain_kinematics
 from .tasks import ServoTask
 
@@ -104,6 +105,9 @@ _CHAIN_BATCH = 2
 
 # at most this many trajectories are stepped together (see simulate)
 _MAX_BATCH = 512
+
+# the compiled kernel runs each trajectory this many steps at a time (see _run_group_kernel)
+_KERNEL_CHUNK = 4096
 
 
 # --------------------------------------------------------------------------------------
@@ -223,6 +227,16 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
     done = [0]
     total = max(len(tasks), 1)
     for group in groups.values():
+        first = tasks[group[0]]
+        if first.robot is not None and first.robot.chain is not None and kernel.available():
+            # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
+            # Gram matrix on the way) go through the numpy loop below
+            out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline)
+            for i, traj in zip(group, out):
+                results[i] = traj
+            if state is not None and state.cancelled:
+                break
+            group = [i for i, traj in zip(group, out) if traj is None]
         # a group is stepped in chunks: arrays of a few hundred trajectories stay in the cache
         for c in range(0, len(group), _MAX_BATCH):
             if state is not None and state.cancelled:
@@ -627,6 +641,112 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
     if state is not None:
         state.progress(done[0] / total, "servo")
     return _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, samples, steps)
+
+
+def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Optional[float]) -> list:
+    """The trajectories of one arm group through the compiled kernel (kernel.py); None for
+    those it hands back to the numpy loop, and, when ``state`` is cancelled, for the rest.
+
+    Each trajectory runs up to _KERNEL_CHUNK steps at a time, in rounds over those still
+    running, so a deadline or a cancel is seen within one chunk and a slow trajectory does
+    not starve the others of the time there is."""
+    first = tasks[0]
+    camera, settings, robot = first.camera, first.settings, first.robot
+    f2 = np.array([camera.fx, camera.fy])
+    mode = settings.interaction
+    k_r, k_v = float(settings.k_r), float(settings.k_v)
+    buf = kernel.Buffers(first.points_w.shape[0], robot.n, min(int(settings.max_iterations) + 1, _KERNEL_CHUNK))
+
+    def stopped():
+        return (state is not None and state.cancelled) or (deadline is not None and time.monotonic() >= deadline)
+
+    results = [None] * len(tasks)
+    running = []  # (index, kernel.Run, desired pixels)
+    for i, task in enumerate(tasks):
+        pc_star = cam.to_camera_frame(task.goal, task.points_w)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy_star = pc_star[:, :2] / pc_star[:, 2:3]
+        uv_star = xy_star * f2 + (camera.cx, camera.cy)
+        problem = _start_problem(task, pc_star[:, 2], uv_star, camera)
+        if problem is not None:
+            results[i] = _empty_trajectory(task, problem[0], problem[1], uv_star, True)
+            done[0] += 1
+            continue
+        L_star = _fast_interaction(xy_star[None], pc_star[None, :, 2])[0] if mode != "current" else None
+        L_star_pinv = np.linalg.pinv(L_star) if mode == "desired" else None
+        run = kernel.Run(np.asarray(task.start, float), task.points_w, xy_star, L_star, L_star_pinv,
+                         kernel.MODES[mode], settings, camera, robot.chain, robot.lower, robot.upper,
+                         _CONDITION_LIMIT)
+        running.append((i, run, uv_star))
+    while running and not stopped():
+        still = []
+        for n_done, (i, run, uv_star) in enumerate(running):
+            if stopped():
+                still.extend(running[n_done:])
+                break
+            if state is not None and n_done % 16 == 0:
+                state.progress(done[0] / total, f"servo: {len(running) - n_done} trajectories running")
+            status = run.advance(buf)
+            if status == kernel.RUNNING:
+                still.append((i, run, uv_star))
+            elif status != kernel.FALLBACK:  # (a FALLBACK stays None: the numpy loop runs it)
+                code = kernel.CODES[status]
+                msg = _kernel_message(code, run.k, run.info, robot, camera)
+                results[i] = _kernel_trajectory(tasks[i], run, code, msg, uv_star, k_r, k_v)
+                done[0] += 1
+        running = still
+    if state is None or not state.cancelled:
+        for i, run, uv_star in running:  # cut short by the deadline
+            msg = f"cut short by the time limit after {run.k} control steps"
+            results[i] = _kernel_trajectory(tasks[i], run, "time_limit", msg, uv_star, k_r, k_v)
+            done[0] += 1
+    if state is not None:
+        state.progress(done[0] / total, "servo")
+    return results
+
+
+def _kernel_trajectory(task, run, code, msg, uv_star, k_r: float, k_v: float) -> Trajectory:
+    rows = run.rows() if run.parts else None
+    if rows is None:
+        return _empty_trajectory(task, code, msg, uv_star, True)
+    wv, wr = rows["wv"], rows["wr"]
+    omega = k_r * wr + k_v * wv
+    return Trajectory(
+        item=task.item,
+        tool=task.tool,
+        converged=code is None,
+        failure=code,
+        failure_message=f"{FAILURES[code]}: {msg}" if code else "",
+        iterations=int(run.k),
+        c_r=float(omega.min()) if omega.size else None,
+        omega=omega,
+        omega_r=wr,
+        omega_v=wv,
+        features_px=rows["uv"],
+        desired_px=uv_star,
+        q=rows["q"],
+        camera_velocity=rows["v"],
+        camera_poses=rows["pose"],
+        free_camera=False,
+    )
+
+
+def _kernel_message(code, k, info, robot, camera) -> str:
+    """The details of a failure the kernel reported, worded as the numpy loop words them."""
+    if code == "behind_camera":
+        return f"feature {int(info[0])} at Z = {info[1]:.4g} m at step {k}"
+    if code == "left_image":
+        return (f"feature {int(info[0])} at ({info[1]:.1f}, {info[2]:.1f}) px is outside the "
+                f"{camera.width}×{camera.height} image at step {k}")
+    if code == "joint_limit":
+        a = int(info[0])
+        return (f"joint {robot.joint_names[a]} at {info[1]:.4f} rad is outside "
+                f"[{robot.lower[a]:.4f}, {robot.upper[a]:.4f}] at step {k}")
+    if code == "singular":
+        return f"ω_r = {info[1]:.3g} < 1e-9 at step {k}"
+    if code == "max_iterations":
+        return f"not converged after {k} control steps"
+    return ""
 
 
 def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):

@@ -1,0 +1,403 @@
+"""A compiled (numba) kernel of the servo loop for an arm whose kinematics ``robot.Chain`` models.
+
+It steps one trajectory exactly as ``servo._run_group`` does (SPEC §3; the same stop and
+failure rules in the same order, the normal equations with one refinement step for L⁺ and
+J⁺), computing the chain's forward kinematics and LOCAL Jacobian itself (the formulas of
+``robot.chain_kinematics``, which the tests compare with Pinocchio). It writes one row per
+sample (pixels, ω_v, ω_r, camera pose, q) and per step (camera velocity) into buffers the
+caller gives, and returns after at most ``max_steps`` steps so the caller can check a
+deadline or a cancel and resume from q and k.
+
+When a Gram matrix (LᵀL, the mean L's, J Jᵀ) is not positive definite or not well
+conditioned (``_CONDITION_LIMIT`` as in servo.py), the kernel stops with FALLBACK before
+anything of that step is recorded: the caller then runs the whole trajectory with the numpy
+loop, which uses np.linalg.pinv there.
+
+``available()`` is False when numba cannot be imported; the servo then uses numpy alone.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    import numba
+
+    _jit = numba.njit(cache=True, fastmath=False, nogil=True)
+except Exception:  # numba missing or unusable: servo.py keeps its numpy loop
+    numba = None
+    _jit = None
+
+RUNNING, CONVERGED, BEHIND, LEFT, JOINT, SINGULAR, MAX_ITERATIONS, FALLBACK = range(8)
+CODES = {CONVERGED: None, BEHIND: "behind_camera", LEFT: "left_image", JOINT: "joint_limit",
+         SINGULAR: "singular", MAX_ITERATIONS: "max_iterations"}
+MODES = {"current": 0, "desired": 1, "mean": 2}
+
+
+def available() -> bool:
+    return _jit is not None
+
+
+def _chol_inverse(G, C, X, Ginv, limit):
+    """Cholesky G = C Cᵀ, X = C⁻¹, Ginv = XᵀX; returns sqrt(det G), or -1.0 when G is not
+    positive definite or tr(G)·tr(G⁻¹) exceeds ``limit`` (or is not finite)."""
+    n = G.shape[0]
+    for j in range(n):
+        for i in range(j, n):
+            s = G[i, j]
+            for k in range(j):
+                s -= C[i, k] * C[j, k]
+            if i == j:
+                if not s > 0.0:
+                    return -1.0
+                C[j, j] = math.sqrt(s)
+            else:
+                C[i, j] = s / C[j, j]
+        for i in range(j):
+            C[i, j] = 0.0
+    root = 1.0
+    for i in range(n):
+        root *= C[i, i]
+    for i in range(n):  # forward substitution, row by row: X = C⁻¹ (lower triangular)
+        for j in range(n):
+            s = 1.0 if i == j else 0.0
+            for k in range(i):
+                s -= C[i, k] * X[k, j]
+            X[i, j] = s / C[i, i]
+    tr_g = 0.0
+    tr_inv = 0.0
+    for i in range(n):
+        tr_g += G[i, i]
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += X[k, i] * X[k, j]
+            Ginv[i, j] = s
+        tr_inv += Ginv[i, i]
+    p = abs(tr_g * tr_inv)
+    if not p <= limit:
+        return -1.0
+    return root
+
+
+def _normal_solve(A, Ginv, e, x, Ap, r):
+    """x = A⁺ e for tall A (m×6) through Ginv = (AᵀA)⁻¹: x = Ap e, x += Ap (e − A x), Ap = Ginv Aᵀ."""
+    m = A.shape[0]
+    for i in range(6):
+        for j in range(m):
+            s = 0.0
+            for k in range(6):
+                s += Ginv[i, k] * A[j, k]
+            Ap[i, j] = s
+    for i in range(6):
+        s = 0.0
+        for j in range(m):
+            s += Ap[i, j] * e[j]
+        x[i] = s
+    for j in range(m):
+        s = 0.0
+        for k in range(6):
+            s += A[j, k] * x[k]
+        r[j] = e[j] - s
+    for i in range(6):
+        s = 0.0
+        for j in range(m):
+            s += Ap[i, j] * r[j]
+        x[i] += s
+
+
+def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, v_out,
+                     P, s_star, L_star, L_star_pinv, mode, lam, dt, tol2, max_it, W, H, fx, fy, cx, cy,
+                     placement, revolute, q_index, jMc, lower, upper, limit, info):
+    """Steps k0, k0+1, … of one trajectory (q updated in place). Returns (status, k);
+    info[0] = feature or joint index, info[1..2] = values for the message."""
+    N = P.shape[0]
+    n = q.shape[0]
+    c = placement.shape[0]
+    m = 2 * N
+    T = np.empty((c, 4, 4))
+    M = np.empty((4, 4))
+    wMc = np.empty((4, 4))
+    J = np.zeros((6, n))
+    L = np.empty((m, 6))
+    Lm = np.empty((m, 6))
+    G = np.empty((6, 6))
+    C = np.empty((6, 6))
+    X = np.empty((6, 6))
+    Ginv = np.empty((6, 6))
+    JJ = np.empty((6, 6))
+    JJinv = np.empty((6, 6))
+    Ap = np.empty((6, m))
+    r = np.empty(m)
+    e = np.empty(m)
+    x = np.empty(6)
+    v = np.empty(6)
+    y = np.empty(6)
+    y2 = np.empty(6)
+    pc = np.empty((N, 3))
+    a = np.empty((N, 2))
+    iz = np.empty(N)
+    k = k0
+    while k - k0 < max_steps:
+        row = k - k0
+        # 1. forward kinematics of the chain (axis-aligned joint frames) and the camera pose
+        for jj in range(c):
+            th = q[q_index[jj]]
+            if revolute[jj]:
+                cs, sn = math.cos(th), math.sin(th)
+            else:
+                cs, sn = 1.0, 0.0
+            Pk = placement[jj]
+            for i in range(4):
+                M[i, 0] = Pk[i, 0] * cs + Pk[i, 1] * sn
+                M[i, 1] = Pk[i, 0] * (-sn) + Pk[i, 1] * cs
+                M[i, 2] = Pk[i, 2]
+                M[i, 3] = Pk[i, 3]
+                if not revolute[jj]:
+                    M[i, 3] += th * Pk[i, 2]
+            if jj == 0:
+                for i in range(4):
+                    for l in range(4):
+                        T[0, i, l] = M[i, l]
+            else:
+                for i in range(4):
+                    for l in range(4):
+                        s = 0.0
+                        for t in range(4):
+                            s += T[jj - 1, i, t] * M[t, l]
+                        T[jj, i, l] = s
+        for i in range(4):
+            for l in range(4):
+                s = 0.0
+                for t in range(4):
+                    s += T[c - 1, i, t] * jMc[t, l]
+                wMc[i, l] = s
+        # LOCAL Jacobian: axis w and origin p of each joint in the camera frame
+        for jj in range(c):
+            col = q_index[jj]
+            w0 = T[jj, 0, 2] * wMc[0, 0] + T[jj, 1, 2] * wMc[1, 0] + T[jj, 2, 2] * wMc[2, 0]
+            w1 = T[jj, 0, 2] * wMc[0, 1] + T[jj, 1, 2] * wMc[1, 1] + T[jj, 2, 2] * wMc[2, 1]
+            w2 = T[jj, 0, 2] * wMc[0, 2] + T[jj, 1, 2] * wMc[1, 2] + T[jj, 2, 2] * wMc[2, 2]
+            d0 = T[jj, 0, 3] - wMc[0, 3]
+            d1 = T[jj, 1, 3] - wMc[1, 3]
+            d2 = T[jj, 2, 3] - wMc[2, 3]
+            p0 = d0 * wMc[0, 0] + d1 * wMc[1, 0] + d2 * wMc[2, 0]
+            p1 = d0 * wMc[0, 1] + d1 * wMc[1, 1] + d2 * wMc[2, 1]
+            p2 = d0 * wMc[0, 2] + d1 * wMc[1, 2] + d2 * wMc[2, 2]
+            if revolute[jj]:
+                J[0, col] = p1 * w2 - p2 * w1
+                J[1, col] = p2 * w0 - p0 * w2
+                J[2, col] = p0 * w1 - p1 * w0
+                J[3, col] = w0
+                J[4, col] = w1
+                J[5, col] = w2
+            else:
+                J[0, col] = w0
+                J[1, col] = w1
+                J[2, col] = w2
+                J[3, col] = 0.0
+                J[4, col] = 0.0
+                J[5, col] = 0.0
+        # points in the camera frame, then the checks before the sample (as servo.py orders them)
+        behind = -1
+        for i in range(N):
+            d0 = P[i, 0] - wMc[0, 3]
+            d1 = P[i, 1] - wMc[1, 3]
+            d2 = P[i, 2] - wMc[2, 3]
+            for l in range(3):
+                pc[i, l] = d0 * wMc[0, l] + d1 * wMc[1, l] + d2 * wMc[2, l]
+            if behind < 0 and not pc[i, 2] > 0.0:
+                behind = i
+        if behind >= 0:
+            info[0] = behind
+            info[1] = pc[behind, 2]
+            return BEHIND, k
+        off = -1
+        for i in range(N):
+            Z = pc[i, 2]
+            a[i, 0] = pc[i, 0] / Z
+            a[i, 1] = pc[i, 1] / Z
+            iz[i] = 1.0 / Z
+            u = a[i, 0] * fx + cx
+            vv = a[i, 1] * fy + cy
+            if off < 0 and not (u >= 0.0 and u < W and vv >= 0.0 and vv < H):
+                off = i
+                info[1] = u
+                info[2] = vv
+        if off >= 0:
+            info[0] = off
+            return LEFT, k
+        for j in range(n):
+            if q[j] < lower[j] or q[j] > upper[j]:
+                info[0] = j
+                info[1] = q[j]
+                return JOINT, k
+        # 4. quality: ω_v = sqrt(det LᵀL), ω_r = sqrt(det J Jᵀ)
+        for i in range(N):
+            xx, yy, zi = a[i, 0], a[i, 1], iz[i]
+            L[2 * i, 0] = -zi
+            L[2 * i, 1] = 0.0
+            L[2 * i, 2] = xx * zi
+            L[2 * i, 3] = xx * yy
+            L[2 * i, 4] = -1.0 - xx * xx
+            L[2 * i, 5] = yy
+            L[2 * i + 1, 0] = 0.0
+            L[2 * i + 1, 1] = -zi
+            L[2 * i + 1, 2] = yy * zi
+            L[2 * i + 1, 3] = 1.0 + yy * yy
+            L[2 * i + 1, 4] = -(xx * yy)
+            L[2 * i + 1, 5] = -xx
+        for i in range(6):
+            for j in range(6):
+                s = 0.0
+                for t in range(m):
+                    s += L[t, i] * L[t, j]
+                G[i, j] = s
+                s = 0.0
+                for t in range(n):
+                    s += J[i, t] * J[j, t]
+                JJ[i, j] = s
+        omega_v = _chol_inverse(G, C, X, Ginv, limit)
+        if omega_v < 0.0:
+            return FALLBACK, k
+        omega_r = _chol_inverse(JJ, C, X, JJinv, limit)
+        if omega_r < 0.0:
+            return FALLBACK, k
+        if mode == 2:  # the mean L's Gram matrix, for the control below
+            for i in range(m):
+                for j in range(6):
+                    Lm[i, j] = 0.5 * (L[i, j] + L_star[i, j])
+            for i in range(6):
+                for j in range(6):
+                    s = 0.0
+                    for t in range(m):
+                        s += Lm[t, i] * Lm[t, j]
+                    G[i, j] = s
+            if _chol_inverse(G, C, X, Ginv, limit) < 0.0:
+                return FALLBACK, k
+        # the sample
+        for i in range(N):
+            uv_out[row, i, 0] = a[i, 0] * fx + cx
+            uv_out[row, i, 1] = a[i, 1] * fy + cy
+        wv_out[row] = omega_v
+        wr_out[row] = omega_r
+        for i in range(4):
+            for l in range(4):
+                pose_out[row, i, l] = wMc[i, l]
+        for j in range(n):
+            q_out[row, j] = q[j]
+        # 5-7. stop rules
+        err = 0.0
+        for i in range(N):
+            ex = a[i, 0] - s_star[i, 0]
+            ey = a[i, 1] - s_star[i, 1]
+            e[2 * i] = ex
+            e[2 * i + 1] = ey
+            ei = ex * ex * (fx * fx) + ey * ey * (fy * fy)
+            if ei > err or i == 0:
+                err = ei
+        if omega_r < 1e-9:
+            info[1] = omega_r
+            return SINGULAR, k
+        if err <= tol2:
+            return CONVERGED, k
+        if k >= max_it:
+            return MAX_ITERATIONS, k
+        # 8. control
+        if mode == 1:
+            for i in range(6):
+                s = 0.0
+                for j in range(m):
+                    s += L_star_pinv[i, j] * e[j]
+                x[i] = s
+        elif mode == 2:
+            _normal_solve(Lm, Ginv, e, x, Ap, r)
+        else:
+            _normal_solve(L, Ginv, e, x, Ap, r)
+        for i in range(6):
+            v[i] = -lam * x[i]
+            v_out[row, i] = v[i]
+        # q̇ = Jᵀ (J Jᵀ)⁻¹ v, refined once
+        for i in range(6):
+            s = 0.0
+            for j in range(6):
+                s += JJinv[i, j] * v[j]
+            y[i] = s
+        for i in range(6):
+            s = 0.0
+            for j in range(6):
+                s += JJ[i, j] * y[j]
+            y2[i] = v[i] - s
+        for i in range(6):
+            s = 0.0
+            for j in range(6):
+                s += JJinv[i, j] * y2[j]
+            y[i] += s
+        for j in range(n):
+            s = 0.0
+            for i in range(6):
+                s += J[i, j] * y[i]
+            q[j] = q[j] + s * dt
+        k += 1
+    return RUNNING, k
+
+
+if _jit is not None:
+    _chol_inverse = _jit(_chol_inverse)
+    _normal_solve = _jit(_normal_solve)
+    _step_trajectory = _jit(_step_trajectory)
+
+
+class Buffers:
+    """Reusable output rows for ``run_trajectory`` (grown when a run needs more)."""
+
+    def __init__(self, N: int, n: int, rows: int):
+        self.uv = np.empty((rows, N, 2))
+        self.wv = np.empty(rows)
+        self.wr = np.empty(rows)
+        self.pose = np.empty((rows, 4, 4))
+        self.q = np.empty((rows, n))
+        self.v = np.empty((rows, 6))
+
+
+class Run:
+    """One arm trajectory stepped by the kernel, ``advance`` at a time (resumable from q and k)."""
+
+    def __init__(self, q0, P, s_star, L_star, L_star_pinv, mode: int, settings, camera, chain, lower, upper,
+                 limit: float):
+        empty = np.zeros((0, 0))
+        self.q = np.array(q0, dtype=float)
+        self.k = 0
+        self.status = RUNNING
+        self.info = np.zeros(3)
+        self.parts = []
+        self._args = (P, s_star, L_star if L_star is not None else empty,
+                      L_star_pinv if L_star_pinv is not None else empty, mode, float(settings.gain),
+                      float(settings.dt), float(settings.tolerance) ** 2, int(settings.max_iterations),
+                      float(camera.width), float(camera.height), float(camera.fx), float(camera.fy),
+                      float(camera.cx), float(camera.cy), chain.placement, chain.revolute, chain.q_index,
+                      chain.jMc, lower, upper, limit, self.info)
+
+    def advance(self, buf: Buffers) -> int:
+        """Up to len(buf) more steps; returns the status (RUNNING: not finished yet)."""
+        rows = buf.wv.shape[0]
+        status, k1 = _step_trajectory(self.q, self.k, rows, buf.uv, buf.wv, buf.wr, buf.pose, buf.q, buf.v,
+                                      *self._args)
+        self.status = status
+        if status != FALLBACK:
+            steps = k1 - self.k
+            samples = steps + 1 if status in (CONVERGED, SINGULAR, MAX_ITERATIONS) else steps
+            self.parts.append((buf.uv[:samples].copy(), buf.wv[:samples].copy(), buf.wr[:samples].copy(),
+                               buf.pose[:samples].copy(), buf.q[:samples].copy(), buf.v[:steps].copy()))
+        self.k = k1
+        return status
+
+    def rows(self) -> dict:
+        """The sample rows (uv, wv, wr, pose, q) and step rows (v) so far."""
+        if len(self.parts) == 1:
+            uv, wv, wr, pose, qs, v = self.parts[0]
+        else:
+            uv, wv, wr, pose, qs, v = (np.concatenate(z) for z in zip(*self.parts))
+        return {"uv": uv, "wv": wv, "wr": wr, "pose": pose, "q": qs, "v": v}
