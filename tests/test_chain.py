@@ -165,3 +165,83 @@ def test_batch_equals_single_trajectory_runs(arms, name):
         assert (one.failure, one.iterations) == (batched.failure, batched.iterations)
         assert one.c_r == pytest.approx(batched.c_r, rel=1e-10)
         np.testing.assert_allclose(one.q, batched.q, rtol=0, atol=1e-11)
+
+
+# ------------------------------------------------------------------------------------------
+# the compiled kernel (servo/kernel.py) against the numpy loop
+
+
+def _numpy_only(monkeypatch):
+    from disasm_gui.core.servo import kernel
+
+    monkeypatch.setattr(kernel, "available", lambda: False)
+
+
+def _variants():
+    from disasm_gui.core.loading import load_product
+    from pathlib import Path
+
+    pc = load_product(Path(__file__).resolve().parents[1] / "products" / "desktop_pc.yaml")
+    out = []
+    for mode in ("current", "desired", "mean"):
+        p = pc.copy()
+        p.servo.interaction = mode
+        out.append((f"desktop_pc {mode}", p))
+    p = pc.copy()
+    p.servo.max_iterations = 60
+    out.append(("max_iterations 60", p))
+    p = pc.copy()
+    p.robot.home = (0.0, -1.5708, 1.5708, -1.5708, -1.5708, 6.2)  # the last joint near its limit 2π
+    out.append(("near a joint limit", p))
+    p = pc.copy()
+    p.robot = Robot(urdf="panda", tip_frame="tool0", home=PANDA_READY, hand_eye=Pose((0.0, 0.0, 0.05), (0.0, 0.0, 0.0)))
+    out.append(("panda", p))
+    return out
+
+
+@pytest.mark.parametrize("name,product", _variants(), ids=lambda v: v if isinstance(v, str) else "")
+def test_kernel_equals_numpy_loop(monkeypatch, name, product):
+    """Every item × tool: same failure code, message and iterations; the same numbers to rounding."""
+    from disasm_gui.core.product.moves import all_pairs
+    from disasm_gui.core.servo import kernel
+
+    assert kernel.available()
+    setting = servo_tasks.resolve_setting(product)
+    tasks = [servo_tasks.make_task_for(setting, *servo_tasks.lookup(product, servo_tasks.items_by_id(product), i, t))
+             for i, t in all_pairs(product)]
+    fast = sv.simulate(tasks)
+    _numpy_only(monkeypatch)
+    slow = sv.simulate(tasks)
+    codes = set()
+    for a, b in zip(fast, slow):
+        codes.add(a.failure)
+        assert (a.failure, a.failure_message, a.iterations) == (b.failure, b.failure_message, b.iterations)
+        if a.c_r is not None:
+            assert a.c_r == pytest.approx(b.c_r, rel=1e-9)
+        for f in ("q", "camera_poses", "features_px", "omega_r"):
+            np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.omega_v, b.omega_v, rtol=1e-8, atol=1e-14)
+        np.testing.assert_allclose(a.camera_velocity, b.camera_velocity, rtol=1e-8, atol=1e-12)
+    if name == "max_iterations 60":
+        assert "max_iterations" in codes
+    if name == "near a joint limit":
+        assert "joint_limit" in codes
+
+
+def test_kernel_deadline_and_cancel(monkeypatch):
+    """Rounds of _KERNEL_CHUNK steps: a deadline cuts every running trajectory, each having
+    had its share; a cancel leaves them None."""
+    import time
+
+    from disasm_gui.core.progress import TaskState
+
+    robot = odd_robot()
+    tasks = _tasks_near_home(robot)
+    for t in tasks:
+        t.settings = ServoSettings(gain=1e-6, dt=0.04, max_iterations=10**9, tolerance=0.5)
+    monkeypatch.setattr(sv, "_KERNEL_CHUNK", 256)
+    out = sv.simulate(tasks, deadline=time.monotonic() + 0.2)
+    assert all(t.failure == "time_limit" and t.iterations >= 256 and t.samples == t.iterations for t in out)
+    state = TaskState()
+    state.cancel()
+    assert sv.simulate(tasks, state) == [None, None, None]

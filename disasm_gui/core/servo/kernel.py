@@ -24,11 +24,24 @@ import numpy as np
 
 try:
     import numba
-
-    _jit = numba.njit(cache=True, fastmath=False, nogil=True)
+    from numba.core.errors import NumbaError
 except Exception:  # numba missing or unusable: servo.py keeps its numpy loop
     numba = None
-    _jit = None
+
+    class NumbaError(Exception):
+        pass
+
+
+def _compile(f):
+    """numba.njit with an on-disk cache; without one where the cache has no place (a frozen app)."""
+    try:
+        return numba.njit(cache=True, nogil=True)(f)
+    except RuntimeError:
+        return numba.njit(nogil=True)(f)
+
+
+_jit = _compile if numba is not None else None
+_disabled = []
 
 RUNNING, CONVERGED, BEHIND, LEFT, JOINT, SINGULAR, MAX_ITERATIONS, FALLBACK = range(8)
 CODES = {CONVERGED: None, BEHIND: "behind_camera", LEFT: "left_image", JOINT: "joint_limit",
@@ -37,7 +50,12 @@ MODES = {"current": 0, "desired": 1, "mean": 2}
 
 
 def available() -> bool:
-    return _jit is not None
+    return _jit is not None and not _disabled
+
+
+def disable(reason: str) -> None:
+    """Stop using the kernel in this process (it could not be compiled here)."""
+    _disabled.append(reason)
 
 
 def _chol_inverse(G, C, X, Ginv, limit):

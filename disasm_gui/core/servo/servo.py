@@ -231,7 +231,11 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
         if first.robot is not None and first.robot.chain is not None and kernel.available():
             # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
             # Gram matrix on the way) go through the numpy loop below
-            out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline)
+            try:
+                out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline)
+            except kernel.NumbaError as exc:  # numba could not compile the kernel here
+                kernel.disable(str(exc))
+                out = [None] * len(group)
             for i, traj in zip(group, out):
                 results[i] = traj
             if state is not None and state.cancelled:
