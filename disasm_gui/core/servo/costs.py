@@ -108,7 +108,8 @@ def compute_trajectories(product: Product, pairs, state=None, cache: Optional[Tr
             if cache is not None and traj.failure != "time_limit":
                 cache.put(key, traj)
             for item_id, tool_id in todo[key][1]:
-                out[(item_id, tool_id)] = sv.relabel(traj, item_id, tool_id)
+                same = traj.item == item_id and traj.tool == tool_id
+                out[(item_id, tool_id)] = traj if same else sv.relabel(traj, item_id, tool_id)
     return out
 
 

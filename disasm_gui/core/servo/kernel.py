@@ -58,9 +58,9 @@ def disable(reason: str) -> None:
     _disabled.append(reason)
 
 
-def _chol_inverse(G, C, X, Ginv, limit):
-    """Cholesky G = C Cᵀ, X = C⁻¹, Ginv = XᵀX; returns sqrt(det G), or -1.0 when G is not
-    positive definite or tr(G)·tr(G⁻¹) exceeds ``limit`` (or is not finite)."""
+def _cholesky(G, C, X, limit):
+    """Cholesky G = C Cᵀ and X = C⁻¹ (so G⁻¹ = XᵀX); returns sqrt(det G), or -1.0 when G is
+    not positive definite or tr(G)·tr(G⁻¹) (tr G⁻¹ = Σ X²) exceeds ``limit`` or is not finite."""
     n = G.shape[0]
     for j in range(n):
         for i in range(j, n):
@@ -73,47 +73,49 @@ def _chol_inverse(G, C, X, Ginv, limit):
                 C[j, j] = math.sqrt(s)
             else:
                 C[i, j] = s / C[j, j]
-        for i in range(j):
-            C[i, j] = 0.0
     root = 1.0
     for i in range(n):
         root *= C[i, i]
-    for i in range(n):  # forward substitution, row by row: X = C⁻¹ (lower triangular)
-        for j in range(n):
-            s = 1.0 if i == j else 0.0
-            for k in range(i):
-                s -= C[i, k] * X[k, j]
-            X[i, j] = s / C[i, i]
     tr_g = 0.0
     tr_inv = 0.0
-    for i in range(n):
+    for i in range(n):  # forward substitution, row by row: X = C⁻¹ (lower triangular)
         tr_g += G[i, i]
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += X[k, i] * X[k, j]
-            Ginv[i, j] = s
-        tr_inv += Ginv[i, i]
+        for j in range(i + 1):
+            s = 1.0 if i == j else 0.0
+            for k in range(j, i):
+                s -= C[i, k] * X[k, j]
+            X[i, j] = s / C[i, i]
+            tr_inv += X[i, j] * X[i, j]
     p = abs(tr_g * tr_inv)
     if not p <= limit:
         return -1.0
     return root
 
 
-def _normal_solve(A, Ginv, e, x, Ap, r):
-    """x = A⁺ e for tall A (m×6) through Ginv = (AᵀA)⁻¹: x = Ap e, x += Ap (e − A x), Ap = Ginv Aᵀ."""
-    m = A.shape[0]
+def _gram_solve(X, g, out, tmp):
+    """out = G⁻¹ g = Xᵀ (X g) for X = C⁻¹ lower triangular (6×6)."""
     for i in range(6):
-        for j in range(m):
-            s = 0.0
-            for k in range(6):
-                s += Ginv[i, k] * A[j, k]
-            Ap[i, j] = s
+        s = 0.0
+        for k in range(i + 1):
+            s += X[i, k] * g[k]
+        tmp[i] = s
+    for i in range(6):
+        s = 0.0
+        for k in range(i, 6):
+            s += X[k, i] * tmp[k]
+        out[i] = s
+
+
+def _least_squares(A, X, e, x, g, r, d, tmp):
+    """x = A⁺ e for tall A (m×6) with X = C⁻¹ of AᵀA = C Cᵀ: the normal equations, then one
+    refinement step on the residual r = e − A x."""
+    m = A.shape[0]
     for i in range(6):
         s = 0.0
         for j in range(m):
-            s += Ap[i, j] * e[j]
-        x[i] = s
+            s += A[j, i] * e[j]
+        g[i] = s
+    _gram_solve(X, g, x, tmp)
     for j in range(m):
         s = 0.0
         for k in range(6):
@@ -122,8 +124,11 @@ def _normal_solve(A, Ginv, e, x, Ap, r):
     for i in range(6):
         s = 0.0
         for j in range(m):
-            s += Ap[i, j] * r[j]
-        x[i] += s
+            s += A[j, i] * r[j]
+        g[i] = s
+    _gram_solve(X, g, d, tmp)
+    for i in range(6):
+        x[i] += d[i]
 
 
 def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, v_out,
@@ -142,12 +147,13 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
     L = np.empty((m, 6))
     Lm = np.empty((m, 6))
     G = np.empty((6, 6))
-    C = np.empty((6, 6))
-    X = np.empty((6, 6))
-    Ginv = np.empty((6, 6))
+    C = np.zeros((6, 6))
+    X = np.zeros((6, 6))  # C⁻¹ of LᵀL (or of the mean L's Gram matrix)
     JJ = np.empty((6, 6))
-    JJinv = np.empty((6, 6))
-    Ap = np.empty((6, m))
+    XJ = np.zeros((6, 6))  # C⁻¹ of J Jᵀ
+    g = np.empty(6)
+    d = np.empty(6)
+    tmp = np.empty(6)
     r = np.empty(m)
     e = np.empty(m)
     x = np.empty(6)
@@ -268,19 +274,21 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
             L[2 * i + 1, 4] = -(xx * yy)
             L[2 * i + 1, 5] = -xx
         for i in range(6):
-            for j in range(6):
+            for j in range(i + 1):
                 s = 0.0
                 for t in range(m):
                     s += L[t, i] * L[t, j]
                 G[i, j] = s
+                G[j, i] = s
                 s = 0.0
                 for t in range(n):
                     s += J[i, t] * J[j, t]
                 JJ[i, j] = s
-        omega_v = _chol_inverse(G, C, X, Ginv, limit)
+                JJ[j, i] = s
+        omega_v = _cholesky(G, C, X, limit)
         if omega_v < 0.0:
             return FALLBACK, k
-        omega_r = _chol_inverse(JJ, C, X, JJinv, limit)
+        omega_r = _cholesky(JJ, C, XJ, limit)
         if omega_r < 0.0:
             return FALLBACK, k
         if mode == 2:  # the mean L's Gram matrix, for the control below
@@ -288,12 +296,13 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
                 for j in range(6):
                     Lm[i, j] = 0.5 * (L[i, j] + L_star[i, j])
             for i in range(6):
-                for j in range(6):
+                for j in range(i + 1):
                     s = 0.0
                     for t in range(m):
                         s += Lm[t, i] * Lm[t, j]
                     G[i, j] = s
-            if _chol_inverse(G, C, X, Ginv, limit) < 0.0:
+                    G[j, i] = s
+            if _cholesky(G, C, X, limit) < 0.0:
                 return FALLBACK, k
         # the sample
         for i in range(N):
@@ -331,28 +340,22 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
                     s += L_star_pinv[i, j] * e[j]
                 x[i] = s
         elif mode == 2:
-            _normal_solve(Lm, Ginv, e, x, Ap, r)
+            _least_squares(Lm, X, e, x, g, r, d, tmp)
         else:
-            _normal_solve(L, Ginv, e, x, Ap, r)
+            _least_squares(L, X, e, x, g, r, d, tmp)
         for i in range(6):
             v[i] = -lam * x[i]
             v_out[row, i] = v[i]
         # q̇ = Jᵀ (J Jᵀ)⁻¹ v, refined once
-        for i in range(6):
-            s = 0.0
-            for j in range(6):
-                s += JJinv[i, j] * v[j]
-            y[i] = s
+        _gram_solve(XJ, v, y, tmp)
         for i in range(6):
             s = 0.0
             for j in range(6):
                 s += JJ[i, j] * y[j]
             y2[i] = v[i] - s
+        _gram_solve(XJ, y2, d, tmp)
         for i in range(6):
-            s = 0.0
-            for j in range(6):
-                s += JJinv[i, j] * y2[j]
-            y[i] += s
+            y[i] += d[i]
         for j in range(n):
             s = 0.0
             for i in range(6):
@@ -363,8 +366,9 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
 
 
 if _jit is not None:
-    _chol_inverse = _jit(_chol_inverse)
-    _normal_solve = _jit(_normal_solve)
+    _cholesky = _jit(_cholesky)
+    _gram_solve = _jit(_gram_solve)
+    _least_squares = _jit(_least_squares)
     _step_trajectory = _jit(_step_trajectory)
 
 
@@ -380,23 +384,31 @@ class Buffers:
         self.v = np.empty((rows, 6))
 
 
+class Shared:
+    """The kernel arguments every trajectory of a group shares."""
+
+    def __init__(self, mode: int, settings, camera, chain, lower, upper, limit: float):
+        self.head = (mode, float(settings.gain), float(settings.dt), float(settings.tolerance) ** 2,
+                     int(settings.max_iterations), float(camera.width), float(camera.height),
+                     float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
+                     chain.placement, chain.revolute, chain.q_index, chain.jMc, lower, upper, float(limit))
+
+
+_EMPTY = np.zeros((0, 0))
+
+
 class Run:
     """One arm trajectory stepped by the kernel, ``advance`` at a time (resumable from q and k)."""
 
-    def __init__(self, q0, P, s_star, L_star, L_star_pinv, mode: int, settings, camera, chain, lower, upper,
-                 limit: float):
-        empty = np.zeros((0, 0))
+    def __init__(self, q0, P, s_star, L_star, L_star_pinv, shared: Shared):
         self.q = np.array(q0, dtype=float)
         self.k = 0
         self.status = RUNNING
         self.info = np.zeros(3)
         self.parts = []
-        self._args = (P, s_star, L_star if L_star is not None else empty,
-                      L_star_pinv if L_star_pinv is not None else empty, mode, float(settings.gain),
-                      float(settings.dt), float(settings.tolerance) ** 2, int(settings.max_iterations),
-                      float(camera.width), float(camera.height), float(camera.fx), float(camera.fy),
-                      float(camera.cx), float(camera.cy), chain.placement, chain.revolute, chain.q_index,
-                      chain.jMc, lower, upper, limit, self.info)
+        Ls = L_star if L_star is not None else _EMPTY
+        Lsp = L_star_pinv if L_star_pinv is not None else _EMPTY
+        self._args = (P, s_star, Ls, Lsp) + shared.head + (self.info,)
 
     def advance(self, buf: Buffers) -> int:
         """Up to len(buf) more steps; returns the status (RUNNING: not finished yet)."""

@@ -666,22 +666,24 @@ def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Opti
 
     results = [None] * len(tasks)
     running = []  # (index, kernel.Run, desired pixels)
+    P = np.stack([t.points_w for t in tasks])  # (B, N, 3)
+    pc_star = cam.to_camera_frame(np.stack([t.goal for t in tasks]), P)
+    Z_star = pc_star[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy_star = pc_star[..., :2] / Z_star[..., None]
+    uv_star = xy_star * f2 + (camera.cx, camera.cy)
+    L_star = _fast_interaction(xy_star, Z_star) if mode != "current" else [None] * len(tasks)
+    L_star_pinv = np.linalg.pinv(L_star) if mode == "desired" else [None] * len(tasks)
+    shared = kernel.Shared(kernel.MODES[mode], settings, camera, robot.chain, robot.lower, robot.upper,
+                           _CONDITION_LIMIT)
     for i, task in enumerate(tasks):
-        pc_star = cam.to_camera_frame(task.goal, task.points_w)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xy_star = pc_star[:, :2] / pc_star[:, 2:3]
-        uv_star = xy_star * f2 + (camera.cx, camera.cy)
-        problem = _start_problem(task, pc_star[:, 2], uv_star, camera)
+        problem = _start_problem(task, Z_star[i], uv_star[i], camera)
         if problem is not None:
-            results[i] = _empty_trajectory(task, problem[0], problem[1], uv_star, True)
+            results[i] = _empty_trajectory(task, problem[0], problem[1], uv_star[i], True)
             done[0] += 1
             continue
-        L_star = _fast_interaction(xy_star[None], pc_star[None, :, 2])[0] if mode != "current" else None
-        L_star_pinv = np.linalg.pinv(L_star) if mode == "desired" else None
-        run = kernel.Run(np.asarray(task.start, float), task.points_w, xy_star, L_star, L_star_pinv,
-                         kernel.MODES[mode], settings, camera, robot.chain, robot.lower, robot.upper,
-                         _CONDITION_LIMIT)
-        running.append((i, run, uv_star))
+        run = kernel.Run(task.start, P[i], xy_star[i], L_star[i], L_star_pinv[i], shared)
+        running.append((i, run, uv_star[i]))
     while running and not stopped():
         still = []
         for n_done, (i, run, uv_star) in enumerate(running):
