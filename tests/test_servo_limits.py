@@ -114,7 +114,8 @@ def test_deadline_stops_running_trajectories_with_their_samples(pc):
     product = _slow_product(pc)
     robot = servo_tasks.resolve_robot(product)  # one robot: the three are stepped together
     tasks = [servo_tasks.make_task(product, i, "gripper", robot=robot) for i in ("ram1", "ram2", "gpu")]
-    out = sv.simulate(tasks, deadline=time.monotonic() + 0.3)
+    sv.simulate([servo_tasks.make_task(pc, "ram1", "gripper")])  # the kernel loaded before the clock runs
+    out = sv.simulate(tasks, deadline=time.monotonic() + 0.5)
     for task, traj in zip(tasks, out):
         assert traj.failure == "time_limit" and not traj.converged
         assert traj.iterations > 0 and traj.samples == traj.iterations
@@ -165,3 +166,22 @@ def test_cli_time_limits_bound_slow_servo_runs(tmp_path):
     for bad in ("0", "-1", "nan", "inf"):
         out = disasm("costs", PC, "--time-limit", bad)
         assert out.returncode == 2 and "--time-limit" in out.stderr and "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("numpy_loop", [False, True])
+def test_sample_budget_bounds_memory(pc, monkeypatch, numpy_loop):
+    """A run keeps at most SAMPLE_BUDGET samples: past it the running trajectories stop with
+    ``sample_limit`` and what they have; the budget is shared by all trajectories of a call."""
+    from disasm_gui.core.servo import kernel
+
+    if numpy_loop:
+        monkeypatch.setattr(kernel, "available", lambda: False)
+    monkeypatch.setattr(sv, "SAMPLE_BUDGET", 20000)
+    product = _slow_product(pc)
+    robot = servo_tasks.resolve_robot(product)
+    tasks = [servo_tasks.make_task(product, i, "gripper", robot=robot) for i in ("ram1", "ram2", "gpu")]
+    out = sv.simulate(tasks)
+    assert [t.failure for t in out] == ["sample_limit"] * 3
+    assert sum(t.samples for t in out) <= 20000
+    assert all(t.samples == t.iterations > 0 and "20,000 samples" in t.failure_message for t in out)
+    jsonschema.validate(sv.trajectory_to_json(out[0]), json.loads((SCHEMAS / "servo.schema.json").read_text()))

@@ -65,6 +65,7 @@ FAILURES = {
     "no_start": "the free camera has no start pose",
     "rank_deficient": "the interaction matrix cannot have rank 6 (fewer than 3 feature points)",
     "time_limit": "cut short by the time limit",
+    "sample_limit": "cut short: a servo run keeps a bounded number of samples in memory",
 }
 
 # The hot path calls numpy's batched LAPACK gufuncs directly: np.linalg.det/inv add checks and
@@ -102,6 +103,10 @@ _CONDITION_LIMIT = 1e12
 # from this many running trajectories on, the arm's kinematics are computed with numpy for all of
 # them at once (robot.chain_kinematics, checked against Pinocchio); below, Pinocchio is faster
 _CHAIN_BATCH = 2
+
+# the samples (rows of pixels, ω, pose, q, velocity: ~300 bytes each) one simulate call keeps;
+# trajectories still running when they are used up stop with failure ``sample_limit``
+SAMPLE_BUDGET = 1_000_000
 
 # at most this many trajectories are stepped together (see simulate)
 _MAX_BATCH = 512
@@ -226,13 +231,14 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
         groups.setdefault(_group_key(task), []).append(i)
     done = [0]
     total = max(len(tasks), 1)
+    budget = [SAMPLE_BUDGET]  # samples the trajectories may still keep
     for group in groups.values():
         first = tasks[group[0]]
         if first.robot is not None and first.robot.chain is not None and kernel.available():
             # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
             # Gram matrix on the way) go through the numpy loop below
             try:
-                out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline)
+                out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline, budget)
             except kernel.NumbaError as exc:  # numba could not compile the kernel here
                 kernel.disable(str(exc))
                 out = [None] * len(group)
@@ -246,7 +252,7 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
             if state is not None and state.cancelled:
                 break
             members = group[c : c + _MAX_BATCH]
-            out = _run_group([tasks[i] for i in members], state, done, total, deadline)
+            out = _run_group([tasks[i] for i in members], state, done, total, deadline, budget)
             for i, traj in zip(members, out):
                 results[i] = traj
     return results
@@ -443,7 +449,8 @@ def _pinocchio_kinematics(robot, data, q: np.ndarray) -> tuple:
     return np.matmul(wMj, robot.jMc), J
 
 
-def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[float] = None) -> list:
+def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[float] = None,
+               budget: Optional[list] = None) -> list:
     """Step the trajectories of one group (same robot, camera, settings, point count) together."""
     B = len(tasks)
     first = tasks[0]
@@ -526,9 +533,11 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
                     break
                 if k % 16 == 0:
                     state.progress(done[0] / total, f"servo step {k}, {b} running")
-            if deadline is not None and time.monotonic() >= deadline:
+            over = budget is not None and budget[0] < b
+            if over or (deadline is not None and time.monotonic() >= deadline):
+                end = _cut_short("sample_limit" if over else "time_limit", k)
                 for i in run.idx:
-                    ends[i] = ("time_limit", f"cut short by the time limit after {k} control steps", k)
+                    ends[i] = end
                 done[0] += b
                 break
             batch = b > 1
@@ -591,6 +600,8 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
                 samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose, wr=omega_r, q=q)
             else:
                 samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose)
+            if budget is not None:
+                budget[0] -= b
             # 5-7. stop rules
             e = a[..., :2] - run.s_star  # (b, N, 2) normalized feature error
             err = np.matmul(e * e, f2sq).max(1)  # worst squared pixel error per trajectory
@@ -647,7 +658,8 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
     return _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, samples, steps)
 
 
-def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Optional[float]) -> list:
+def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Optional[float],
+                      budget: list) -> list:
     """The trajectories of one arm group through the compiled kernel (kernel.py); None for
     those it hands back to the numpy loop, and, when ``state`` is cancelled, for the rest.
 
@@ -666,6 +678,7 @@ def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Opti
 
     results = [None] * len(tasks)
     running = []  # (index, kernel.Run, desired pixels)
+    chunk = buf.wv.shape[0]
     P = np.stack([t.points_w for t in tasks])  # (B, N, 3)
     pc_star = cam.to_camera_frame(np.stack([t.goal for t in tasks]), P)
     Z_star = pc_star[..., 2]
@@ -684,15 +697,19 @@ def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Opti
             continue
         run = kernel.Run(task.start, P[i], xy_star[i], L_star[i], L_star_pinv[i], shared)
         running.append((i, run, uv_star[i]))
-    while running and not stopped():
+    over = False
+    while running and not stopped() and not over:
         still = []
         for n_done, (i, run, uv_star) in enumerate(running):
-            if stopped():
+            over = budget[0] < chunk
+            if over or stopped():
                 still.extend(running[n_done:])
                 break
             if state is not None and n_done % 16 == 0:
                 state.progress(done[0] / total, f"servo: {len(running) - n_done} trajectories running")
             status = run.advance(buf)
+            if run.parts:
+                budget[0] -= run.parts[-1][1].shape[0]
             if status == kernel.RUNNING:
                 still.append((i, run, uv_star))
             elif status != kernel.FALLBACK:  # (a FALLBACK stays None: the numpy loop runs it)
@@ -702,13 +719,20 @@ def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Opti
                 done[0] += 1
         running = still
     if state is None or not state.cancelled:
-        for i, run, uv_star in running:  # cut short by the deadline
-            msg = f"cut short by the time limit after {run.k} control steps"
-            results[i] = _kernel_trajectory(tasks[i], run, "time_limit", msg, uv_star, k_r, k_v)
+        for i, run, uv_star in running:  # cut short by the deadline or the sample budget
+            code, msg, _ = _cut_short("sample_limit" if over else "time_limit", run.k)
+            results[i] = _kernel_trajectory(tasks[i], run, code, msg, uv_star, k_r, k_v)
             done[0] += 1
     if state is not None:
         state.progress(done[0] / total, "servo")
     return results
+
+
+def _cut_short(code: str, k: int) -> tuple:
+    """The end (code, message, iterations) of a trajectory stopped by the deadline or the budget."""
+    if code == "time_limit":
+        return code, f"cut short by the time limit after {k} control steps", k
+    return code, f"{SAMPLE_BUDGET:,} samples kept in all, used up after {k} control steps", k
 
 
 def _kernel_trajectory(task, run, code, msg, uv_star, k_r: float, k_v: float) -> Trajectory:
