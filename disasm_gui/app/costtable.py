@@ -1,14 +1,17 @@
 """The inspector's table of base costs per tool of what an item takes part in: a fastener's
-removal, or every union of a component (one row each), with each closure's route label."""
+removal, or every union of a component (one row each), with each closure's route label.
+As in the matrices, a refused cost marks its cell (the reason in the tooltip and on the
+status line, no message box), and a cost of 0 that takes a tool away says so."""
 
 from __future__ import annotations
 
 from PySide6.QtCore import QAbstractTableModel, QModelIndex
 
 from ..core.product.commands import CommandRefused, SetFastenerCost, SetUnionCost, SetUnionRoute, parse_cost
-from .matrixmodels import format_number
+from .matrixmodels import REFUSED, format_number
 from .roles import (
-    ALIGN_CENTER, ALIGNMENT, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL, TOOLTIP,
+    ALIGN_CENTER, ALIGNMENT, BACKGROUND, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL,
+    TOOLTIP,
 )
 
 ROUTE = ("route",)  # the route column's key (a tuple: never a tool id)
@@ -25,6 +28,7 @@ class CostTableModel(QAbstractTableModel):
         self.item_id = None
         self._rows = []  # ("fastener", id) or (kind, a, b) of a union
         self._cols = []  # tool ids, then "route" for a component
+        self._refused = {}  # (row, col) -> why the last input there was refused
 
     def _compute(self):
         p = self.editor.product
@@ -39,11 +43,13 @@ class CostTableModel(QAbstractTableModel):
 
     def set_item(self, item_id):
         self.beginResetModel()
+        self._refused = {}
         self.item_id = item_id
         self._rows, self._cols = self._compute()
         self.endResetModel()
 
     def refresh(self):
+        self._refused = {}
         rows, cols = self._compute()
         if rows != self._rows or cols != self._cols:
             self.beginResetModel()
@@ -107,10 +113,21 @@ class CostTableModel(QAbstractTableModel):
         if role in (DISPLAY, EDIT):
             v = self._costs(r).get(col)
             return "" if v is None else format_number(v)
+        refused = self._refused.get((r, index.column()))
+        if role == BACKGROUND:
+            return REFUSED if refused is not None else None
         if role == TOOLTIP:
             what = f"removing {row[1]}" if row[0] == "fastener" else f"the {row[0]} {row[1]}–{row[2]}"
-            return f"base cost of {what} with {col}; empty: the tool cannot do it"
+            tip = f"base cost of {what} with {col}; 0 or empty: the tool cannot do it"
+            return tip if refused is None else f"Refused: {refused}\n{tip}"
         return None
+
+    def refused_message(self, row, col):
+        return self._refused.get((row, col))
+
+    def _mark(self, index, message):
+        self._refused[index.row(), index.column()] = message
+        self.dataChanged.emit(index, index)
 
     def flags(self, index):
         if not index.isValid():
@@ -125,11 +142,27 @@ class CostTableModel(QAbstractTableModel):
         row, col = self._rows[index.row()], self._cols[index.column()]
         if col == ROUTE:
             return self.editor.push(SetUnionRoute(row[1], row[2], "" if value is None else str(value)))
+        for r, c in list(self._refused):
+            del self._refused[r, c]
+            self.dataChanged.emit(self.index(r, c), self.index(r, c))
         try:
             cost = parse_cost(value)
         except CommandRefused as exc:
-            self.editor.refuse(exc.message)
+            self._mark(index, exc.message)
+            self.editor.refuse(exc.message, in_place=True)
             return False
+        had = self._costs(index.row()).get(col)
         if row[0] == "fastener":
-            return self.editor.push(SetFastenerCost(row[1], col, cost))
-        return self.editor.push(SetUnionCost(row[1], row[2], row[0], col, cost))
+            command, what, verb = SetFastenerCost(row[1], col, cost), row[1], "remove"
+        else:
+            command, what, verb = SetUnionCost(row[1], row[2], row[0], col, cost), f"{row[1]}–{row[2]}", "separate"
+        done = self.editor.push(command, in_place=True)
+        if not done and self.editor.last_refusal is not None:
+            self._mark(index, self.editor.last_refusal)
+            return False
+        if cost is None:
+            left = sorted(self._costs(index.row())) if index.row() < len(self._rows) else []
+            others = f"still possible with {', '.join(left)}" if left else f"no tool can {verb} it now"
+            self.editor.tell(f"Cost 0: {col} can no longer {verb} {what} ({others})" if had is not None
+                             else f"{col} already cannot {verb} {what} (0 or empty: this tool cannot)")
+        return done

@@ -1,6 +1,7 @@
 """Item delegates for the matrix cells: a line editor whose text is checked before it is
-stored. Text the core would refuse (a negative cost, words, a 2 in a 0/1 matrix) is
-reported through the editor's ``refused`` signal and never reaches the model."""
+stored. Text the core would refuse (a negative cost, words, a 2 in a 0/1 matrix) never
+reaches the product: the model marks the cell with the reason (MatrixModel.refuse_cell)
+and the status line says it; no message box."""
 
 from __future__ import annotations
 
@@ -40,6 +41,10 @@ class CellDelegate(QStyledItemDelegate):
         try:
             value = self.check(text)
         except CommandRefused as exc:
-            self.editor.refuse(exc.message)
+            refuse_cell = getattr(model, "refuse_cell", None)
+            if refuse_cell is not None:
+                refuse_cell(index, exc.message)
+            else:
+                self.editor.refuse(exc.message)
             return
         model.setData(index, int(value) if self.binary else ("" if value is None else value), Qt.EditRole)

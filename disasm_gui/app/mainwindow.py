@@ -65,6 +65,8 @@ class MainWindow(QMainWindow):
 
         self.editor = Editor(Document(), self)
         self.editor.refused.connect(self._on_refused)
+        self.editor.refusedInPlace.connect(self._on_refused_in_place)
+        self.editor.notice.connect(self._on_notice)
         self.editor.changed.connect(self._on_change)
         self.editor.documentReplaced.connect(self._on_replaced)
         self.editor.undo_stack.cleanChanged.connect(self._on_clean_changed)
@@ -110,6 +112,7 @@ class MainWindow(QMainWindow):
         self.tree_model = ProductTreeModel(self.editor, self)
         tree = QTreeView()
         tree.setModel(self.tree_model)
+        tree.setUniformRowHeights(True)  # rows of one height: an edit never measures the whole tree
         # a new document resets the model after this window heard of it: expand on the reset
         self.tree_model.modelReset.connect(tree.expandAll)
         tree.setSelectionMode(QAbstractItemView.ExtendedSelection)
@@ -318,6 +321,15 @@ class MainWindow(QMainWindow):
         self.messages.append(message)
         self.statusBar().showMessage(f"Refused: {message}", 10000)
         self.prompter.warn("Edit refused", message)
+
+    def _on_refused_in_place(self, message):
+        """Refused, and already shown where the edit was made (a marked cell): no box."""
+        self.messages.append(message)
+        self.statusBar().showMessage(f"Refused: {message}", 15000)
+
+    def _on_notice(self, message):
+        self.messages.append(message)
+        self.statusBar().showMessage(message, 10000)
 
     def _update_title(self):
         doc = self.document

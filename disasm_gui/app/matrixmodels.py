@@ -5,7 +5,10 @@ After an edit that keeps the row and column labels (a cell, a cost, a move betwe
 subassemblies) the model only announces ``dataChanged``: for the cells the document says
 changed (``Change.cells``), else for the table; when labels change length (an item added
 or deleted) it resets. Editing a cell pushes the core command
-``commands.cell_command``; input the core refuses is reported via the editor and not stored.
+``commands.cell_command``; input the core refuses is not stored: the cell is marked (red,
+the reason in its tooltip) until the next edit, and the reason goes to the status line
+(``Editor.refusedInPlace``), no message box. A cost of 0 (or an empty cost cell) means the
+tool cannot do it; when that takes a tool away the status line says so (``Editor.tell``).
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ DIAGONAL = QBrush(QColor("#e4e4e4"))
 READ_ONLY = QBrush(QColor("#f2f2f2"))
 SERVO = QBrush(QColor("#f7dcb4"))
 COST = QBrush(QColor("#dcebd2"))
+REFUSED = QBrush(QColor("#f4b6b6"))
 
 
 _ROLES = frozenset((DISPLAY, EDIT, TOOLTIP, ALIGNMENT, BACKGROUND))
@@ -76,6 +80,7 @@ class MatrixModel(QAbstractTableModel):
         self.binary = name in BINARY_MATRICES or name == "U"
         self.square = name in ("U_closure", "U_contact", "U", "A_assemblies", "C")
         self._cache = None  # (array, base array) from the document's matrices
+        self._refused = {}  # (row, col) -> why the last input there was refused
         self.tool = tool
         self._rows, self._cols = self._labels()
         if name == "C" and self.tool is None and self.editor.product.tools:
@@ -109,6 +114,7 @@ class MatrixModel(QAbstractTableModel):
 
     def _on_replaced(self, _doc):
         self.beginResetModel()
+        self._refused = {}
         self._cache = None
         self._rows, self._cols = self._labels()
         if self.name == "C":
@@ -120,6 +126,8 @@ class MatrixModel(QAbstractTableModel):
         if change.kind not in ("edit", "servo"):
             return
         self._cache = None
+        if change.kind == "edit":
+            self.clear_refused()
         rows, cols = self._labels()
         if self.name == "C" and self.tool not in self.editor.product.tool_ids():
             renamed = change.renamed.get(self.tool)
@@ -195,6 +203,8 @@ class MatrixModel(QAbstractTableModel):
                 return "1" if v else ""
             return format_number(v) if v else ""
         if role == BACKGROUND:
+            if self._refused and (r, c) in self._refused:
+                return REFUSED
             if r == c and self.square:
                 return DIAGONAL
             if self.binary:
@@ -207,6 +217,8 @@ class MatrixModel(QAbstractTableModel):
                 return int(v)
             cost = self.base_cost(r, c)
             return "" if cost is None else format_number(cost)
+        if self._refused and (r, c) in self._refused:
+            return f"Refused: {self._refused[r, c]}\n{self.tooltip(r, c, v)}"
         return self.tooltip(r, c, v)
 
     def base_cost(self, r, c):
@@ -265,12 +277,54 @@ class MatrixModel(QAbstractTableModel):
     def setData(self, index, value, role=EDIT):
         if role != EDIT or not index.isValid():
             return False
+        self.clear_refused()
+        r, c = index.row(), index.column()
+        before = self.base_cost(r, c) if not self.binary else None
         try:
-            command = cell_command(self.editor.product, self.name, index.row(), index.column(), value, self.tool)
+            command = cell_command(self.editor.product, self.name, r, c, value, self.tool)
         except CommandRefused as exc:
-            self.editor.refuse(exc.message)
+            self.refuse_cell(index, exc.message)
             return False
-        return self.editor.push(command)
+        done = self.editor.push(command, in_place=True)
+        if not done and self.editor.last_refusal is not None:
+            self._mark(index, self.editor.last_refusal)
+            return False
+        if not self.binary and self.base_cost(r, c) is None:
+            self.editor.tell(self._cannot_message(r, c, removed=before is not None))
+        return done
+
+    def _cannot_message(self, r, c, removed: bool) -> str:
+        """What a cost of 0 (or none) in cell (r, c) means, for the status line."""
+        a, b = self._rows[r], self._cols[c]
+        if self.name == "C_fasteners":
+            tool, what, verb = b, a, "remove"
+            left = [t for t in self.editor.product.fastener(a).costs]
+        else:
+            tool, what, verb = self.tool, f"{a}–{b}", "separate"
+            left = sorted({t for u in self.editor.product.unions if set(u.between) == {a, b} for t in u.costs})
+        others = f"still possible with {', '.join(left)}" if left else f"no tool can {verb} it now"
+        if removed:
+            return f"Cost 0: {tool} can no longer {verb} {what} ({others})"
+        return f"{tool} already cannot {verb} {what} (0 or empty: this tool cannot)"
+
+    def refuse_cell(self, index, message: str) -> None:
+        """Input for this cell was refused: mark it, and tell the editor (status line)."""
+        self._mark(index, message)
+        self.editor.refuse(message, in_place=True)
+
+    def _mark(self, index, message):
+        self._refused[index.row(), index.column()] = message
+        self.dataChanged.emit(index, index)
+
+    def refused_message(self, row, col):
+        """Why the last input in this cell was refused (None: it was not)."""
+        return self._refused.get((row, col))
+
+    def clear_refused(self) -> None:
+        marked, self._refused = self._refused, {}
+        for r, c in marked:
+            if r < len(self._rows) and c < len(self._cols):
+                self.dataChanged.emit(self.index(r, c), self.index(r, c))
 
     def toggle(self, index) -> bool:
         """Flip a 0/1 cell (double click, space)."""

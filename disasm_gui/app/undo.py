@@ -4,7 +4,10 @@ Every edit in the app goes through ``Editor.push(command)``. The core stack runs
 the command first; only an accepted command gets a QUndoCommand proxy on the QUndoStack,
 whose undo()/redo() call the core stack's. So the QUndoStack (its actions, texts and clean
 state) mirrors the core history step for step. Document changes arrive as the ``changed``
-signal; a refused edit as ``refused(message)``.
+signal; a refused edit as ``refused(message)`` (the window shows it in a message box), or
+as ``refusedInPlace(message)`` when the view the edit came from shows it itself (a table
+cell marks the cell: the window only puts it on the status line). ``notice(message)`` tells
+the user what an accepted edit meant ("0: the gripper can no longer ...").
 """
 
 from __future__ import annotations
@@ -40,10 +43,13 @@ class Editor(QObject):
     changed = Signal(object)  # a core Change
     documentReplaced = Signal(object)  # the new Document
     refused = Signal(str)
+    refusedInPlace = Signal(str)  # refused, and already shown where the edit was made
+    notice = Signal(str)  # what an accepted edit did, for the status line
 
     def __init__(self, document: Document = None, parent=None):
         super().__init__(parent)
         self.undo_stack = QUndoStack(self)
+        self.last_refusal = None
         self.document = None
         self.set_document(document if document is not None else Document())
 
@@ -61,20 +67,28 @@ class Editor(QObject):
     def product(self):
         return self.document.product
 
-    def push(self, command: Command) -> bool:
-        """Run an edit. False (and ``refused`` emitted) when it is not allowed or changes nothing."""
+    def push(self, command: Command, in_place: bool = False) -> bool:
+        """Run an edit. False when it is not allowed (``refused`` emitted, or with
+        ``in_place`` ``refusedInPlace``; the message is kept as ``last_refusal``) or when it
+        changes nothing."""
+        self.last_refusal = None
         try:
             done = self.document.push(command)
         except CommandRefused as exc:
-            self.refused.emit(exc.message)
+            self.refuse(exc.message, in_place)
             return False
         if done:
             self.undo_stack.push(_Proxy(self, command))
         return done
 
-    def refuse(self, message: str) -> None:
+    def refuse(self, message: str, in_place: bool = False) -> None:
         """Report input refused before any command could be made (bad cell text...)."""
-        self.refused.emit(message)
+        self.last_refusal = message
+        (self.refusedInPlace if in_place else self.refused).emit(message)
+
+    def tell(self, message: str) -> None:
+        """Say what an accepted edit did (the status line)."""
+        self.notice.emit(message)
 
     def mark_saved(self) -> None:
         self.undo_stack.setClean()

@@ -211,7 +211,8 @@ def test_binary_cell_toggle(window, prompter, name, row, col, mirror):
     if mirror is None:
         before = snap(window)
         assert not model.toggle(ix)
-        assert snap(window) == before and prompter.warnings
+        assert snap(window) == before and not prompter.warnings  # shown in place, no box
+        assert "not inside" in model.refused_message(r, c) and "not inside" in window.messages[-1]
         return
     roundtrip(window, lambda: model.toggle(ix))
     m1 = _matrix(window, name)
