@@ -23,6 +23,7 @@ from .icons import icon
 from .inspector import Inspector
 from .itemediting import add_command, added_id, target_parent
 from .matrixtabs import MatrixTabs
+from .problemspanel import install_problems_panel, show_problems_dock
 from .prompter import PRODUCT_SUFFIXES, Prompter
 from .treemodel import ProductTreeModel
 from .undo import Editor
@@ -78,6 +79,7 @@ class MainWindow(QMainWindow):
         self.inspector_dock = self._dock(self.inspector, "Inspector", "inspector", Qt.RightDockWidgetArea)
         install_actions(self)
         install_menus(self)
+        self.problems_panel = install_problems_panel(self)
         self.status_label = QLabel()
         self.statusBar().addPermanentWidget(self.status_label)
 
@@ -170,19 +172,33 @@ class MainWindow(QMainWindow):
         return self.open_path(path, ask=False) if path else False
 
     def open_path(self, path, ask=True) -> bool:
-        """Open a product file; a file with problems opens the problems dialog instead."""
+        """Open a product file. A file with problems opens too, its problems in the Problems
+        panel (to be fixed here); one that is no product at all (not YAML, unreadable) is
+        not opened: the panel says why and the window keeps what it shows."""
         if ask and not self.maybe_save():
             return False
-        try:
-            doc = Document.open(path)
-        except ProductError as exc:
-            self.prompter.problems("Cannot open product", f"{path} has problems:", exc.problems)
+        doc, problems = Document.read(path)
+        if doc is None:
+            self.problems_panel.show_unreadable(path, problems)
+            self._show_problems_dock()
+            first = problems[0].message if problems else "no product in it"
+            self.statusBar().showMessage(f"Cannot open {path}: {first}", 15000)
             return False
         self._drop_autosave()
         self.editor.set_document(doc)
         add_recent(self.settings, doc.path)
-        self.statusBar().showMessage(f"Opened {doc.path}", 5000)
+        problems = doc.problems()
+        if problems:
+            self._show_problems_dock()
+            n = len(problems)
+            self.statusBar().showMessage(f"Opened {doc.path} with {n} problem{'s' if n != 1 else ''}: "
+                                         "fix them here (see Problems)", 15000)
+        else:
+            self.statusBar().showMessage(f"Opened {doc.path}", 5000)
         return True
+
+    def _show_problems_dock(self):
+        show_problems_dock(self)
 
     def open_document(self, doc: Document) -> None:
         """Show a document made elsewhere (a recovered autosave)."""
@@ -339,7 +355,7 @@ class MainWindow(QMainWindow):
     def _update_status(self):
         p = self.document.product
         servo = {"off": "servo costs off", "computing": "servo costs: computing…", "ready": "servo costs included",
-                 "failed": "servo costs failed"}[self.servo_state]
+                 "failed": "servo costs failed", "blocked": "servo costs off: the product has problems"}[self.servo_state]
         self.status_label.setText(
             f"{len(p.components)} components · {len(p.fasteners)} fasteners · {len(p.subassemblies)} subassemblies"
             f" · {len(p.unions)} unions · {len(p.tools)} tools · {servo}"
@@ -352,6 +368,11 @@ class MainWindow(QMainWindow):
         if not self.servo_costs:
             return
         doc = self.document
+        if not doc.valid:  # the servo needs a valid product: nothing starts until it is
+            self.worker.cancel("servo-costs")
+            self.servo_state = "blocked"
+            self._update_status()
+            return
         task = self.worker.start("servo-costs", _servo_table, doc.product.copy(), doc.trajectory_cache())
         task.finished.connect(lambda table, d=doc: self._servo_done(d, table))
         task.failed.connect(self._servo_failed)

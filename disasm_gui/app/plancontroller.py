@@ -8,7 +8,8 @@ edit makes them stale and, when live, replans after a short pause. A job superse
 newer one, or started on another document, reports nothing.
 
 It holds no widgets: the plan view (planview.py) asks it to run and draws what its signals
-say.
+say. Planning, replanning and trajectories need a valid product: while the document has
+problems (a file opened to be fixed) they do not start, and the status line says why.
 """
 
 from __future__ import annotations
@@ -68,6 +69,16 @@ class PlanController(QObject):
     def product(self):
         return self.editor.product
 
+    def blocked(self) -> Optional[str]:
+        """Why nothing can be planned now (the product has problems), or None."""
+        doc = self.editor.document
+        problems = doc.problems() if hasattr(doc, "problems") else []
+        if not problems:
+            return None
+        n = len(problems)
+        return (f"The product has {n} problem{'s' if n != 1 else ''} (see Problems): "
+                f"planning and servo need a valid product.")
+
     # --- the document -----------------------------------------------------------------------------
     def reset(self, doc) -> None:
         """A new document: no plans, and its trajectory cache (shared with the window's servo-cost job)."""
@@ -84,7 +95,7 @@ class PlanController(QObject):
             self.drop(f"The target {self.target} is gone: pick another one.")
             return
         planning = self.results is not None or self.worker.is_busy("plan")  # a job on the old product is stale
-        if planning and self.target is not None and live:
+        if planning and self.target is not None and live and self.blocked() is None:
             self.status.emit("Edited: replanning shortly…")
             self.debounce.start()
 
@@ -101,7 +112,13 @@ class PlanController(QObject):
         return self.results.plans.get(planner) if self.results is not None else None
 
     def run(self, request: PlanRequest, reason: str = "user"):
-        """Plan in the background (replacing a running job); returns the Task."""
+        """Plan in the background (replacing a running job); returns the Task, or None
+        (with a status line) when the product has problems."""
+        why = self.blocked()
+        if why is not None:
+            self.debounce.stop()
+            self.status.emit(why)
+            return None
         if reason == "user" or request.target != self.target:
             self.replans = {}  # a fresh plan: failures marked before are forgotten
         self.target = request.target
@@ -167,6 +184,10 @@ class PlanController(QObject):
         plan = self.plan(planner)
         if plan is None:
             return None
+        why = self.blocked()
+        if why is not None:
+            self.status.emit(why)
+            return None
         previous = (self.replans.get(planner) or [None])[-1]
         try:
             r = make_replan(plan, index, kind, previous)
@@ -226,7 +247,12 @@ class PlanController(QObject):
     # --- trajectories ------------------------------------------------------------------------------
     def load_trajectory(self, item: str, tool: str):
         """Compute (or take from the cache) the trajectory of moving ``item`` with ``tool``
-        in the background; ``trajectoryReady`` or ``trajectoryFailed`` tells. Returns the Task."""
+        in the background; ``trajectoryReady`` or ``trajectoryFailed`` tells. Returns the Task
+        (None, with ``trajectoryFailed``, when the product has problems)."""
+        why = self.blocked()
+        if why is not None:
+            self.trajectoryFailed.emit(why)
+            return None
         product = self.product.copy()
         task = self.worker.start("trajectory", core_costs.compute_trajectories, product, [(item, tool)],
                                  cache=self.cache)

@@ -139,6 +139,12 @@ class Document:
     def valid(self) -> bool:
         return not self.problems()
 
+    @property
+    def file_problems(self) -> list:
+        """The problems of the file as read that the product cannot hold (a misspelt key,
+        an entry that could not be read): listed by problems() until the next save."""
+        return list(self._file_only)
+
     def _checked_problems(self) -> list:
         """loading.CHECKS on a product otherwise valid (an arm the URDF cannot give, a mesh
         that cannot be read), run again only when what they look at changed."""

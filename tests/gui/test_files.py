@@ -81,15 +81,17 @@ def test_new_document_is_untitled_and_save_asks_for_a_path(make_window, tmp_path
 
 
 def test_file_with_problems_lists_each_with_its_location(make_window, tmp_path, prompter):
+    """It opens (to be fixed in the app): each problem is in the Problems panel with its
+    line; no dialog. (More in test_problems.py.)"""
     w = make_window(products_dir() / "minimal.yaml")
     bad = tmp_path / "bad.yaml"
     text = (products_dir() / "minimal.yaml").read_text()
     text = text.replace("fastens: [cover, chassis]", "fastens: [cover, nothing]")
     text = text.replace("{gripper: 0.5}", "{gripper: -0.5}")
     bad.write_text(text)
-    before = product_to_dict(w.document.product)
-    assert not w.open_path(bad)
-    title, intro, problems = prompter.problem_reports[-1]
+    assert w.open_path(bad)
+    assert not prompter.problem_reports and w.document.path == str(bad)
+    problems = w.problems_panel.model.problems()
     assert len(problems) == 2
     lines = text.splitlines()
     for p in problems:
@@ -97,7 +99,6 @@ def test_file_with_problems_lists_each_with_its_location(make_window, tmp_path, 
     by_path = {p.path: p for p in problems}
     assert "nothing" in lines[by_path["fasteners[0].fastens[1]"].line - 1]
     assert "-0.5" in lines[by_path["unions[1].costs.gripper"].line - 1]
-    assert product_to_dict(w.document.product) == before  # the open document is kept
 
 
 def test_unsaved_changes_are_asked_about(make_window, tmp_path, prompter):
