@@ -323,6 +323,8 @@ class Inspector(QScrollArea):
         par = parent_of(p, item.id)
         below = set(descendants(p, item.id)) | {item.id}
         choices = [None] + [s.id for s in p.subassemblies if s.id not in below]
+        if par is not None and par.id not in choices:  # a cycle (a product with problems): show it as it is
+            choices.append(par.id)
         self.parent_combo.clear()
         for c in choices:
             self.parent_combo.addItem("(the product)" if c is None else c, c)

@@ -53,8 +53,8 @@ def recovery_dir() -> Path:
 def offer_recovery(window, store) -> bool:
     """Offer autosaves left by a crash; True when one was opened."""
     from ..core.document import Document
-    from ..core.product.problems import Problem, ProductError
-    from ..core.loading import product_from_text
+    from ..core.product.problems import Problem
+    from ..core.loading import read_product
 
     for rec in store.pending():
         answer = window.prompter.ask_recover(rec)
@@ -64,17 +64,18 @@ def offer_recovery(window, store) -> bool:
         if answer != "recover":
             continue
         base_dir = os.path.dirname(rec.original) if rec.original else None
-        try:
-            product = product_from_text(rec.raw(), source=str(rec.text_path), base_dir=base_dir)
-        except (ProductError, OSError, ValueError) as exc:
-            problems = getattr(exc, "problems", None) or [Problem(str(exc), "", str(rec.text_path))]
+        try:  # an autosave of a product with problems (being fixed) recovers with them
+            product, problems = read_product(rec.raw(), str(rec.text_path), base_dir)
+        except (OSError, ValueError) as exc:
+            product, problems = None, [Problem(str(exc), "", str(rec.text_path))]
+        if product is None:
             kept = store.set_aside(rec)  # shown once: not offered again at the next start
             where = f"It is kept as {kept} and will not be offered again." if kept else ""
             window.prompter.problems("Cannot recover",
                                      f"The autosave {rec.text_path} cannot be read. {where}", problems)
             continue
         product.source = rec.original
-        doc = Document(product, rec.original)
+        doc = Document(product, rec.original, file_problems=problems)
         doc.mark_modified()
         window.open_document(doc)
         store.discard(rec)

@@ -204,6 +204,8 @@ class MainWindow(QMainWindow):
         """Show a document made elsewhere (a recovered autosave)."""
         self._drop_autosave()
         self.editor.set_document(doc)
+        if doc.problems():
+            self._show_problems_dock()
 
     def save(self) -> bool:
         if self.document.path is None:

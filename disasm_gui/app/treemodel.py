@@ -63,15 +63,28 @@ class ProductTreeModel(QAbstractItemModel):
 
     # --- structure from the product ------------------------------------------------------------
     def _target(self) -> dict:
-        """parent key -> child keys, as the product is now."""
+        """parent key -> child keys, as the product is now. A product with problems shows
+        too: a subassembly in a cycle sits at the top, an id used twice once."""
         p = self.editor.product
         h = build_hierarchy(p)
-        target = {PRODUCT: [], TOOLS: [t.id for t in p.tools]}
+        parent = dict(h.parent)
+        for s in p.subassemblies:  # a chain of parents that comes back on itself: show at the top
+            seen, cur = {s.id}, parent.get(s.id)
+            while cur is not None and cur not in seen:
+                seen.add(cur)
+                cur = parent.get(cur)
+            if cur is not None:
+                parent[s.id] = None
+        target = {PRODUCT: [], TOOLS: list(dict.fromkeys(t.id for t in p.tools))}
         for s in p.subassemblies:
             target[s.id] = []
+        placed = set()
         for group in (p.subassemblies, p.components, p.fasteners):
             for it in group:
-                par = h.parent.get(it.id)
+                if it.id in placed:
+                    continue
+                placed.add(it.id)
+                par = parent.get(it.id)
                 target.setdefault(PRODUCT if par is None else par, []).append(it.id)
         return target
 

@@ -224,3 +224,95 @@ def test_document_read_keeps_a_product_with_problems(tmp_path):
     assert sorted(doc.problems(), key=str) == sorted(problems, key=str)  # the same, located
     assert doc.stack.problems() == validate_product(doc.product, base_dir=str(tmp_path))
     assert [p.path for p in doc.file_problems] == ["components[1].colour"]
+
+
+def test_an_autosave_with_problems_recovers_with_them(make_window, tmp_path, prompter):
+    """A product being fixed is autosaved with its problems; after a crash it comes back
+    with them (not set aside as unreadable: that would lose the work)."""
+    import json
+    import subprocess
+    import sys
+
+    from disasm_gui.app.main import offer_recovery
+    from disasm_gui.app.recovery import RecoveryStore
+
+    path, _text = broken_minimal(tmp_path)
+    doc, _problems = Document.read(path)
+    doc.push(cmd.SetName("board", "Main board"))  # the work to keep
+    store = RecoveryStore(tmp_path / "rec")
+    store.write(doc.product, str(path))
+    meta = next(store.directory.glob("*.json"))
+    data = json.loads(meta.read_text())
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    data["pid"] = dead.pid
+    meta.write_text(json.dumps(data))
+    w = make_window(None, recovery=None)
+    assert offer_recovery(w, store)
+    assert not prompter.problem_reports
+    assert w.document.product.component("board").name == "Main board"
+    assert w.document.path == str(path) and w.isWindowModified()
+    assert {p.path for p in w.problems_panel.model.problems()} == {
+        "tools[0].standoff", "unions[2].costs.gripper", "unions[2]"}  # the misspelt key was not kept
+    assert w.problems_dock.isVisible()
+
+
+BASE = MINIMAL.read_text()
+BROKEN = {
+    "unknown component in a union": BASE.replace("between: [cover, chassis]", "between: [cover, ghost]"),
+    "repeated component id": BASE.replace("  - id: board\n", "  - id: cover\n"),
+    "hierarchy cycle": BASE + "subassemblies:\n  - {id: m1, members: [m2, cover]}\n  - {id: m2, members: [m1]}\n",
+    "unknown member": BASE + "subassemblies:\n  - {id: m1, members: [ghost, cover]}\n",
+    "union on one component": BASE.replace("between: [cover, chassis]", "between: [cover, cover]"),
+    "empty id": BASE.replace("  - id: board\n", "  - id: ''\n"),
+    "unknown tool in costs": BASE.replace("costs: {gripper: 1.0}", "costs: {hammer: 1.0}"),
+    "repeated tool id": BASE.replace("{id: gripper,", "{id: screwdriver,"),
+    "union of three": BASE.replace("between: [cover, chassis]", "between: [cover, chassis, board]"),
+    "member of two": BASE + "subassemblies:\n  - {id: m1, members: [cover]}\n  - {id: m2, members: [cover, board]}\n",
+    "unknown robot": BASE + "robot: {urdf: nosuchrobot}\n",
+}
+
+
+@pytest.mark.parametrize("name", sorted(BROKEN))
+def test_every_view_copes_with_a_product_with_problems(make_window, tmp_path, name):
+    """Opened with every panel: the tables, the tree, the inspector and the plan view show
+    it (an exception in any Qt callback fails the test), the problems are listed, and it
+    can still be edited."""
+    path = tmp_path / "broken.yaml"
+    path.write_text(BROKEN[name])
+    w = make_window(plan_panels=True)
+    assert w.open_path(path, ask=False)
+    problems = w.document.problems()
+    assert problems and w.problems_panel.model.rowCount() == len(problems)
+    for view in w.matrix_views.values():
+        w.tabs.setCurrentWidget(view.parentWidget())
+        view.grab()
+    w.tree.expandAll()
+    w.tree.grab()
+    for item in w.document.product.all_ids():
+        w.select(item)
+    assert w.plan_panels.view.run(None) is None
+    before = len(w.document.product.tools)
+    assert w.add_item("tool") is not None and len(w.document.product.tools) == before + 1
+    assert w.problems_panel.model.rowCount() == len(w.document.problems())
+    w.plan_panels.view.controller.worker.wait(30)
+    w.worker.wait(30)
+
+
+def test_a_hierarchy_cycle_is_mended_in_the_inspector(make_window, tmp_path):
+    path = tmp_path / "cycle.yaml"
+    path.write_text(BROKEN["hierarchy cycle"])
+    w = make_window(path)
+    assert any("cycle" in p.message for p in w.document.problems())
+    w.select("m1")
+    combo = w.inspector.parent_combo
+    assert combo.currentData() == "m2"  # as it is
+    combo.setCurrentIndex(combo.findData(None))
+    combo.activated.emit(combo.currentIndex())  # m2 would be empty: refused, in the status line
+    assert not w.document.valid and "empty" in w.messages[-1]
+    w.select("m2")  # m2 out of m1 instead: m2 ⊃ m1 ⊃ cover
+    combo.setCurrentIndex(combo.findData(None))
+    combo.activated.emit(combo.currentIndex())
+    assert w.document.valid and w.problems_panel.model.rowCount() == 0
+    m1 = w.tree_model.index_for_id("m1")
+    assert w.tree_model.id_at(w.tree_model.parent(m1)) == "m2"
