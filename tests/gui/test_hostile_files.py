@@ -31,8 +31,8 @@ def test_open_path_reports_a_bad_calibration_and_a_merge_key(make_window, tmp_pa
         "  - &g {id: gripper, name: Parallel gripper, change_cost: 2.0}\n  - {<<: *g, id: g2}"))
     w = make_window(None)
     for name, where in (("cal.yaml", "camera.calibration"), ("merge.yaml", "tools[2]")):
-        assert w.open_path(str(tmp_path / name), ask=False) is False
-        title, intro, problems = prompter.problem_reports[-1]
+        w.open_path(str(tmp_path / name), ask=False)  # opens with its problems, or shows why not
+        problems = w.problems_panel.model.problems()
         assert any(p.path.startswith(where) for p in problems), problems
 
 
