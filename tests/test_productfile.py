@@ -1,6 +1,7 @@
 """Loading and saving product files: round trip, atomic save, unreadable input."""
 
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -20,6 +21,7 @@ PRODUCTS = sorted((ROOT / "products").glob("*.yaml"))
 @pytest.mark.parametrize("path", PRODUCTS, ids=lambda p: p.name)
 def test_bundled_products_load_and_round_trip(path, tmp_path):
     product = load_product(path)
+    shutil.copytree(ROOT / "products" / "meshes", tmp_path / "meshes")  # the shapes' mesh files
     out = tmp_path / path.name
     save_product(product, out)
     again = load_product(out)
