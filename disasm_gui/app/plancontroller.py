@@ -239,9 +239,15 @@ class PlanController(QObject):
             msg = f"Replanning failed: {exc}"
         self.status.emit(msg)
         self.messages.append(msg)
-        # the plan on screen is the one whose step failed: it no longer holds
-        self._set_stale(self.stale, (planner, f"{msg}. The plan shown is the one in which step "
-                                     f"{r.failed_index + 1} failed: it cannot be carried out as it stands."))
+        # the plan on screen is the one whose step failed: it no longer holds (the reasons are
+        # in the status line; the banner over the table stays short)
+        what = "broke" if r.kind == "tool" else "is seized"
+        if isinstance(exc, UnreachableTarget):
+            why = f"without {r.excluded}, {exc.target} cannot be extracted any more"
+        else:
+            why = "replanning failed"
+        self._set_stale(self.stale, (planner, f"Step {r.failed_index + 1} failed ({r.excluded} {what}) and {why}: "
+                                     f"this plan cannot be carried out as it stands (see the reasons above)."))
 
     def can_undo_replan(self, planner: str) -> bool:
         return bool(self.replans.get(planner)) and not self.busy()

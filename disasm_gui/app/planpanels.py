@@ -78,7 +78,7 @@ def install_plan_panels(window) -> PlanPanels:
     graph = ProductGraph()
     view = PlanView(window.editor, servo, graph)
     window.add_panel(view, "Plan", area=None, name="plan")
-    window.add_panel(servo, "Servo playback", Qt.BottomDockWidgetArea, name="servo", share=0.4, minimum=330)
+    window.add_panel(servo, "Servo playback", Qt.BottomDockWidgetArea, name="servo", share=0.36, minimum=330)
     delegate = OrderDelegate(ItemIdRole, window.tree)
     window.tree.setItemDelegateForColumn(0, delegate)
 

@@ -74,6 +74,8 @@ def test_a_failed_replan_marks_the_plan_and_says_why(make_window, qtbot):
     qtbot.waitUntil(lambda: task.outcome is not None)
     pane = view.panes["optimal"]
     assert "cannot be extracted any more" in pane.stale and "cannot be carried out" in pane.stale
+    assert "Step 4 failed (gripper broke)" in pane.stale
+    assert "cannot be extracted any more:" in view.status.text()  # the reasons, in the status line
     assert pane.banner.isVisibleTo(pane) and view.status.wordWrap()
 
 

@@ -35,7 +35,7 @@ def test_dock_sizes_follow_the_window(make_window, qtbot):
     assert abs(w.tree_dock.width() - dock_size(0.19, 300, 1728)) <= 2
     assert w.inspector_dock.width() >= w.inspector.comfortable_width() - 2
     servo = w.plan_panels.servo
-    assert abs(servo.parentWidget().height() - dock_size(0.4, 330, 1080)) <= 2
+    assert abs(servo.parentWidget().height() - dock_size(0.36, 330, 1080)) <= 2
     assert servo.plots.height() >= 3 * PLOT_MIN_HEIGHT
     # the tree's Name column is on screen, not pushed off to the right
     header = w.tree.header()
