@@ -15,7 +15,12 @@ import jsonschema
 import pytest
 
 from brute_force import World, brute_force_cost, replay
-from disasm_gui.core.product.generate import generate_product, random_servo_table
+from disasm_gui.core.product.generate import (
+    generate_modular_product,
+    generate_product,
+    random_offenders,
+    random_servo_table,
+)
 from disasm_gui.core.product.model import Component, Fastener, PlannerSettings, Product, Subassembly, Tool, Union
 from disasm_gui.core.planning.plan import (
     PlanState,
@@ -58,12 +63,13 @@ def targets(product):
     return product.component_ids() + product.subassembly_ids()
 
 
-def check_against_brute_force(product, target, servo, start=None, ex_tools=(), ex_items=()):
+def check_against_brute_force(product, target, servo, start=None, ex_tools=(), ex_items=(),
+                              offenders=None):
     """Plan, replay, schema, and compare with the brute-force optimum. Returns the plan."""
     bf_start = None if start is None else (start.extracted, start.removed, start.tool)
-    want = brute_force_cost(product, target, servo, bf_start, ex_tools, ex_items)
+    want = brute_force_cost(product, target, servo, bf_start, ex_tools, ex_items, offenders)
     try:
-        plan = plan_optimal(product, target, servo, start, ex_tools, ex_items)
+        plan = plan_optimal(product, target, servo, start, ex_tools, ex_items, offenders=offenders)
     except UnreachableTarget as exc:
         assert want is None, f"{target}: planner says unreachable ({exc.reasons}), brute force {want}"
         assert exc.reasons and all(isinstance(r, str) and r for r in exc.reasons)
@@ -71,7 +77,7 @@ def check_against_brute_force(product, target, servo, start=None, ex_tools=(), e
     assert want is not None, f"{target}: brute force finds no plan, planner {plan.total_cost}"
     doc = plan_to_json(plan)
     PLAN_SCHEMA.validate(doc)
-    got = replay(product, doc, servo, bf_start, ex_tools, ex_items)
+    got = replay(product, doc, servo, bf_start, ex_tools, ex_items, offenders=offenders)
     assert close(got["total_cost"], plan.total_cost)
     assert plan.optimal
     assert close(plan.total_cost, want), f"{target}: planner {plan.total_cost}, brute force {want}"
@@ -106,6 +112,31 @@ def test_optimal_equals_brute_force_many_closures_and_routes(seed):
     servo = random_servo_table(product, seed, inf_share=0.05)
     for target in rng.sample(targets(product), 3):
         check_against_brute_force(product, target, servo)
+
+
+def route_list_product(seed):
+    rng = random.Random(seed)
+    product = generate_product(rng.randint(5, 9), seed, n_tools=rng.randint(2, 3),
+                               n_subassemblies=rng.randint(0, 3), n_fasteners=rng.randint(1, 4),
+                               closure_share=0.7, route_share=0.8, list_route_share=0.6,
+                               nested_closures=rng.random() < 0.5)
+    return rng, product
+
+
+@pytest.mark.parametrize("seed", range(6500, 6620))
+def test_optimal_equals_brute_force_with_route_lists(seed):
+    """SPEC §6: closers whose route is a list of labels belong to each of those routes."""
+    rng, product = route_list_product(seed)
+    assert not validate_product(product)
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    for target in rng.sample(targets(product), 3):
+        check_against_brute_force(product, target, servo)
+
+
+def test_route_lists_occur_in_the_random_products():
+    lists = sum(isinstance(u.route, list) and len(u.route) > 1
+                for seed in range(6500, 6620) for u in route_list_product(seed)[1].unions)
+    assert lists > 50
 
 
 def random_start(product, rng, steps):
@@ -402,3 +433,285 @@ def test_cli_plan_unreachable_and_bad_input(tmp_path):
     ]:
         bad = run_cli("plan", "products/desktop_pc.yaml", "--no-servo", *args)
         assert bad.returncode == 2 and words in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_route_lists_pass_the_product_schema_and_bad_routes_do_not():
+    import yaml
+    from disasm_gui.core.product.productfile import dump_product_text
+
+    schema = json.loads((ROOT / "resources" / "schemas" / "product.schema.json").read_text())
+    _rng, product = route_list_product(6501)
+    doc = yaml.safe_load(dump_product_text(product))
+    assert any(isinstance(u.get("route"), list) for u in doc["unions"])
+    jsonschema.validate(doc, schema)
+    closure = next(u for u in doc["unions"] if u.get("kind") == "closure")
+    for bad in ([], [""], ["a", "a"], [3], ""):
+        closure["route"] = bad
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(doc, schema)
+
+
+# --- offenders (SPEC §7) -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(7000, 7200))
+def test_optimal_equals_brute_force_with_offenders(seed):
+    rng = random.Random(seed)
+    product = generate_product(rng.randint(4, 8), seed, n_tools=rng.randint(1, 3),
+                               n_subassemblies=rng.randint(0, 3), n_fasteners=rng.randint(0, 4),
+                               closure_share=rng.choice([0.2, 0.5]), route_share=0.5,
+                               list_route_share=0.3, nested_closures=rng.random() < 0.5)
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    offenders = random_offenders(product, seed, share=rng.choice([0.1, 0.3, 0.6]))
+    start = random_start(product, rng, rng.randint(0, 2)) if seed % 3 == 0 else None
+    for target in rng.sample(targets(product), min(3, len(targets(product)))):
+        check_against_brute_force(product, target, servo, start, offenders=offenders)
+
+
+def test_offenders_change_the_plan_and_are_named_when_unreachable():
+    # ram1 sits under side_cover; with the gripper the camera sees ram1 only once the cover
+    # is out, the suction cup is blocked by fan (which stays).
+    product = Product(
+        name="offenders",
+        tools=[Tool("gripper", change_cost=1.0), Tool("suction", change_cost=1.0)],
+        components=[Component(c) for c in ("side_cover", "ram1", "board", "fan", "case")],
+        fasteners=[Fastener("s1", fastens=["side_cover", "case"], costs={"gripper": 1.0})],
+        unions=[
+            Union(("ram1", "board"), "contact", {"gripper": 1.0, "suction": 5.0}),
+            Union(("side_cover", "case"), "contact", {"gripper": 2.0}),
+            Union(("fan", "board"), "contact", {"gripper": 9.0}),
+        ],
+        planner=PlannerSettings(initial_tool="gripper"),
+    )
+    offenders = {("ram1", "gripper"): {"side_cover": "side_cover occludes feature 0 at sample 0"},
+                 ("ram1", "suction"): {"fan": "fan collides with link wrist_3 at sample 12"}}
+    # without offenders: ram1 with the gripper, 1.0
+    assert close(plan_optimal(product, "ram1").total_cost, 1.0)
+    # with them: suction is blocked for good (fan stays unless moved, 9.0 + change), so
+    # s1 (1.0), side_cover (2.0), then ram1 with the gripper (1.0): 4.0 < 9 + 5 + 1 + ...
+    plan = plan_optimal(product, "ram1", offenders=offenders)
+    assert plan.removal_order == ["side_cover", "ram1"] and close(plan.total_cost, 4.0)
+    assert close(plan.total_cost, brute_force_cost(product, "ram1", offenders=offenders))
+    replay(product, plan_to_json(plan), offenders=offenders)
+    with pytest.raises(Exception):
+        replay(product, plan_to_json(plan_optimal(product, "ram1")), offenders=offenders)
+    # an offender that cannot leave (its screw cannot be undone); board stays too (taking
+    # it out first would leave ram1 with nothing to separate, so no tool needed)
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "ram1", offenders=offenders, exclude_items=["s1", "fan", "board"])
+    reasons = info.value.reasons
+    assert "ram1 with gripper: side_cover occludes feature 0 at sample 0" in reasons
+    assert "ram1 with suction: fan collides with link wrist_3 at sample 12" in reasons
+    text = "\n".join(reasons)
+    assert "fastener s1 holding it is excluded" in text and "component fan is excluded" in text
+    # two moves waiting on each other
+    cyc = {("ram1", "gripper"): {"side_cover": "side_cover occludes ram1"},
+           ("side_cover", "gripper"): {"ram1": "ram1 collides"},
+           ("ram1", "suction"): {"fan": "fan in the way"}}
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "ram1", offenders=cyc, exclude_items=["fan", "board", "case"])
+    assert any("block each other" in r for r in info.value.reasons)
+    assert brute_force_cost(product, "ram1", offenders=cyc, exclude_items=["fan", "board", "case"]) is None
+    with pytest.raises(PlanningError, match="nope"):
+        plan_optimal(product, "ram1", offenders={("ram1", "gripper"): {"nope": "x"}})
+    with pytest.raises(PlanningError, match="hammer"):
+        plan_optimal(product, "ram1", offenders={("ram1", "hammer"): {"fan": "x"}})
+
+
+def test_relevant_pairs_follow_the_offenders():
+    from disasm_gui.core.planning.planner import relevant_pairs
+
+    product = Product(
+        name="far",
+        tools=[Tool("g")],
+        components=[Component(c, pose=None) for c in ("x", "base", "far", "far_base")],
+        fasteners=[Fastener("s", fastens=["far", "far_base"], costs={"g": 1.0})],
+        unions=[Union(("x", "base"), "contact", {"g": 1.0}),
+                Union(("far", "far_base"), "contact", {"g": 1.0})],
+    )
+    rules = Rules(product)
+    items, fasteners = relevant(rules, rules.item_index["x"])
+    assert items == (1 << rules.item_index["x"]) | (1 << rules.item_index["base"]) and fasteners == 0
+    rules = Rules(product, offenders={("x", "g"): {"far": "far occludes x"}})
+    items, fasteners = relevant(rules, rules.item_index["x"])
+    assert items >> rules.item_index["far"] & 1 and fasteners == 1
+    assert relevant_pairs(product, "x") == relevant_pairs(product, "x", offenders={})
+
+
+# --- products shaped like real ones (issue 12) ------------------------------------------------
+
+
+def modular_targets(product, seed, k):
+    parts = [c for c in product.component_ids() if c.startswith("part")]
+    return random.Random(seed).sample(parts, min(k, len(parts)))
+
+
+@pytest.mark.parametrize("seed", range(8000, 8016))
+def test_modular_products_equal_brute_force_when_small(seed):
+    """The shape class of the large benchmark (frames, covers with routes, neighbour
+    fasteners), small enough for the exhaustive reference."""
+    rng = random.Random(seed)
+    product = generate_modular_product(rng.randint(7, 10), seed, free_tool_changes=seed % 2 == 0,
+                                       n_tools=rng.randint(2, 4))
+    assert not validate_product(product)
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    for target in modular_targets(product, seed, 2):
+        check_against_brute_force(product, target, servo)
+
+
+def independent_lower_bound(product, target, servo):
+    """A bound computed without the planner: every item on the target's chain comes out, so
+    each fastener holding one of them is undone (at its cheapest tool) and each union with
+    exactly one end inside one of them and both ends in the product is separated (at its
+    cheapest tool and mover among the items holding exactly one end)."""
+    w = World(product, servo)
+    chain = w.ancestors(target)[::-1] + [target]
+    fasteners = {f for x in chain for f in w.holding(x)}
+    total = 0.0
+    for f in fasteners:
+        total += min(w.tool_costs(w.fasteners[f].costs, f).values())
+    crossing = {id(u): u for x in chain for u in w.unions
+                if (u.a in w.inside(x)) != (u.b in w.inside(x))}
+    for u in crossing.values():
+        movers = [y for y in w.removables if (u.a in w.inside(y)) != (u.b in w.inside(y))]
+        total += min(c for y in movers for c in w.tool_costs(u.costs, y).values())
+    return total
+
+
+@pytest.mark.parametrize("n, free", [(80, True), (80, False), (160, True)])
+def test_modular_products_at_scale_replay_and_respect_the_bounds(n, free):
+    from disasm_gui.core.planning.paper_planner import plan_paper
+
+    product = generate_modular_product(n, 1, free_tool_changes=free)
+    assert not validate_product(product) and len(product.components) == n
+    servo = random_servo_table(product, 1, inf_share=0.0)
+    for target in modular_targets(product, n, 2):
+        plan = plan_optimal(product, target, servo, time_limit=20.0)
+        doc = plan_to_json(plan)
+        PLAN_SCHEMA.validate(doc)
+        got = replay(product, doc, servo)
+        assert close(got["total_cost"], plan.total_cost)
+        assert plan.total_cost >= independent_lower_bound(product, target, servo) - 1e-9
+        if not plan.optimal:
+            assert plan.lower_bound <= plan.total_cost + 1e-9
+        # never worse than the paper planner's plan when that one is feasible
+        paper = plan_paper(product, target, servo)
+        if paper.feasible:
+            assert plan.total_cost <= paper.total_cost + 1e-9
+
+
+# --- limits, determinism, overflow (issues 12 and 16) ---------------------------------------
+
+
+def hard_modular():
+    product = generate_modular_product(80, 0, free_tool_changes=False)
+    servo = random_servo_table(product, 0, inf_share=0.0)
+    return product, servo, "part79"
+
+
+def test_max_states_gives_the_same_plan_every_run():
+    product, servo, target = hard_modular()
+    runs = [plan_to_json(plan_optimal(product, target, servo, max_expansions=700)) for _ in range(2)]
+    for doc in runs:
+        PLAN_SCHEMA.validate(doc)
+        assert doc["stopped_by"] == "max_states" and not doc["optimal"]
+        assert doc["timing_dependent"] == ["elapsed_s"]
+        assert doc["states_expanded"] == 700
+        replay(product, doc, servo)
+        assert doc["lower_bound"] <= doc["total_cost"]
+    a, b = ({k: v for k, v in d.items() if k not in d["timing_dependent"]} for d in runs)
+    assert a == b
+
+
+def test_memory_limit_stops_with_the_best_plan_and_says_so():
+    from disasm_gui.core.planning.planner import MEMORY_EVERY, resident_bytes
+
+    product, servo, target = hard_modular()
+    plan = plan_optimal(product, target, servo, memory_limit=resident_bytes() // 2)
+    assert plan.stopped_by == "memory" and not plan.optimal
+    assert plan.states_expanded <= 2 * MEMORY_EVERY + 1
+    doc = plan_to_json(plan)
+    PLAN_SCHEMA.validate(doc)
+    assert "steps" in doc["timing_dependent"]
+    replay(product, doc, servo)
+    assert "stopped by the memory limit" in plan_to_text_of(plan)
+
+
+def plan_to_text_of(plan):
+    from disasm_gui.core.planning.plan import plan_to_text
+
+    return plan_to_text(plan)
+
+
+def test_time_limit_stops_with_the_best_plan_and_says_so():
+    product, servo, target = hard_modular()
+    plan = plan_optimal(product, target, servo, time_limit=0.05)
+    assert plan.stopped_by == "time" and not plan.optimal
+    assert "total_cost" in plan.timing_dependent
+    replay(product, plan_to_json(plan), servo)
+
+
+def test_cost_sums_that_overflow_are_reported_not_raised():
+    from disasm_gui.core.planning.paper_planner import plan_paper
+
+    product = Product(name="huge", tools=[Tool("g")], components=[Component("a"), Component("b")],
+                      fasteners=[Fastener("s", fastens=["a", "b"], costs={"g": 1.5e308})],
+                      unions=[Union(("a", "b"), "contact", {"g": 1.5e308})])
+    paper = plan_paper(product, "a")
+    assert not paper.feasible and "overflows" in paper.reasons[-1]
+    doc = plan_to_json(paper)
+    PLAN_SCHEMA.validate(doc)
+    assert doc["total_cost"] is None
+    json.dumps(doc, allow_nan=False)
+    with pytest.raises(UnreachableTarget) as info:
+        plan_optimal(product, "a")
+    assert "overflows" in info.value.reasons[0]
+    # one operation alone is fine
+    product.fasteners[0].costs["g"] = 1.0
+    assert close(plan_optimal(product, "a").total_cost, 1.5e308 + 1.0)
+
+
+def test_cli_max_states(tmp_path):
+    path = tmp_path / "p.yaml"
+    from disasm_gui.core.product.productfile import dump_product_text
+
+    product, _servo, target = hard_modular()
+    path.write_text(dump_product_text(product))
+    out = []
+    for _ in range(2):
+        res = subprocess.run([sys.executable, "-m", "disasm_gui.cli", "plan", str(path), "--target", target,
+                              "--no-servo", "--max-states", "300", "--json", "-"],
+                             capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        doc = json.loads(res.stdout)
+        assert doc["stopped_by"] == "max_states" and doc["states_expanded"] == 300
+        out.append({k: v for k, v in doc.items() if k not in doc["timing_dependent"]})
+    assert out[0] == out[1]
+    res = subprocess.run([sys.executable, "-m", "disasm_gui.cli", "plan", str(path), "--target", target,
+                          "--max-states", "0"], capture_output=True, text=True)
+    assert res.returncode == 2 and "--max-states" in res.stderr and "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("seed", range(8100, 8180))
+def test_bound_with_tool_change_chains_is_admissible_from_random_states(seed):
+    """The heuristic (operation bound, tool-change chains, route choices) never exceeds the
+    exhaustive optimum from the state it is evaluated in."""
+    rng = random.Random(seed)
+    if seed % 2:
+        product = generate_modular_product(rng.randint(6, 8), seed, n_tools=rng.randint(2, 4))
+    else:
+        product = small_product(seed, 4, 7)
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    rules = Rules(product, servo)
+    for target in rng.sample(targets(product), min(2, len(targets(product)))):
+        start = random_start(product, rng, rng.randint(0, 4))
+        if target in start.extracted:
+            continue
+        want = brute_force_cost(product, target, servo, (start.extracted, start.removed, start.tool))
+        if want is None:
+            continue
+        E, Fr, m = rules.state_bits(start)
+        search = Search(rules, rules.target_index(target), (E, Fr, m), 10.0)
+        assert search.heuristic(E, Fr, m) <= want + 1e-9
+        if search.use_chains:
+            assert search.change_bound(E, Fr, m) >= 0.0

@@ -111,12 +111,13 @@ def export_plan(plan, path) -> dict:
     return doc
 
 
-def export_trajectory(traj, cost, path) -> dict:
-    """Write a servo trajectory as its disasm-servo/1 JSON (SPEC §5): the CLI's document
-    (core servo.trajectory_to_json), written as the CLI writes it; returns the document."""
-    from ..core.servo.servo import trajectory_to_json
+def export_trajectory(traj, cost, path, offences=()) -> dict:
+    """Write a servo trajectory as its disasm-servo/1 JSON (SPEC §5) with its SPEC §7
+    offenders: the document ``disasm servo --json`` writes (core costs.one_to_json), written
+    as the CLI writes it; returns the document."""
+    from ..core.servo.costs import one_to_json
 
-    doc = trajectory_to_json(traj, cost)
+    doc = one_to_json(traj, cost, list(offences))
     write_text_atomic(json.dumps(doc, indent=2, allow_nan=False) + "\n", path)
     return doc
 
@@ -142,8 +143,11 @@ def export_png(item, path, width: int | None = None) -> str:
 
 
 # --- video ------------------------------------------------------------------------------------
-def export_video(product, traj, path, fps: float = 25.0, stride: int = 1, state=None) -> int:
-    """Render the trajectory's playback to a video file with OpenCV; returns frames written."""
+def export_video(product, traj, path, fps: float = 25.0, stride: int = 1, state=None, side=None) -> int:
+    """Render the trajectory's playback to a video file with OpenCV; returns frames written.
+
+    ``side(k)``: a BGR image put beside the camera image of sample k (the 3D view); it draws
+    with OpenGL, so a call with ``side`` runs in the GUI thread."""
     from ..core.servo.render import trajectory_video
 
     if traj.samples == 0:
@@ -151,7 +155,7 @@ def export_video(product, traj, path, fps: float = 25.0, stride: int = 1, state=
     if not Path(path).resolve().parent.is_dir():
         raise ExportError(f"cannot write {path}: its folder does not exist")
     try:
-        count = trajectory_video(product, traj, path, fps=fps, stride=stride, state=state)
+        count = trajectory_video(product, traj, path, fps=fps, stride=stride, state=state, side=side)
     except ValueError as exc:
         raise ExportError(str(exc)) from None
     if state is not None and state.cancelled:

@@ -1,17 +1,27 @@
 """GUI benchmark (run on demand, not part of the test run).
 
-    python tests/benchmarks/bench_gui.py                  # 200 components, 3 seeds
-    python tests/benchmarks/bench_gui.py --sizes 50 200 500 --seeds 1
+    python tests/benchmarks/bench_gui.py                          # 200 components, 3 seeds
+    python tests/benchmarks/bench_gui.py --sizes 250 500 1000 --seeds 1
 
-Goal (issue 5): a generated product of 200 components opens and paints all its tables
-within 1 s. For each product, ``generate_product(n, seed)`` is written to a file; the timed
-part is MainWindow.open_path(file) (load, validate, build the models) followed by painting
-the tree and every matrix tab (each view rendered with ``grab()``, so every visible cell is
+Goals: a generated product of 200 components opens and paints all its tables within 1 s
+(issue 5); a cell edit at 1000 components repaints in <= 30 ms and open + paint grows
+linearly with the size (issue 12).
+
+For each product, ``generate_product(n, seed)`` is written to a file; the timed part is
+MainWindow.open_path(file) (load, validate, build the models) followed by painting the
+tree and every matrix tab (each view rendered with ``grab()``, so every visible cell is
 drawn). The window itself is made before the clock starts. By default the window is the
 editor alone; ``--panels`` installs the plan view and servo playback too (what reacts to
-opening a document there is timed with it). Then one cell edit
-(U_contact toggled) and the repaint of its view are timed, and the models are checked not
-to have been reset by it.
+opening a document there is timed with it).
+
+Then cell edits, each timed from the edit to the end of the repaint the window does for
+it (the event loop run until nothing is pending; a paint of the table's viewport is
+counted, so a repaint that did not happen cannot pass): the first edit after opening
+(U_contact toggled), then ``--edits`` more of several kinds (U_contact and U_closure
+toggles, C^t and C_fasteners costs, F toggles), reported as median and worst. "+ grab" is
+the same edit followed by a full repaint of the visible table (every visible cell drawn
+again), an upper bound. The models must not have been reset by any of these edits.
+Times are wall clock and, in brackets, this process's CPU time (the machine is shared).
 """
 
 from __future__ import annotations
@@ -28,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
+from PySide6.QtCore import QEvent, QObject  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
 from disasm_gui.app.mainwindow import MainWindow  # noqa: E402
@@ -35,6 +46,7 @@ from disasm_gui.core.product.generate import generate_product, random_servo_tabl
 from disasm_gui.core.product.productfile import save_product  # noqa: E402
 
 GOAL_S = 1.0
+EDIT_GOAL_MS = 30.0
 
 
 class _Answers:
@@ -63,33 +75,109 @@ def open_and_paint(app, window, path):
     return opened - began, painted - began
 
 
-def edit_one_cell(app, window):
-    model = window.matrix_models["U_contact"]
-    view = window.matrix_views["U_contact"]
-    window.tabs.setCurrentIndex(list(window.matrix_models).index("U_contact"))
+class _PaintCounter(QObject):
+    def __init__(self):
+        super().__init__()
+        self.paints = 0
+
+    def eventFilter(self, obj, event):
+        if event.type() == QEvent.Paint:
+            self.paints += 1
+        return False
+
+
+def _edit_cases(window, seed, count):
+    """(matrix name, row, column, value) for ``count`` edits of several kinds, reproducibly."""
+    import random
+
+    rng = random.Random(seed)
+    p = window.document.product
+    comps = p.component_ids()
+    joined = [u for u in p.unions if u.costs]
+    cases = []
+    kinds = ["U_contact", "U_closure", "C", "C_fasteners", "F"]
+    for i in range(count):
+        kind = kinds[i % len(kinds)]
+        model = window.matrix_models[kind]
+        if kind == "C":
+            u = rng.choice(joined)
+            cases.append((kind, comps.index(u.between[0]), comps.index(u.between[1]), f"{rng.uniform(0.5, 5):.2f}"))
+        elif kind == "C_fasteners":
+            cases.append((kind, rng.randrange(model.rowCount()), rng.randrange(model.columnCount()),
+                          f"{rng.uniform(0.5, 5):.2f}"))
+        else:
+            r = rng.randrange(model.rowCount())
+            c = rng.randrange(model.columnCount())
+            if model.square and r == c:
+                c = (c + 1) % model.columnCount()
+            cases.append((kind, r, c, None))
+    return cases
+
+
+def _one_edit(app, window, name, row, col, value, grab):
+    model = window.matrix_models[name]
+    view = window.matrix_views[name]
+    window.tabs.setCurrentWidget(view.parentWidget())
+    view.scrollTo(model.index(row, col))
+    app.processEvents()
+    counter = _PaintCounter()
+    view.viewport().installEventFilter(counter)
+    began, cpu = time.perf_counter(), time.process_time()
+    ix = model.index(row, col)
+    done = model.toggle(ix) if value is None else model.setData(ix, value)
+    if grab:
+        view.viewport().grab()
+    app.processEvents()
+    wall, cpu = time.perf_counter() - began, time.process_time() - cpu
+    view.viewport().removeEventFilter(counter)
+    if not done:
+        return None
+    assert counter.paints, "the table was not repainted after the edit"
+    return wall, cpu
+
+
+def edit_cells(app, window, seed, count):
+    """(first edit (wall, cpu), [later edits (wall, cpu)], [later edits + grab], model resets)."""
     resets = []
     for m in window.matrix_models.values():
         m.modelReset.connect(lambda: resets.append(1))
     window.tree_model.modelReset.connect(lambda: resets.append(1))
-    began = time.perf_counter()
-    assert model.toggle(model.index(0, model.columnCount() - 1))
-    view.viewport().grab()
-    app.processEvents()
-    return time.perf_counter() - began, len(resets)
+    first = _one_edit(app, window, "U_contact", 0, window.matrix_models["U_contact"].columnCount() - 1, None, False)
+    later, grabbed = [], []
+    for i, case in enumerate(_edit_cases(window, seed, 2 * count)):
+        t = _one_edit(app, window, *case, grab=i % 2 == 1)
+        if t is not None:
+            (grabbed if i % 2 else later).append(t)
+    return first, later, grabbed, len(resets)
+
+
+def _ms(t):
+    return f"{t[0] * 1000:5.1f} ({t[1] * 1000:5.1f})"
+
+
+def _median(ts):
+    return (statistics.median(t[0] for t in ts), statistics.median(t[1] for t in ts))
+
+
+def _worst(ts):
+    return (max(t[0] for t in ts), max(t[1] for t in ts))
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[200])
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--edits", type=int, default=10, help="cell edits timed after the first one")
     ap.add_argument("--panels", action="store_true",
                     help="also install the plan view and servo playback (issue 6) in the window")
     args = ap.parse_args(argv)
     app = QApplication.instance() or QApplication([])
     worst_200 = 0.0
+    per_size = {}
+    worst_edit = {}
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.sizes:
-            opens, totals, edits = [], [], []
+            totals, firsts, laters = [], [], []
             for seed in range(args.seeds):
                 product = generate_product(n, seed)
                 path = Path(tmp) / f"gen_{n}_{seed}.yaml"
@@ -102,25 +190,41 @@ def main(argv=None) -> int:
                 app.processEvents()
                 t_open, t_total = open_and_paint(app, window, path)
                 window.document.set_servo_table(random_servo_table(window.document.product, seed))
-                t_edit, resets = edit_one_cell(app, window)
+                app.processEvents()
+                first, later, grabbed, resets = edit_cells(app, window, seed, args.edits)
                 p = window.document.product
                 print(f"n={n:4d} seed={seed}: {len(p.components)} components, {len(p.fasteners)} fasteners, "
                       f"{len(p.subassemblies)} subassemblies, {len(p.unions)} unions, {len(p.tools)} tools | "
                       f"open {t_open * 1000:6.0f} ms, open + paint tree and {len(window.matrix_views)} tables "
-                      f"{t_total * 1000:6.0f} ms | cell edit + repaint {t_edit * 1000:5.1f} ms, model resets {resets}")
-                opens.append(t_open)
+                      f"{t_total * 1000:6.0f} ms")
+                print(f"    cell edit + repaint, ms wall (cpu): first {_ms(first)}; next {len(later)}: "
+                      f"median {_ms(_median(later))}, worst {_ms(_worst(later))}; "
+                      f"with a full table grab: median {_ms(_median(grabbed))} | model resets {resets}")
                 totals.append(t_total)
-                edits.append(t_edit)
+                firsts.append(first)
+                laters += later
                 window.close()
                 window.deleteLater()
                 app.processEvents()
             if n == 200:
                 worst_200 = max(worst_200, max(totals))
-            print(f"n={n}: open+paint median {statistics.median(totals) * 1000:.0f} ms, worst {max(totals) * 1000:.0f} ms;"
-                  f" cell edit median {statistics.median(edits) * 1000:.1f} ms")
+            per_size[n] = statistics.median(totals)
+            worst_edit[n] = max([f[1] for f in firsts] + [t[1] for t in laters])
+            print(f"n={n}: open+paint median {per_size[n] * 1000:.0f} ms ({per_size[n] / n * 1e6:.0f} µs per "
+                  f"component); cell edit median {_median(laters)[0] * 1000:.1f} ms wall, "
+                  f"{_median(laters)[1] * 1000:.1f} ms cpu; first edits {', '.join(_ms(f) for f in firsts)}")
     if 200 in args.sizes:
         verdict = "meets" if worst_200 <= GOAL_S else "MISSES"
         print(f"goal: 200 components open and paint within {GOAL_S:.0f} s: worst {worst_200:.3f} s, {verdict} it")
+    for n, worst in worst_edit.items():
+        if n >= 1000:
+            verdict = "meets" if worst * 1000 <= EDIT_GOAL_MS else "MISSES"
+            print(f"goal: a cell edit at {n} components repaints within {EDIT_GOAL_MS:.0f} ms: worst "
+                  f"{worst * 1000:.1f} ms cpu, {verdict} it")
+    if len(per_size) > 1:
+        sizes = sorted(per_size)
+        ratios = ", ".join(f"{n}: {per_size[n] / n * 1e6:.0f}" for n in sizes)
+        print(f"open + paint per component (µs): {ratios} (linear: about the same at every size)")
     return 0
 
 
