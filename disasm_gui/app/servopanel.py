@@ -38,7 +38,6 @@ from .windowstate import SPLITTER_HANDLE
 from .worker import Worker
 
 TICK_MS = 40
-PLOT_MIN_HEIGHT = 95  # below this a plot's ticks overlap and its title is cut
 
 
 class ServoPanel(QWidget):
@@ -101,7 +100,6 @@ class ServoPanel(QWidget):
         self.image = ImagePlane()
         self.image.setMinimumSize(220, 200)
         self.plots = ServoPlots()
-        self.plots.setMinimumHeight(3 * PLOT_MIN_HEIGHT)  # three plots, each readable (its width: its titles)
         self.plots.seekRequested.connect(self.seek)
         split = QSplitter(Qt.Horizontal)
         split.setHandleWidth(SPLITTER_HANDLE)

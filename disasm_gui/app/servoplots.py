@@ -43,6 +43,9 @@ def _style_plot(plot: pg.PlotItem, left: str, bottom: str = "iteration"):
     plot.setMenuEnabled(False)
 
 
+PLOT_MIN_HEIGHT = 95  # px, one plot with its title and axes
+
+
 class ServoPlots(pg.GraphicsLayoutWidget):
     seekRequested = Signal(int)  # a cursor was dragged to this sample
 
@@ -99,6 +102,9 @@ class ServoPlots(pg.GraphicsLayoutWidget):
             plot.addItem(line, ignoreBounds=True)
             self.fail_lines.append(line)
 
+        for plot in self.plots():  # each readable: below this its ticks overlap, its title is cut
+            plot.setMinimumHeight(PLOT_MIN_HEIGHT)
+        self.setMinimumHeight(3 * PLOT_MIN_HEIGHT + 2 * 9 + 2 * 6)  # the layout's margins and spacing
         self._fit_titles()
 
     def _fit_titles(self) -> None:

@@ -6,7 +6,7 @@ from PySide6.QtCore import QRect, Qt
 from PySide6.QtWidgets import QSplitter, QStyle
 
 from disasm_gui.app.plansteps import UNION_COLUMN, UNION_MAX_WIDTH, union_text
-from disasm_gui.app.servopanel import PLOT_MIN_HEIGHT
+from disasm_gui.app.servoplots import PLOT_MIN_HEIGHT
 from disasm_gui.app.windowstate import LAYOUT_VERSION, dock_size, first_geometry, layout_problems
 from disasm_gui.core.product.paths import products_dir
 
@@ -35,7 +35,8 @@ def test_dock_sizes_follow_the_window(make_window, qtbot):
     assert abs(w.tree_dock.width() - dock_size(0.19, 300, 1728)) <= 2
     assert w.inspector_dock.width() >= w.inspector.comfortable_width() - 2
     servo = w.plan_panels.servo
-    assert abs(servo.parentWidget().height() - dock_size(0.36, 330, 1080)) <= 2
+    dock = servo.parentWidget()
+    assert abs(dock.height() - max(dock_size(0.36, 330, 1080), dock.minimumSizeHint().height())) <= 2
     assert servo.plots.height() >= 3 * PLOT_MIN_HEIGHT
     # the tree's Name column is on screen, not pushed off to the right
     header = w.tree.header()
