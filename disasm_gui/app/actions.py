@@ -68,8 +68,9 @@ def install_actions(w) -> None:
     w.act_add_union = make_action(w, "Add &union…", w.add_union_dialog, "Ctrl+Shift+U",
                                   "Add a contact or a closure between two components (or double-click a cell "
                                   "of a U matrix)", "union")
-    w.act_duplicate = make_action(w, "D&uplicate", w.duplicate_selected, "Ctrl+D", "Duplicate the selected item",
-                                  context=tree_ctx)
+    # Ctrl+Shift+D: Ctrl+D is one of the platform's Delete keys on X11 (QKeySequence.Delete)
+    w.act_duplicate = make_action(w, "D&uplicate", w.duplicate_selected, "Ctrl+Shift+D",
+                                  "Duplicate the selected item", context=tree_ctx)
     w.act_rename = make_action(w, "&Rename", w.rename_selected, "F2", "Edit the selected item's id", context=tree_ctx)
     w.act_delete = make_action(w, "&Delete", w.delete_selected, QKeySequence.Delete,
                                "Delete the selected items", context=tree_ctx)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from PySide6.QtCore import QPoint, QRect, QSettings, Qt
+from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QAbstractScrollArea, QApplication, QDockWidget, QSizePolicy, QWidget
 
 from disasm_gui.app.mainwindow import MainWindow
@@ -100,6 +101,18 @@ def press(qtbot, window, keys):
     assert shutil.which("xdotool"), "the real-window suite needs xdotool"
     subprocess.run(["xdotool", "key", "--clearmodifiers", keys], check=True)
     qtbot.wait(300)
+
+
+def test_no_two_actions_share_a_key_with_this_platforms_bindings(open_window):
+    """The offscreen platform has other standard keys than X11 (here Delete is Del and
+    Ctrl+D): the walk over every action runs in the real window too."""
+    w = open_window()
+    owners = {}
+    for act in w.findChildren(QAction):
+        for key in act.shortcuts():
+            if not key.isEmpty():
+                owners.setdefault(key.toString(QKeySequence.PortableText), set()).add(act)
+    assert {k: sorted(a.text() for a in acts) for k, acts in owners.items() if len(acts) > 1} == {}
 
 
 def test_maximize_quit_restart_gives_a_sane_layout(open_window, qtbot, settings_path):
