@@ -24,6 +24,7 @@ from .icons import icon
 from .inspector import Inspector
 from .itemediting import add_command, added_id, deletion_effects, target_parent
 from .matrixtabs import MatrixTabs
+from .problemspanel import install_problems_panel, show_problems_dock
 from .prompter import PRODUCT_SUFFIXES, Prompter
 from .treemodel import ProductTreeModel
 from .undo import Editor
@@ -72,6 +73,8 @@ class MainWindow(QMainWindow):
 
         self.editor = Editor(Document(), self)
         self.editor.refused.connect(self._on_refused)
+        self.editor.refusedInPlace.connect(self._on_refused_in_place)
+        self.editor.notice.connect(self._on_notice)
         self.editor.changed.connect(self._on_change)
         self.editor.documentReplaced.connect(self._on_replaced)
         self.editor.undo_stack.cleanChanged.connect(self._on_clean_changed)
@@ -84,6 +87,7 @@ class MainWindow(QMainWindow):
                                          share=0.23, minimum=self.inspector.comfortable_width())
         install_actions(self)
         install_menus(self)
+        self.problems_panel = install_problems_panel(self)
         self.status_label = QLabel()
         self.statusBar().addPermanentWidget(self.status_label)
 
@@ -123,6 +127,7 @@ class MainWindow(QMainWindow):
         self.tree_model = ProductTreeModel(self.editor, self)
         tree = QTreeView()
         tree.setModel(self.tree_model)
+        tree.setUniformRowHeights(True)  # rows of one height: an edit never measures the whole tree
         # a new document resets the model after this window heard of it: expand on the reset
         self.tree_model.modelReset.connect(tree.expandAll)
         tree.setSelectionMode(QAbstractItemView.ExtendedSelection)
@@ -182,24 +187,40 @@ class MainWindow(QMainWindow):
         return self.open_path(path, ask=False) if path else False
 
     def open_path(self, path, ask=True) -> bool:
-        """Open a product file; a file with problems opens the problems dialog instead."""
+        """Open a product file. A file with problems opens too, its problems in the Problems
+        panel (to be fixed here); one that is no product at all (not YAML, unreadable) is
+        not opened: the panel says why and the window keeps what it shows."""
         if ask and not self.maybe_save():
             return False
-        try:
-            doc = Document.open(path)
-        except ProductError as exc:
-            self.prompter.problems("Cannot open product", f"{path} has problems:", exc.problems)
+        doc, problems = Document.read(path)
+        if doc is None:
+            self.problems_panel.show_unreadable(path, problems)
+            self._show_problems_dock()
+            first = problems[0].message if problems else "no product in it"
+            self.statusBar().showMessage(f"Cannot open {path}: {first}", 15000)
             return False
         self._drop_autosave()
         self.editor.set_document(doc)
         add_recent(self.settings, doc.path)
-        self.statusBar().showMessage(f"Opened {doc.path}", 5000)
+        problems = doc.problems()
+        if problems:
+            self._show_problems_dock()
+            n = len(problems)
+            self.statusBar().showMessage(f"Opened {doc.path} with {n} problem{'s' if n != 1 else ''}: "
+                                         "fix them here (see Problems)", 15000)
+        else:
+            self.statusBar().showMessage(f"Opened {doc.path}", 5000)
         return True
+
+    def _show_problems_dock(self):
+        show_problems_dock(self)
 
     def open_document(self, doc: Document) -> None:
         """Show a document made elsewhere (a recovered autosave)."""
         self._drop_autosave()
         self.editor.set_document(doc)
+        if doc.problems():
+            self._show_problems_dock()
 
     def save(self) -> bool:
         if self.document.path is None:
@@ -373,6 +394,15 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"Refused: {message}", 10000)
         self.prompter.warn("Edit refused", message)
 
+    def _on_refused_in_place(self, message):
+        """Refused, and already shown where the edit was made (a marked cell): no box."""
+        self.messages.append(message)
+        self.statusBar().showMessage(f"Refused: {message}", 15000)
+
+    def _on_notice(self, message):
+        self.messages.append(message)
+        self.statusBar().showMessage(message, 10000)
+
     def _update_title(self):
         doc = self.document
         self.setWindowTitle(f"{doc.display_name()}[*] — {doc.product.name} — {APP_NAME}")
@@ -381,7 +411,7 @@ class MainWindow(QMainWindow):
     def _update_status(self):
         p = self.document.product
         servo = {"off": "servo costs off", "computing": "servo costs: computing…", "ready": "servo costs included",
-                 "failed": "servo costs failed"}[self.servo_state]
+                 "failed": "servo costs failed", "blocked": "servo costs off: the product has problems"}[self.servo_state]
         self.status_label.setText(
             f"{len(p.components)} components · {len(p.fasteners)} fasteners · {len(p.subassemblies)} subassemblies"
             f" · {len(p.unions)} unions · {len(p.tools)} tools · {servo}"
@@ -394,6 +424,11 @@ class MainWindow(QMainWindow):
         if not self.servo_costs:
             return
         doc = self.document
+        if not doc.valid:  # the servo needs a valid product: nothing starts until it is
+            self.worker.cancel("servo-costs")
+            self.servo_state = "blocked"
+            self._update_status()
+            return
         task = self.worker.start("servo-costs", _servo_table, doc.product.copy(), doc.trajectory_cache())
         task.finished.connect(lambda table, d=doc: self._servo_done(d, table))
         task.failed.connect(self._servo_failed)
