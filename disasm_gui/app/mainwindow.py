@@ -62,6 +62,7 @@ class MainWindow(QMainWindow):
         self._autosaved_path = None  # the original path of the autosave this window wrote
         self._dock_defaults = {}  # dock -> (area, share, minimum): where reset_layout puts it
         self._layout_restored = False
+        self._starts_hidden = set()
         self.setWindowIcon(icon("app"))
         self.setObjectName("MainWindow")
         self.setDockNestingEnabled(True)
@@ -108,6 +109,7 @@ class MainWindow(QMainWindow):
             self.plan_panels = install_plan_panels(self)
         # every dock exists now: restore the saved layout once (a dock restored on its own
         # after the rest lands outside the dock areas), else start from the screen's size
+        self._starts_hidden = {d for d in self._dock_defaults if d.isHidden()}  # e.g. Problems, until there are some
         self._layout_restored = restore_layout(self, self.settings)
         if not self._layout_restored:
             self.setGeometry(first_geometry(self._available()))
@@ -279,9 +281,10 @@ class MainWindow(QMainWindow):
         """View › Reset layout: every panel docked where it starts, shown, at its default
         size; a window that is not maximized is sized from the screen again."""
         for dock, (area, _share, _minimum) in self._dock_defaults.items():
+            shown = dock.isVisible() or dock not in self._starts_hidden
             dock.setFloating(False)
             self.addDockWidget(area, dock)
-            dock.show()
+            dock.setVisible(shown)
         self.addToolBar(Qt.TopToolBarArea, self.toolbar)
         self.toolbar.show()
         if not (self.isMaximized() or self.isFullScreen()):

@@ -32,7 +32,7 @@ def add_recent(settings, path) -> None:
 # The saved dock state carries this number: a state saved by a window with other docks (an
 # older or newer layout) is dropped instead of restored into the wrong places. Bump it when
 # docks are added, removed or renamed.
-LAYOUT_VERSION = 2
+LAYOUT_VERSION = 3  # 3: the Problems dock
 SPLITTER_HANDLE = 8  # px: splitter handles and dock separators wide enough to grab
 
 
