@@ -59,7 +59,9 @@ def check_ids(product, items=(), tools=(), what="item", kinds=None):
                                                                  "subassembly": "subassemblies"}[kind])]
     for x in items:
         if x not in known:
-            raise UsageError(f"{what} '{printable(x)}': no {' or '.join(kinds)} with that id" + did_you_mean(x, known))
+            kind_words = ", ".join(kinds[:-1]) + " or " + kinds[-1] if len(kinds) > 1 else kinds[0]
+            hint = did_you_mean(x, known).replace(" (did you mean", "; did you mean").rstrip(")")
+            raise UsageError(f"unknown {what} '{printable(x)}' (no {kind_words} has that id){hint}")
     tool_ids = [t.id for t in product.tools]
     for t in tools:
         if t not in tool_ids:
@@ -241,7 +243,7 @@ def cmd_plan(args) -> int:
     if args.time_limit is not None and not args.time_limit > 0:
         raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
     check_ids(product, [args.target], what="target", kinds=("component", "subassembly"))
-    check_ids(product, args.exclude_item, args.exclude_tool, what="--exclude-item")
+    check_ids(product, args.exclude_item, args.exclude_tool, what="excluded item")
     check_output(args.json)
     try:
         start = load_state(args.start) if args.start else None

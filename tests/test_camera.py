@@ -88,7 +88,7 @@ def _write_opencv_calibration(path, K, dist, size):
     fs.release()
 
 
-@pytest.mark.parametrize("suffix", [".yaml", ".xml"])
+@pytest.mark.parametrize("suffix", [".yaml", ".xml", ".json", ".yml"])
 def test_reads_opencv_calibration_file(tmp_path, suffix):
     K = np.array([[905.3, 0.0, 641.7], [0.0, 903.9, 362.2], [0.0, 0.0, 1.0]])
     path = tmp_path / f"calib{suffix}"

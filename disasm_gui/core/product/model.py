@@ -11,7 +11,8 @@ import copy
 from dataclasses import dataclass, field
 from typing import Optional
 
-import numpy as np
+# numpy is imported inside the few functions that compute with it: reading and validating
+# a product (``disasm validate``) never needs it.
 
 DEFAULT_STANDOFF = 0.3
 DEFAULT_HOME = (0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0)
@@ -37,6 +38,8 @@ class Pose:
 
 def rpy_matrix(rpy) -> np.ndarray:
     """Rotation matrix R = Rz(yaw)·Ry(pitch)·Rx(roll) (URDF convention)."""
+    import numpy as np
+
     r, p, y = (float(a) for a in rpy)
     cr, sr = np.cos(r), np.sin(r)
     cp, sp = np.cos(p), np.sin(p)
@@ -51,6 +54,8 @@ def rpy_matrix(rpy) -> np.ndarray:
 
 
 def pose_matrix(xyz, rpy) -> np.ndarray:
+    import numpy as np
+
     m = np.eye(4)
     m[:3, :3] = rpy_matrix(rpy)
     m[:3, 3] = np.asarray(xyz, dtype=float)
@@ -109,6 +114,8 @@ class Component:
     def extract_directions(self) -> dict:
         """label -> unit direction in the item frame (SPEC §6; zero vectors are a validation
         problem and are left out here)."""
+        import numpy as np
+
         out = {}
         for label, d in (self.extract if self.extract is not None else DEFAULT_EXTRACT).items():
             v = np.asarray(d, dtype=float)
@@ -220,6 +227,8 @@ class Camera:
     calibration: Optional[str] = None  # the file the intrinsics were read from, if any
 
     def matrix(self) -> np.ndarray:
+        import numpy as np
+
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
 
@@ -323,6 +332,8 @@ def _find(group, item_id):
 
 def feature_points(features) -> np.ndarray:
     """Feature points (N×3) in the item frame; the default 0.04 m square if None."""
+    import numpy as np
+
     if features is None:
         return np.array(DEFAULT_FEATURES, dtype=float)
     return np.asarray(features, dtype=float).reshape(-1, 3)

@@ -112,7 +112,11 @@ class _Reader:
             return None
         for key in value:
             if key not in allowed:
-                self.problem(_join(path, key), f"unknown key '{key}' in {what} (allowed: {', '.join(allowed)})")
+                import difflib
+
+                close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+                hint = f"did you mean '{close[0]}'? " if close else ""
+                self.problem(_join(path, key), f"unknown key '{key}' in {what} ({hint}allowed: {', '.join(allowed)})")
         return value
 
     def sequence(self, value, path, what):

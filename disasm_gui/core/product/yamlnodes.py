@@ -284,8 +284,29 @@ def plain_data(root, file=None):
 
 
 def line_map(root) -> dict:
-    """{document path: line} of every value of the tree (the full walk's paths)."""
-    return to_data(root)[1]
+    """{document path: line} of every value of the tree, the paths the full walk gives.
+    Light: no values are built, and a node an alias repeats is not walked again (a path
+    under an alias takes the alias's line through ``problems.line_of``)."""
+    lines = {}
+    seen = set()
+    stack = [(root, "")]
+    while stack:
+        node, path = stack.pop()
+        if path not in lines:
+            lines[path] = node.start_mark.line + 1
+        cls = node.__class__
+        if cls is _SCALAR or id(node) in seen:
+            continue
+        seen.add(id(node))
+        if cls is _MAPPING:
+            for key_node, value_node in node.value:
+                if key_node.__class__ is _SCALAR:
+                    key = key_node.value
+                    stack.append((value_node, f"{path}.{key}" if path else key))
+        else:
+            for i, item in enumerate(node.value):
+                stack.append((item, f"{path}[{i}]"))
+    return lines
 
 
 def to_data(root, file=None, lines=None):
