@@ -33,11 +33,13 @@ def test_validate_summary_is_singular_where_one():
 
 def test_did_you_mean_picks_the_nearest():
     assert did_you_mean("ram", ["ram1", "hdd", "psu"]) == " (did you mean 'ram1'?)"
+    assert did_you_mean("ram", ["ram1", "ram2", "hdd"]) == " (did you mean 'ram1' or 'ram2'?)"
+    assert did_you_mean("ram1x", ["ram1", "ram2", "hdd"]) == " (did you mean 'ram1'?)"
     assert did_you_mean("zzzz", ["ram1", "hdd"]) == ""
 
 
 @pytest.mark.parametrize("args, expected", [
-    (("plan", PC, "--target", "ram"), "unknown target 'ram' (no component or subassembly has that id); did you mean 'ram1'?"),
+    (("plan", PC, "--target", "ram"), "unknown target 'ram' (no component or subassembly has that id); did you mean 'ram1' or 'ram2'?"),
     (("plan", PC, "--target", "ram1", "--exclude-item", "side_covr"), "did you mean 'side_cover'?"),
     (("servo", PC, "--item", "hdd", "--tool", "sucton"), "did you mean 'suction'?"),
 ])
