@@ -37,11 +37,16 @@ def plural(n: int, one: str, many: str = None) -> str:
 
 
 def did_you_mean(name, known) -> str:
-    """' (did you mean 'ram1'?)' for the nearest known id, or ''."""
+    """' (did you mean 'ram1'?)' for the nearest known id (ties: each, in file order), or ''."""
     import difflib
 
-    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
-    return f" (did you mean '{printable(close[0])}'?)" if close else ""
+    known = [str(k) for k in known]
+    close = difflib.get_close_matches(str(name), known, n=5, cutoff=0.6)
+    if not close:
+        return ""
+    ratio = {k: difflib.SequenceMatcher(None, str(name), k).ratio() for k in close}
+    best = [k for k in known if k in ratio and ratio[k] == max(ratio.values())]  # ties in file order
+    return " (did you mean " + " or ".join(f"'{printable(k)}'" for k in best[:3]) + "?)"
 
 
 def printable(text) -> str:
