@@ -134,19 +134,42 @@ def report(doc, text: str, dest) -> None:
         print(f"wrote {printable(dest)}")
 
 
-def servo_table_for(product, enabled=True, state=None, pairs=None):
+def servo_table_for(product, enabled=True, state=None, pairs=None, deadline=None):
     """The servo cost table for ``pairs`` (default: every pair planning can need), or {}
     when the servo is off for this run. A robot or camera that cannot be set up (a tip
-    frame the URDF lacks, a home of the wrong length) is a usage error, not a traceback."""
+    frame the URDF lacks, a home of the wrong length) is a usage error, not a traceback.
+    Trajectories stopped by ``deadline`` (time.monotonic()) cost inf and are named on stderr."""
     if not enabled or not product.servo.enabled:
         return {}
     from .core.servo.costs import servo_cost_table
     from .core.servo.tasks import ServoInputError
 
+    short = []
     try:
-        return servo_cost_table(product, pairs=pairs, state=state)
+        table = servo_cost_table(product, pairs=pairs, state=state, deadline=deadline, cut_short=short)
     except ServoInputError as exc:
         raise UsageError(f"{product.source or product.name}: {exc}") from None
+    warn_cut_short(short)
+    return table
+
+
+def warn_cut_short(pairs) -> None:
+    """Name on stderr the servo trajectories a time limit cut short."""
+    if pairs:
+        names = ", ".join(f"{item}/{tool}" for item, tool in pairs)
+        print(f"disasm: warning: time limit: {len(pairs)} servo trajectories cut short, their tools "
+              f"count as unusable (servo cost inf): {names}", file=sys.stderr)
+
+
+def _deadline(args):
+    """time.monotonic() + --time-limit, or None without one; a bad limit is a usage error."""
+    if getattr(args, "time_limit", None) is None:
+        return None
+    if not args.time_limit > 0 or args.time_limit == float("inf"):
+        raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
+    import time
+
+    return time.monotonic() + args.time_limit
 
 
 # --------------------------------------------------------------------------------------------
@@ -225,15 +248,31 @@ def _out_dir(path) -> Path:
 # --------------------------------------------------------------------------------------------
 # plan
 # --------------------------------------------------------------------------------------------
-def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True):
+def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
     """The servo costs a plan for ``target`` can use: None when the servo is off (--no-servo
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
-    if not enabled or not product.servo.enabled:
-        return None
-    from .core.planning.planner import relevant_pairs
+    return plan_tables(product, target, exclude_tools, exclude_items, enabled, deadline)[0]
 
-    pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
-    return servo_table_for(product, pairs=pairs)
+
+
+def plan_tables(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
+    """(servo table or None, SPEC §7 offenders {(item, tool): {offender: reason}}) for a plan."""
+    if not enabled or not product.servo.enabled:
+        return None, {}
+    from .core.planning.planner import relevant_pairs
+    from .core.servo.costs import planning_tables_for
+    from .core.servo.tasks import ServoInputError
+
+    def pairs_for(offenders):
+        return relevant_pairs(product, target, exclude_tools, exclude_items, offenders)
+
+    short = []
+    try:
+        tables = planning_tables_for(product, pairs_for, deadline=deadline, cut_short=short)
+    except ServoInputError as exc:
+        raise UsageError(f"{product.source or product.name}: {exc}") from None
+    warn_cut_short(short)
+    return tables
 
 
 def cmd_plan(args) -> int:
@@ -250,15 +289,23 @@ def cmd_plan(args) -> int:
     check_ids(product, [args.target], what="target", kinds=("component", "subassembly"))
     check_ids(product, args.exclude_item, args.exclude_tool, what="excluded item")
     check_output(args.json)
+    deadline = _deadline(args)  # one limit for the servo phase and the search together
+    if args.max_states is not None and args.max_states < 1:
+        raise UsageError(f"--max-states must be a positive number of states, not {args.max_states}")
     try:
         start = load_state(args.start) if args.start else None
-        servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
-                                 enabled=not args.no_servo)
+        servo, offenders = plan_tables(product, args.target, args.exclude_tool, args.exclude_item,
+                                       enabled=not args.no_servo, deadline=deadline)
         if args.planner == "paper":
-            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
+            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item,
+                              offenders=offenders)
         else:
+            import time
+
+            left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                                args.exclude_item, time_limit=args.time_limit)
+                               args.exclude_item, time_limit=left, max_expansions=args.max_states,
+                               offenders=offenders)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -266,7 +313,10 @@ def cmd_plan(args) -> int:
         for line in blocking_lines(exc.reasons):
             print(f"  {line}", file=sys.stderr)
         return EXIT_UNREACHABLE
-    report(plan_to_json(plan), plan_to_text(plan), args.json)
+    from .core.planning.explain import notes_text, offender_notes
+
+    notes = notes_text(offender_notes(product, plan, offenders))
+    report(plan_to_json(plan), plan_to_text(plan) + ("\n" + notes if notes else ""), args.json)
     if not plan.feasible:
         for reason in plan.reasons:
             print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)
@@ -312,7 +362,7 @@ def blocking_lines(reasons) -> list:
 # servo, costs
 # --------------------------------------------------------------------------------------------
 def cmd_servo(args) -> int:
-    from .core.servo import servo as sv
+    from .core.servo import costs
     from .core.servo import tasks as servo_tasks
 
     product = load_or_report(args.file)
@@ -320,13 +370,12 @@ def cmd_servo(args) -> int:
         return EXIT_USAGE
     check_ids(product, [args.item], [args.tool])
     check_output(args.json)
+    deadline = _deadline(args)
     try:
-        task = servo_tasks.make_task(product, args.item, args.tool)
+        one = costs.run_one(product, args.item, args.tool, deadline=deadline)
     except servo_tasks.ServoInputError as exc:
         raise UsageError(str(exc)) from None
-    traj = sv.run_servo(task)
-    cost = sv.servo_cost(traj, product.servo)
-    report(sv.trajectory_to_json(traj, cost), sv.summary_text(traj, cost), args.json)
+    report(costs.one_to_json(*one), costs.one_text(*one), args.json)
     return EXIT_OK
 
 
@@ -338,12 +387,108 @@ def cmd_costs(args) -> int:
     if product is None:
         return EXIT_USAGE
     check_output(args.json)
+    deadline = _deadline(args)
     try:
-        run = costs.run_all(product)
+        run = costs.run_all(product, deadline=deadline)
     except ServoInputError as exc:
         raise UsageError(str(exc)) from None
     report(costs.costs_to_json(run), costs.costs_text(run), args.json)
     return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
+# infer (SPEC §6)
+# --------------------------------------------------------------------------------------------
+def _positive_length(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a length > 0 (m), not {text}")
+    return v
+
+
+def rebase_meshes(product, old_dir, new_dir):
+    """Mesh paths rewritten relative to ``new_dir`` (a product saved elsewhere keeps its meshes)."""
+    import os
+
+    old_dir, new_dir = Path(old_dir).resolve(), Path(new_dir).resolve()
+    if old_dir == new_dir:
+        return
+    for it in list(product.components) + list(product.fasteners):
+        if it.shape is not None and it.shape.kind == "mesh" and not Path(it.shape.mesh).is_absolute():
+            it.shape.mesh = Path(os.path.relpath(old_dir / it.shape.mesh, new_dir)).as_posix()
+
+
+def cmd_infer(args) -> int:
+    from .core.geometry import inference
+    from .core.geometry.meshes import MeshError
+    from .core.product.productfile import save_product
+
+    product = load_or_report(args.file)
+    if product is None:
+        return EXIT_USAGE
+    try:
+        result = inference.infer(product, tolerance=args.tolerance)
+    except (MeshError, ValueError) as exc:  # validation reports these first; belt and braces
+        raise UsageError(f"{args.file}: {exc}") from None
+    report(inference.to_json(product, result, args.file), inference.report_text(product, result), args.json)
+    if args.write:
+        merged = inference.apply(product, result)
+        rebase_meshes(merged, Path(args.file).parent, Path(args.write).parent)
+        save_product(merged, args.write)
+        uncosted = inference.uncosted_unions(merged)
+        out = sys.stderr if args.json == "-" else sys.stdout
+        print(f"wrote {args.write}" + (f" ({len(uncosted)} unions without costs: give them before planning)"
+                                        if uncosted else ""), file=out)
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
+# import (SPEC §6)
+# --------------------------------------------------------------------------------------------
+def _tool_cost(text):
+    tool, sep, cost = text.partition("=")
+    try:
+        value = float(cost)
+    except ValueError:
+        value = float("nan")
+    if not sep or not tool or not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected TOOL=COST with a cost > 0, not {text!r}")
+    return tool, value
+
+
+def cmd_import(args) -> int:
+    from .core.geometry import importing, inference
+    from .core.loading import check_file
+    from .core.product.productfile import save_product
+
+    src = Path(args.assembly)
+    out = Path(args.out) if args.out else Path.cwd() / (src.stem + ".yaml")
+    if out.exists() and not args.force:
+        raise UsageError(f"{out} exists: give another --out, or --force to replace it")
+    words = tuple(w.strip() for w in args.fastener_words.split(",") if w.strip()) if args.fastener_words is not None \
+        else importing.FASTENER_WORDS
+    costs = dict(args.cost) if args.cost else None
+    try:
+        product, result = importing.import_assembly(src, out, words, args.up, costs, args.tolerance)
+    except importing.AssemblyError as exc:
+        raise UsageError(str(exc)) from None
+    save_product(product, out)
+    problems = check_file(out)
+    print(f"wrote {out}: {len(product.components)} components, {len(product.fasteners)} fasteners, "
+          f"{len(product.subassemblies)} subassemblies, {len(product.unions)} unions "
+          f"(meshes in {out.parent / 'meshes'})")
+    if result.overlaps:
+        print(f"{len(result.overlaps)} pairs of parts overlap at rest by more than the tolerance: "
+              + ", ".join(f"{a}/{b}" for a, b, _ in result.overlaps[:5]) + (" ..." if len(result.overlaps) > 5 else ""))
+    uncosted = inference.uncosted_unions(product)
+    if uncosted or any(not f.costs for f in product.fasteners):
+        print("next: give tools and costs (in the app, or again with --cost TOOL=COST), then plan")
+    for p in problems:
+        print(p, file=sys.stderr)
+    return EXIT_USAGE if problems else EXIT_OK
 
 
 # --------------------------------------------------------------------------------------------
@@ -379,7 +524,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-servo", action="store_true", help="servo costs 0 (base costs only)")
     p.add_argument("--json", metavar="OUT", help="write the plan JSON to OUT, or '-' for stdout")
     p.add_argument("--time-limit", type=float, default=10.0, metavar="S",
-                   help="optimal planner: return the best plan so far after S seconds (default 10)")
+                   help="servo costs and then the optimal planner within S seconds in all: servo trajectories "
+                        "still running are cut short (named on stderr), the planner returns its best plan "
+                        "so far (default 10)")
+    p.add_argument("--max-states", type=int, default=None, metavar="N",
+                   help="optimal planner: return the best plan so far after expanding N states "
+                        "(a limit that gives the same plan on every run and machine)")
     p.add_argument("--from", dest="start", metavar="STATE.json",
                    help="start from this state (extracted, removed, tool) instead of the beginning")
     p.add_argument("--exclude-tool", action="append", default=[], metavar="ID",
@@ -393,12 +543,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--item", required=True, metavar="ID", help="the component, fastener or subassembly to reach")
     p.add_argument("--tool", required=True, metavar="ID", help="the tool (its standoff and yaw shape the goal)")
     p.add_argument("--json", metavar="OUT", help="write the trajectory JSON to OUT, or '-' for stdout")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop the trajectory after S seconds (failure time_limit); default: none")
     p.set_defaults(func=cmd_servo)
 
     p = sub.add_parser("costs", help="every servo trajectory of the product, batched")
     p.add_argument("file", metavar="FILE")
     p.add_argument("--json", metavar="OUT", help="write the costs JSON to OUT, or '-' for stdout")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S",
+                   help="stop the trajectories still running after S seconds (failure time_limit); default: none")
     p.set_defaults(func=cmd_costs)
+
+    p = sub.add_parser("infer", help="unions suggested by the shapes (SPEC §6)")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--tolerance", type=_positive_length, metavar="T",
+                   help="contact tolerance in m (default: the product's geometry.tolerance)")
+    p.add_argument("--json", metavar="OUT", help="write the inference JSON to OUT, or '-' for stdout")
+    p.add_argument("--write", metavar="OUT.yaml",
+                   help="write the product with the suggestions added (nothing deleted; new unions without costs)")
+    p.set_defaults(func=cmd_infer)
+
+    p = sub.add_parser("import", help="a product from a CAD or mesh assembly (glTF/GLB, 3MF, OBJ, STL/PLY folder, STEP)")
+    p.add_argument("assembly", metavar="ASSEMBLY", help="an assembly file, or a folder with one mesh file per part")
+    p.add_argument("--out", metavar="PRODUCT.yaml", help="the product to write (default: ./<assembly name>.yaml); "
+                   "meshes go to meshes/ beside it")
+    p.add_argument("--force", action="store_true", help="replace --out if it exists")
+    p.add_argument("--fastener-words", metavar="W1,W2", default=None,
+                   help="parts whose names hold one of these become fasteners (default: screw,bolt,nut,rivet,clip,pin)")
+    p.add_argument("--up", choices=("y", "z"), default=None,
+                   help="the file's up axis (default: y for glTF as its specification says, z otherwise)")
+    p.add_argument("--cost", type=_tool_cost, action="append", metavar="TOOL=COST",
+                   help="create TOOL and give every inferred union and every fastener this base cost (repeatable); "
+                        "without it unions and fasteners have no costs yet")
+    p.add_argument("--tolerance", type=_positive_length, metavar="T", help="contact tolerance (m), default 0.001")
+    p.set_defaults(func=cmd_import)
 
     return parser
 

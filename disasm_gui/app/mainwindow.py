@@ -11,29 +11,29 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from PySide6.QtCore import QByteArray, QSettings, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import (
-    QAbstractItemView, QComboBox, QDialog, QDialogButtonBox, QDockWidget, QFileDialog, QHBoxLayout,
-    QHeaderView, QLabel, QMainWindow, QMenu, QMessageBox, QStyle, QTabWidget, QTreeWidget, QTreeWidgetItem,
-    QTreeView, QVBoxLayout, QWidget,
-)
+from PySide6.QtCore import QItemSelectionModel, QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QGuiApplication
+from PySide6.QtWidgets import QAbstractItemView, QDockWidget, QHeaderView, QLabel, QMainWindow, QTreeView
 
-from ..core.product.commands import AddItem, DeleteItems, DuplicateItem, Macro, group_items, new_item, parent_of, unique_id
 from ..core.document import Document
-from ..core.product.model import Component, Product, Subassembly
+from ..core.product.commands import DeleteItems, DuplicateItem
+from ..core.product.model import Product
 from ..core.product.problems import ProductError
+from .actions import install_actions, install_menus, tree_menu
 from .icons import icon
 from .inspector import Inspector
-from .matrixmodels import MATRIX_NAMES, TITLES, MatrixModel
-from .matrixview import MatrixView
+from .itemediting import add_command, added_id, deletion_effects, target_parent
+from .matrixtabs import MatrixTabs
+from .problemspanel import install_problems_panel, show_problems_dock
+from .prompter import PRODUCT_SUFFIXES, Prompter
 from .treemodel import ProductTreeModel
 from .undo import Editor
+from .windowstate import (
+    SPLITTER_HANDLE, add_recent, dock_size, first_geometry, layout_problems, recent_files, restore_layout, save_layout,
+)
 from .worker import Worker
 
 APP_NAME = "disasm-gui"
-MAX_RECENT = 8
-PRODUCT_SUFFIXES = (".yaml", ".yml")
 
 
 def _servo_table(product, cache, state=None):
@@ -43,78 +43,6 @@ def _servo_table(product, cache, state=None):
     return servo_cost_table(product, state=state, cache=cache)
 
 
-# --------------------------------------------------------------------------------------------
-# Talking to the user
-# --------------------------------------------------------------------------------------------
-class ProblemsDialog(QDialog):
-    """Lists each problem of a product file with its location."""
-
-    def __init__(self, title, intro, problems, parent=None):
-        super().__init__(parent)
-        self.setWindowTitle(title)
-        lay = QVBoxLayout(self)
-        lay.addWidget(QLabel(intro))
-        self.list = QTreeWidget()
-        self.list.setHeaderLabels(["Where", "Problem"])
-        self.list.setRootIsDecorated(False)
-        for p in problems:
-            where = (os.path.basename(p.file) if p.file else "") + (f":{p.line}" if p.line else "")
-            if p.path:
-                where += f"  {p.path}"
-            QTreeWidgetItem(self.list, [where.strip(), p.message]).setToolTip(1, str(p))
-        self.list.header().setSectionResizeMode(0, QHeaderView.ResizeToContents)
-        lay.addWidget(self.list)
-        buttons = QDialogButtonBox(QDialogButtonBox.Close)
-        buttons.rejected.connect(self.reject)
-        lay.addWidget(buttons)
-        self.resize(760, 360)
-
-
-class Prompter:
-    """Dialogs. Tests replace it with an object that has the same methods."""
-
-    def __init__(self, window):
-        self.window = window
-
-    def warn(self, title, text):
-        QMessageBox.warning(self.window, title, text)
-
-    def problems(self, title, intro, problems):
-        ProblemsDialog(title, intro, problems, self.window).exec()
-
-    def ask_unsaved(self, name) -> str:
-        """"save", "discard" or "cancel"."""
-        box = QMessageBox(QMessageBox.Warning, "Unsaved changes", f"{name} has unsaved changes. Save them?",
-                          QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, self.window)
-        box.setDefaultButton(QMessageBox.Save)
-        answer = box.exec()
-        return {QMessageBox.Save: "save", QMessageBox.Discard: "discard"}.get(answer, "cancel")
-
-    def ask_recover(self, recovery) -> str:
-        """"recover", "discard" or "later"."""
-        what = recovery.original or "an unsaved document"
-        box = QMessageBox(QMessageBox.Question, "Recover unsaved changes",
-                          f"disasm-gui stopped without saving {what}.\n"
-                          f"An autosave from {recovery.when()} is available. Recover it?",
-                          QMessageBox.Yes | QMessageBox.Discard | QMessageBox.Cancel, self.window)
-        box.setDefaultButton(QMessageBox.Yes)
-        answer = box.exec()
-        return {QMessageBox.Yes: "recover", QMessageBox.Discard: "discard"}.get(answer, "later")
-
-    def open_file(self, start) -> str:
-        path, _ = QFileDialog.getOpenFileName(self.window, "Open product", start, "Products (*.yaml *.yml);;All files (*)")
-        return path or None
-
-    def save_file(self, start) -> str:
-        path, _ = QFileDialog.getSaveFileName(self.window, "Save product", start, "Products (*.yaml *.yml)")
-        if path and not path.lower().endswith(PRODUCT_SUFFIXES):
-            path += ".yaml"
-        return path or None
-
-
-# --------------------------------------------------------------------------------------------
-# The window
-# --------------------------------------------------------------------------------------------
 class MainWindow(QMainWindow):
     itemSelected = Signal(object)  # the selected item id (None: the product), for added panels
 
@@ -132,15 +60,21 @@ class MainWindow(QMainWindow):
         self._syncing = False
         self._shown_once = False
         self._autosaved_path = None  # the original path of the autosave this window wrote
+        self._dock_defaults = {}  # dock -> (area, share, minimum): where reset_layout puts it
+        self._layout_restored = False
         self.setWindowIcon(icon("app"))
         self.setObjectName("MainWindow")
         self.setDockNestingEnabled(True)
+        # dock separators wide enough to grab (the style's are 1-4 px)
+        self.setStyleSheet(f"QMainWindow::separator {{ width: {SPLITTER_HANDLE}px; height: {SPLITTER_HANDLE}px; }}")
         # the tree and the inspector run the full height; bottom panels sit under the centre
         self.setCorner(Qt.BottomLeftCorner, Qt.LeftDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
 
         self.editor = Editor(Document(), self)
         self.editor.refused.connect(self._on_refused)
+        self.editor.refusedInPlace.connect(self._on_refused_in_place)
+        self.editor.notice.connect(self._on_notice)
         self.editor.changed.connect(self._on_change)
         self.editor.documentReplaced.connect(self._on_replaced)
         self.editor.undo_stack.cleanChanged.connect(self._on_clean_changed)
@@ -149,9 +83,11 @@ class MainWindow(QMainWindow):
         self._make_matrices()
         self.inspector = Inspector(self.editor, self)
         self.inspector.selectRequested.connect(lambda i: self.select(i))
-        self.inspector_dock = self._dock(self.inspector, "Inspector", "inspector", Qt.RightDockWidgetArea)
-        self._make_actions()
-        self._make_menus()
+        self.inspector_dock = self._dock(self.inspector, "Inspector", "inspector", Qt.RightDockWidgetArea,
+                                         share=0.23, minimum=self.inspector.comfortable_width())
+        install_actions(self)
+        install_menus(self)
+        self.problems_panel = install_problems_panel(self)
         self.status_label = QLabel()
         self.statusBar().addPermanentWidget(self.status_label)
 
@@ -163,29 +99,35 @@ class MainWindow(QMainWindow):
         self.servo_state = "off"  # "off", "computing", "ready", "failed"
 
         self.setAcceptDrops(True)
-        self.resize(1400, 880)
-        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
-        self._restore_layout()
+        self.resize(first_geometry(self._available()).size())
         self._on_replaced(self.editor.document)
         self.plan_panels = None
         if plan_panels:
-            from .planview import install_plan_panels  # the plan view (a tab) and the servo playback (a dock)
+            from .planpanels import install_plan_panels  # the plan view (a tab) and the servo playback (a dock)
 
             self.plan_panels = install_plan_panels(self)
-        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 350], Qt.Horizontal)
+        # every dock exists now: restore the saved layout once (a dock restored on its own
+        # after the rest lands outside the dock areas), else start from the screen's size
+        self._layout_restored = restore_layout(self, self.settings)
+        if not self._layout_restored:
+            self.setGeometry(first_geometry(self._available()))
 
     # --- construction --------------------------------------------------------------------------
-    def _dock(self, widget, title, name, area):
+    def _dock(self, widget, title, name, area, share=0.2, minimum=0):
+        """The one place docks are made. ``share``: its default width (left, right) or
+        height (top, bottom) as a fraction of the window's, at least ``minimum`` pixels."""
         dock = QDockWidget(title, self)
         dock.setObjectName(f"dock-{name}")
         dock.setWidget(widget)
         self.addDockWidget(area, dock)
+        self._dock_defaults[dock] = (area, share, minimum)
         return dock
 
     def _make_tree(self):
         self.tree_model = ProductTreeModel(self.editor, self)
         tree = QTreeView()
         tree.setModel(self.tree_model)
+        tree.setUniformRowHeights(True)  # rows of one height: an edit never measures the whole tree
         # a new document resets the model after this window heard of it: expand on the reset
         self.tree_model.modelReset.connect(tree.expandAll)
         tree.setSelectionMode(QAbstractItemView.ExtendedSelection)
@@ -201,128 +143,28 @@ class MainWindow(QMainWindow):
         tree.header().resizeSection(0, 190)
         tree.selectionModel().currentChanged.connect(self._on_tree_current)
         self.tree = tree
-        self.tree_dock = self._dock(tree, "Product", "tree", Qt.LeftDockWidgetArea)
+        tree.setMinimumWidth(200)
+        self.tree_dock = self._dock(tree, "Product", "tree", Qt.LeftDockWidgetArea, share=0.19, minimum=300)
 
     def _make_matrices(self):
-        self.tabs = QTabWidget()
-        self.tabs.setDocumentMode(True)
-        self.matrix_models = {}
-        self.matrix_views = {}
-        for name in MATRIX_NAMES:
-            model = MatrixModel(self.editor, name, parent=self)
-            view = MatrixView(self.editor)
-            view.setModel(model)
-            view.selectionModel().currentChanged.connect(lambda cur, _prev, v=view: self._on_matrix_current(v, cur))
-            page = QWidget()
-            lay = QVBoxLayout(page)
-            lay.setContentsMargins(4, 4, 4, 4)
-            top = QHBoxLayout()
-            if name == "C":
-                self.tool_combo = QComboBox()
-                self.tool_combo.setToolTip("the tool t of C^t")
-                self.tool_combo.currentIndexChanged.connect(self._on_tool_chosen)
-                top.addWidget(QLabel("Tool t:"))
-                top.addWidget(self.tool_combo)
-            desc = QLabel(model.describe())
-            desc.setStyleSheet("color: #555")
-            top.addWidget(desc, 1)
-            lay.addLayout(top)
-            lay.addWidget(view, 1)
-            self.tabs.addTab(page, TITLES[name])
-            self.matrix_models[name] = model
-            self.matrix_views[name] = view
+        self.tabs = MatrixTabs(self.editor, self)
+        self.tabs.rowChosen.connect(self._on_matrix_row)
+        self.matrix_models = self.tabs.models
+        self.matrix_views = self.tabs.views
+        self.tool_combo = self.tabs.tool_combo
         self.setCentralWidget(self.tabs)
 
-    def _action(self, text, slot, shortcut=None, tip=None, icon_kind=None, context=None):
-        act = QAction(text, self)
-        if shortcut is not None:
-            act.setShortcut(QKeySequence(shortcut))
-        if tip:
-            act.setStatusTip(tip)
-            act.setToolTip(tip)
-        if icon_kind:
-            act.setIcon(icon(icon_kind))
-        if context is not None:
-            act.setShortcutContext(context)
-        act.triggered.connect(lambda _checked=False: slot())
-        return act
-
-    def _make_actions(self):
-        st = self.style()
-        self.act_new = self._action("&New", self.new_document, QKeySequence.New, "Start an empty product")
-        self.act_new.setIcon(st.standardIcon(QStyle.SP_FileIcon))
-        self.act_open = self._action("&Open…", self.open_dialog, QKeySequence.Open, "Open a product file")
-        self.act_open.setIcon(st.standardIcon(QStyle.SP_DialogOpenButton))
-        self.act_save = self._action("&Save", self.save, QKeySequence.Save, "Save the product")
-        self.act_save.setIcon(st.standardIcon(QStyle.SP_DialogSaveButton))
-        self.act_save_as = self._action("Save &As…", self.save_as, QKeySequence.SaveAs, "Save under another name")
-        self.act_quit = self._action("&Quit", self.close, QKeySequence.Quit, "Close the window")
-        self.act_undo = self.editor.undo_stack.createUndoAction(self, "&Undo")
-        self.act_undo.setShortcut(QKeySequence.Undo)
-        self.act_undo.setIcon(st.standardIcon(QStyle.SP_ArrowBack))
-        self.act_redo = self.editor.undo_stack.createRedoAction(self, "&Redo")
-        self.act_redo.setShortcut(QKeySequence.Redo)
-        self.act_redo.setIcon(st.standardIcon(QStyle.SP_ArrowForward))
-        tree_ctx = Qt.WidgetWithChildrenShortcut
-        self.act_add_component = self._action("Add &component", lambda: self.add_item("component"), "Ctrl+Shift+C",
-                                              "Add a component to the selected subassembly", "component")
-        self.act_add_fastener = self._action("Add &fastener", lambda: self.add_item("fastener"), "Ctrl+Shift+F",
-                                             "Add a fastener to the selected subassembly", "fastener")
-        self.act_add_subassembly = self._action("Add &subassembly", lambda: self.add_item("subassembly"), "Ctrl+Shift+S",
-                                                "Group the selected items into a new subassembly (or start one "
-                                                "with a new component)", "subassembly")
-        self.act_add_tool = self._action("Add &tool", lambda: self.add_item("tool"), "Ctrl+Shift+T", "Add a tool", "tool")
-        self.act_duplicate = self._action("D&uplicate", self.duplicate_selected, "Ctrl+D", "Duplicate the selected item",
-                                          context=tree_ctx)
-        self.act_rename = self._action("&Rename", self.rename_selected, "F2", "Edit the selected item's id", context=tree_ctx)
-        self.act_delete = self._action("&Delete", self.delete_selected, QKeySequence.Delete,
-                                       "Delete the selected items", context=tree_ctx)
-        self.act_delete.setIcon(st.standardIcon(QStyle.SP_TrashIcon))
-        for act in (self.act_duplicate, self.act_rename, self.act_delete):
-            self.tree.addAction(act)
-
-    def _make_menus(self):
-        mb = self.menuBar()
-        file_menu = mb.addMenu("&File")
-        file_menu.addActions([self.act_new, self.act_open])
-        self.recent_menu = file_menu.addMenu("Open &Recent")
-        self.recent_menu.aboutToShow.connect(self._fill_recent_menu)
-        file_menu.addSeparator()
-        file_menu.addActions([self.act_save, self.act_save_as])
-        file_menu.addSeparator()
-        file_menu.addAction(self.act_quit)
-        edit = mb.addMenu("&Edit")
-        edit.addActions([self.act_undo, self.act_redo])
-        edit.addSeparator()
-        edit.addActions([self.act_add_component, self.act_add_fastener, self.act_add_subassembly, self.act_add_tool])
-        edit.addSeparator()
-        edit.addActions([self.act_duplicate, self.act_rename, self.act_delete])
-        self.view_menu = mb.addMenu("&View")
-        self.view_menu.addAction(self.tree_dock.toggleViewAction())
-        self.view_menu.addAction(self.inspector_dock.toggleViewAction())
-        help_menu = mb.addMenu("&Help")
-        help_menu.addAction(self._action("&About", self._about))
-
-        tb = self.addToolBar("Main")
-        tb.setObjectName("toolbar-main")
-        tb.addActions([self.act_new, self.act_open, self.act_save])
-        tb.addSeparator()
-        tb.addActions([self.act_undo, self.act_redo])
-        tb.addSeparator()
-        tb.addActions([self.act_add_component, self.act_add_fastener, self.act_add_subassembly, self.act_add_tool,
-                       self.act_delete])
-        self.toolbar = tb
-
-    def add_panel(self, widget, title: str, area=Qt.RightDockWidgetArea, name: str = None):
+    def add_panel(self, widget, title: str, area=Qt.RightDockWidgetArea, name: str = None, share=0.25,
+                  minimum=0):
         """Add a panel: a dock widget in ``area``, or with ``area=None`` a tab next to the
-        matrices. Returns the dock (or the tab index). The View menu gets a toggle."""
+        matrices. Returns the dock (or the tab index). The View menu gets a toggle. Panels
+        added while the window is constructed (before the saved layout is restored) come
+        back where the user left them; ``share`` and ``minimum``: see ``_dock``."""
         name = name or title.lower().replace(" ", "-")
         if area is None:
             return self.tabs.addTab(widget, title)
-        dock = self._dock(widget, title, name, area)
+        dock = self._dock(widget, title, name, area, share, minimum)
         self.view_menu.addAction(dock.toggleViewAction())
-        if self.settings is not None and self.settings.contains("windowState"):
-            self.restoreDockWidget(dock)
         return dock
 
     # --- document life ---------------------------------------------------------------------------
@@ -345,24 +187,40 @@ class MainWindow(QMainWindow):
         return self.open_path(path, ask=False) if path else False
 
     def open_path(self, path, ask=True) -> bool:
-        """Open a product file; a file with problems opens the problems dialog instead."""
+        """Open a product file. A file with problems opens too, its problems in the Problems
+        panel (to be fixed here); one that is no product at all (not YAML, unreadable) is
+        not opened: the panel says why and the window keeps what it shows."""
         if ask and not self.maybe_save():
             return False
-        try:
-            doc = Document.open(path)
-        except ProductError as exc:
-            self.prompter.problems("Cannot open product", f"{path} has problems:", exc.problems)
+        doc, problems = Document.read(path)
+        if doc is None:
+            self.problems_panel.show_unreadable(path, problems)
+            self._show_problems_dock()
+            first = problems[0].message if problems else "no product in it"
+            self.statusBar().showMessage(f"Cannot open {path}: {first}", 15000)
             return False
         self._drop_autosave()
         self.editor.set_document(doc)
-        self._add_recent(doc.path)
-        self.statusBar().showMessage(f"Opened {doc.path}", 5000)
+        add_recent(self.settings, doc.path)
+        problems = doc.problems()
+        if problems:
+            self._show_problems_dock()
+            n = len(problems)
+            self.statusBar().showMessage(f"Opened {doc.path} with {n} problem{'s' if n != 1 else ''}: "
+                                         "fix them here (see Problems)", 15000)
+        else:
+            self.statusBar().showMessage(f"Opened {doc.path}", 5000)
         return True
+
+    def _show_problems_dock(self):
+        show_problems_dock(self)
 
     def open_document(self, doc: Document) -> None:
         """Show a document made elsewhere (a recovered autosave)."""
         self._drop_autosave()
         self.editor.set_document(doc)
+        if doc.problems():
+            self._show_problems_dock()
 
     def save(self) -> bool:
         if self.document.path is None:
@@ -385,7 +243,7 @@ class MainWindow(QMainWindow):
         if old_path != self.document.path:
             self._drop_autosave(old_path)
         self._drop_autosave()
-        self._add_recent(self.document.path)
+        add_recent(self.settings, self.document.path)
         self._update_title()
         self.statusBar().showMessage(f"Saved {self.document.path}", 5000)
         return True
@@ -399,14 +257,53 @@ class MainWindow(QMainWindow):
             return self.save()
         return answer == "discard"
 
+    # --- layout ------------------------------------------------------------------------------
+    def _available(self):
+        screen = self.screen() or QGuiApplication.primaryScreen()
+        return screen.availableGeometry()
+
     def _default_dock_sizes(self):
-        self.resizeDocks([self.tree_dock, self.inspector_dock], [330, 360], Qt.Horizontal)
+        """Each docked panel at its default share of the window (windowstate.dock_size)."""
+        for horizontal in (True, False):
+            extent = self.width() if horizontal else self.height()
+            docks, sizes = [], []
+            for dock, (area, share, minimum) in self._dock_defaults.items():
+                if dock.isFloating() or (area in (Qt.LeftDockWidgetArea, Qt.RightDockWidgetArea)) != horizontal:
+                    continue
+                docks.append(dock)
+                sizes.append(dock_size(share, minimum, extent))
+            if docks:
+                self.resizeDocks(docks, sizes, Qt.Horizontal if horizontal else Qt.Vertical)
+
+    def reset_layout(self):
+        """View › Reset layout: every panel docked where it starts, shown, at its default
+        size; a window that is not maximized is sized from the screen again."""
+        for dock, (area, _share, _minimum) in self._dock_defaults.items():
+            dock.setFloating(False)
+            self.addDockWidget(area, dock)
+            dock.show()
+        self.addToolBar(Qt.TopToolBarArea, self.toolbar)
+        self.toolbar.show()
+        if not (self.isMaximized() or self.isFullScreen()):
+            self.setGeometry(first_geometry(self._available()))
+        self._default_dock_sizes()
+
+    def _check_layout(self):
+        """After showing a restored layout: reset it when it does not fit (windowstate.layout_problems)."""
+        problems = layout_problems(self)
+        if problems:
+            self.reset_layout()
+            self.statusBar().showMessage("The saved layout did not fit this screen (" + problems[0]
+                                         + "): the default layout is back.", 10000)
+        return problems
 
     def showEvent(self, event):
         super().showEvent(event)
         if not self._shown_once:
             self._shown_once = True
-            if self.settings is None or not self.settings.contains("windowState"):
+            if self._layout_restored:
+                QTimer.singleShot(0, self._check_layout)  # once the restored layout is laid out
+            else:
                 self._default_dock_sizes()
 
     def closeEvent(self, event):
@@ -419,7 +316,7 @@ class MainWindow(QMainWindow):
         self.worker.shutdown()
         self.statusBar().clearMessage()  # stops the status bar's message timer
         self._drop_autosave()
-        self._save_layout()
+        save_layout(self, self.settings)
         event.accept()
 
     # --- autosave ------------------------------------------------------------------------------
@@ -445,19 +342,7 @@ class MainWindow(QMainWindow):
 
     # --- settings ------------------------------------------------------------------------------
     def recent_files(self) -> list:
-        if self.settings is None:
-            return []
-        value = self.settings.value("recentFiles", [])
-        if isinstance(value, str):
-            value = [value]
-        return [str(v) for v in (value or [])]
-
-    def _add_recent(self, path):
-        if self.settings is None or not path:
-            return
-        path = os.path.abspath(path)
-        files = [f for f in self.recent_files() if f != path]
-        self.settings.setValue("recentFiles", [path] + files[: MAX_RECENT - 1])
+        return recent_files(self.settings)
 
     def _fill_recent_menu(self):
         self.recent_menu.clear()
@@ -469,22 +354,6 @@ class MainWindow(QMainWindow):
             act.triggered.connect(lambda _c=False, f=f: self.open_path(f))
         if not files:
             self.recent_menu.addAction("(none)").setEnabled(False)
-
-    def _save_layout(self):
-        if self.settings is None:
-            return
-        self.settings.setValue("geometry", self.saveGeometry())
-        self.settings.setValue("windowState", self.saveState())
-
-    def _restore_layout(self):
-        if self.settings is None:
-            return
-        geometry = self.settings.value("geometry")
-        state = self.settings.value("windowState")
-        if isinstance(geometry, QByteArray):
-            self.restoreGeometry(geometry)
-        if isinstance(state, QByteArray):
-            self.restoreState(state)
 
     # --- reactions -----------------------------------------------------------------------------
     def _on_replaced(self, doc):
@@ -525,6 +394,15 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"Refused: {message}", 10000)
         self.prompter.warn("Edit refused", message)
 
+    def _on_refused_in_place(self, message):
+        """Refused, and already shown where the edit was made (a marked cell): no box."""
+        self.messages.append(message)
+        self.statusBar().showMessage(f"Refused: {message}", 15000)
+
+    def _on_notice(self, message):
+        self.messages.append(message)
+        self.statusBar().showMessage(message, 10000)
+
     def _update_title(self):
         doc = self.document
         self.setWindowTitle(f"{doc.display_name()}[*] — {doc.product.name} — {APP_NAME}")
@@ -533,7 +411,7 @@ class MainWindow(QMainWindow):
     def _update_status(self):
         p = self.document.product
         servo = {"off": "servo costs off", "computing": "servo costs: computing…", "ready": "servo costs included",
-                 "failed": "servo costs failed"}[self.servo_state]
+                 "failed": "servo costs failed", "blocked": "servo costs off: the product has problems"}[self.servo_state]
         self.status_label.setText(
             f"{len(p.components)} components · {len(p.fasteners)} fasteners · {len(p.subassemblies)} subassemblies"
             f" · {len(p.unions)} unions · {len(p.tools)} tools · {servo}"
@@ -546,6 +424,11 @@ class MainWindow(QMainWindow):
         if not self.servo_costs:
             return
         doc = self.document
+        if not doc.valid:  # the servo needs a valid product: nothing starts until it is
+            self.worker.cancel("servo-costs")
+            self.servo_state = "blocked"
+            self._update_status()
+            return
         task = self.worker.start("servo-costs", _servo_table, doc.product.copy(), doc.trajectory_cache())
         task.finished.connect(lambda table, d=doc: self._servo_done(d, table))
         task.failed.connect(self._servo_failed)
@@ -564,22 +447,7 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(f"Servo costs could not be computed: {exc}", 10000)
 
     def _fill_tool_combo(self):
-        tools = self.document.product.tool_ids()
-        model = self.matrix_models["C"]
-        current = [self.tool_combo.itemData(i) for i in range(self.tool_combo.count())]
-        if current == tools and self.tool_combo.currentData() == model.tool:
-            return
-        self.tool_combo.blockSignals(True)
-        self.tool_combo.clear()
-        for t in tools:
-            self.tool_combo.addItem(icon("tool"), t, t)
-        if model.tool in tools:
-            self.tool_combo.setCurrentIndex(tools.index(model.tool))
-        self.tool_combo.blockSignals(False)
-
-    def _on_tool_chosen(self, row):
-        if row >= 0:
-            self.matrix_models["C"].set_tool(self.tool_combo.itemData(row))
+        self.tabs.fill_tool_combo(self.document.product.tool_ids())
 
     # --- selection shared by the tree, the tables and the inspector ------------------------------
     def current_id(self):
@@ -596,38 +464,15 @@ class MainWindow(QMainWindow):
                 item_id = None
             if source is not self.tree:
                 ix = self.tree_model.index_for_id(item_id)
-                if ix.isValid():
-                    self.tree.setCurrentIndex(ix)
+                if ix.isValid():  # the item alone: a selection made before does not stay
+                    flags = QItemSelectionModel.ClearAndSelect | QItemSelectionModel.Rows
+                    self.tree.selectionModel().setCurrentIndex(ix, flags)
                     self.tree.scrollTo(ix)
-            for view in self.matrix_views.values():
-                if view is source:
-                    continue
-                self._show_in_table(view, item_id)
+            self.tabs.show_item(item_id, source)
             self.inspector.show_item(item_id, section)
         finally:
             self._syncing = False
         self.itemSelected.emit(item_id)
-
-    @staticmethod
-    def _show_in_table(view, item_id):
-        """Select the row (or else the column) an item labels, and scroll to it."""
-        model = view.model()
-        sel = view.selectionModel()
-        flags = sel.SelectionFlag
-        if item_id in model.row_ids() and model.columnCount():
-            r = model.row_ids().index(item_id)
-            ix = model.index(r, max(view.currentIndex().column(), 0))
-            sel.setCurrentIndex(ix, flags.ClearAndSelect | flags.Rows)
-            view.scrollTo(ix)
-        elif item_id in model.column_ids() and model.rowCount():
-            c = model.column_ids().index(item_id)
-            ix = model.index(max(view.currentIndex().row(), 0), c)
-            sel.clearCurrentIndex()
-            sel.select(ix, flags.ClearAndSelect | flags.Columns)
-            view.scrollTo(ix)
-        else:
-            sel.clearCurrentIndex()
-            sel.clearSelection()
 
     def _on_tree_current(self, current, _previous):
         if self._syncing:
@@ -638,11 +483,9 @@ class MainWindow(QMainWindow):
             return
         self.select(self.tree_model.id_at(current), source=self.tree)
 
-    def _on_matrix_current(self, view, current):
-        if self._syncing or not current.isValid():
-            return
-        model = view.model()
-        self.select(model.row_ids()[current.row()], source=view)
+    def _on_matrix_row(self, view, item_id):
+        if not self._syncing:
+            self.select(item_id, source=view)
 
     def selected_ids(self) -> list:
         rows = self.tree.selectionModel().selectedRows(0)
@@ -655,57 +498,51 @@ class MainWindow(QMainWindow):
 
     # --- tree actions ----------------------------------------------------------------------------
     def _tree_menu(self, pos):
-        menu = QMenu(self)
-        menu.addActions([self.act_add_component, self.act_add_fastener, self.act_add_subassembly, self.act_add_tool])
-        menu.addSeparator()
-        menu.addActions([self.act_duplicate, self.act_rename, self.act_delete])
-        menu.exec(self.tree.viewport().mapToGlobal(pos))
+        tree_menu(self).exec(self.tree.viewport().mapToGlobal(pos))
 
     def _target_parent(self):
         """The subassembly new items go into: the selected one, or the selected item's parent."""
         ix = self.tree.currentIndex()
-        kind = self.tree_model.kind_at(ix)
-        key = self.tree_model.id_at(ix)
-        if kind == "subassembly":
-            return key
-        if kind in ("component", "fastener"):
-            par = parent_of(self.document.product, key)
-            return par.id if par is not None else None
-        return None
+        return target_parent(self.document.product, self.tree_model.kind_at(ix), self.tree_model.id_at(ix))
 
     def add_item(self, kind):
         """Add a new item (a fresh id) and select it; returns the new id or None."""
-        p = self.document.product
-        if kind == "tool":
-            command = new_item(p, "tool")
-        elif kind == "subassembly":
-            chosen = [i for i in self.selected_ids() if p.kind_of(i) in ("component", "fastener", "subassembly")]
-            if chosen:
-                command = group_items(p, chosen) if self._same_parent(chosen) else None
-                if command is None:
-                    self.editor.refuse("the items to group must all be in the same subassembly")
-                    return None
-            else:
-                sub = Subassembly(unique_id(p, "subassembly1"))
-                comp = Component(unique_id(p, "component1"))
-                command = Macro(f"Add subassembly {sub.id}",
-                                [AddItem(sub, self._target_parent()), AddItem(comp, sub.id)])
-        else:
-            command = new_item(p, kind, self._target_parent())
+        command, why_not = add_command(self.document.product, kind, self.selected_ids(), self._target_parent())
+        if command is None:
+            self.editor.refuse(why_not)
+            return None
         if not self.editor.push(command):
             return None
-        new_id = command.commands[0].item.id if isinstance(command, Macro) else command.item.id
+        new_id = added_id(command)
         self.select(new_id)
         return new_id
 
-    def _same_parent(self, ids):
-        p = self.document.product
-        return len({getattr(parent_of(p, i), "id", None) for i in ids}) == 1
-
-    def delete_selected(self):
+    def delete_selected(self) -> bool:
+        """Delete the selected items; more than one, or one that takes unions, members,
+        fastener links or costs with it, only after the user agreed to the list of what goes."""
         ids = self.selected_ids()
-        if ids:
-            self.editor.push(DeleteItems(ids))
+        if not ids:
+            return False
+        lines, ask = deletion_effects(self.document.product, ids)
+        if ask:
+            text = "This deletes:\n" + "\n".join(f"• {line}" for line in lines) + "\n\n(Undo brings it all back.)"
+            if not self.prompter.confirm("Delete", text):
+                return False
+        return self.editor.push(DeleteItems(ids))
+
+    def add_union_dialog(self, a=None, b=None) -> bool:
+        """Edit › Add union…: ask for the union (the current component is the first end)."""
+        p = self.document.product
+        if len(p.components) < 2:
+            self.editor.refuse("a union joins two components: add another component first")
+            return False
+        if a is None and p.kind_of(self.current_id()) == "component":
+            a = self.current_id()
+        command = self.prompter.ask_union(p, a, b)
+        if command is None or not self.editor.push(command):
+            return False
+        self.select(command.a)
+        return True
 
     def duplicate_selected(self):
         key = self.tree_model.id_at(self.tree.currentIndex())
@@ -721,10 +558,6 @@ class MainWindow(QMainWindow):
         ix = self.tree.currentIndex()
         if ix.isValid():
             self.tree.edit(ix.siblingAtColumn(0))
-
-    def _about(self):
-        QMessageBox.about(self, "About disasm-gui",
-                          "disasm-gui: robotic disassembly planning with visual-servoing costs.")
 
     # --- files dropped on the window -----------------------------------------------------------
     @staticmethod
@@ -750,23 +583,7 @@ class MainWindow(QMainWindow):
 
     # --- screenshots ---------------------------------------------------------------------------
     def screenshot(self, out, size=(1440, 900), select=None) -> bool:
-        """Lay the window out (offscreen works) and write it as a PNG. ``select``: an item
-        to show in the inspector (default: the first component with a pose)."""
-        from PySide6.QtWidgets import QApplication
+        """Lay the window out (offscreen works) and write it as a PNG (screenshots.py)."""
+        from .screenshots import window_screenshot
 
-        self.resize(*size)
-        self.show()
-        QApplication.processEvents()
-        self._default_dock_sizes()
-        self.tree.expandAll()
-        if select is None:
-            select = next((c.id for c in self.document.product.components if c.pose is not None), None)
-        if select is not None:
-            self.select(select)
-        self.worker.wait(60)  # the servo costs, so the picture does not depend on timing
-        QApplication.processEvents()
-        QApplication.processEvents()
-        QApplication.processEvents()
-        pixmap = self.grab()
-        return pixmap.save(str(out), "PNG")
-
+        return window_screenshot(self, out, size, select)
