@@ -429,6 +429,8 @@ def cmd_infer(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
+    check_output(args.json)
+    check_output(args.write)
     try:
         result = inference.infer(product, tolerance=args.tolerance)
     except (MeshError, ValueError) as exc:  # validation reports these first; belt and braces
@@ -467,7 +469,7 @@ def cmd_import(args) -> int:
     src = Path(args.assembly)
     out = Path(args.out) if args.out else Path.cwd() / (src.stem + ".yaml")
     if out.exists() and not args.force:
-        raise UsageError(f"{out} exists: give another --out, or --force to replace it")
+        raise UsageError(f"{printable(out)} exists: give another --out, or --force to replace it")
     words = tuple(w.strip() for w in args.fastener_words.split(",") if w.strip()) if args.fastener_words is not None \
         else importing.FASTENER_WORDS
     costs = dict(args.cost) if args.cost else None
@@ -475,7 +477,8 @@ def cmd_import(args) -> int:
         product, result = importing.import_assembly(src, out, words, args.up, costs, args.tolerance)
     except importing.AssemblyError as exc:
         raise UsageError(str(exc)) from None
-    save_product(product, out)
+    check_output(out)
+    save_product(product, out, keep_layout=False)  # a new product: --force replaces, not edits
     problems = check_file(out)
     print(f"wrote {out}: {len(product.components)} components, {len(product.fasteners)} fasteners, "
           f"{len(product.subassemblies)} subassemblies, {len(product.unions)} unions "

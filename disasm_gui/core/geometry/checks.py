@@ -7,8 +7,9 @@ from pathlib import Path
 
 from ..product.model import MESH
 from ..product.problems import Problem
-from .meshes import MeshError
-from .shapes import coal_pieces, mesh_path
+
+# numpy, Coal and the mesh readers are imported only for a product that has a mesh: loading
+# every other product (``disasm validate``) does not pay for them.
 
 
 def mesh_problems(product, base_dir=None) -> list:
@@ -21,6 +22,9 @@ def mesh_problems(product, base_dir=None) -> list:
             shape = item.shape
             if shape is None or shape.kind != MESH or not shape.mesh or not shape.scale > 0:
                 continue
+            from .meshes import MeshError
+            from .shapes import coal_pieces, mesh_path
+
             if not mesh_path(shape, base_dir).is_file():
                 continue  # validation already says the file is missing
             try:

@@ -829,11 +829,11 @@ def _base_text(path, product):
     return None, None
 
 
-def save_product(product: Product, path) -> None:
+def save_product(product: Product, path, keep_layout: bool = True) -> None:
     """Save safely (``files.write_text``: atomic, symlink followed, mode kept) as an edit of
-    the file on disk (``product_text``). Raises ProductError (the file untouched) when it
-    cannot be written."""
-    base, base_dir = _base_text(path, product)
+    the file on disk (``product_text``; ``keep_layout=False``: a fresh dump). Raises
+    ProductError (the file untouched) when it cannot be written."""
+    base, base_dir = _base_text(path, product) if keep_layout else (None, None)
     text = product_text(product, base, base_dir)
     try:
         atomic_write_text(path, text)
