@@ -473,11 +473,11 @@ def cmd_import(args) -> int:
     words = tuple(w.strip() for w in args.fastener_words.split(",") if w.strip()) if args.fastener_words is not None \
         else importing.FASTENER_WORDS
     costs = dict(args.cost) if args.cost else None
+    check_output(out)  # before the work
     try:
         product, result = importing.import_assembly(src, out, words, args.up, costs, args.tolerance)
     except importing.AssemblyError as exc:
         raise UsageError(str(exc)) from None
-    check_output(out)
     save_product(product, out, keep_layout=False)  # a new product: --force replaces, not edits
     problems = check_file(out)
     print(f"wrote {out}: {len(product.components)} components, {len(product.fasteners)} fasteners, "
