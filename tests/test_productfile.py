@@ -19,7 +19,10 @@ PRODUCTS = sorted((ROOT / "products").glob("*.yaml"))
 
 @pytest.mark.parametrize("path", PRODUCTS, ids=lambda p: p.name)
 def test_bundled_products_load_and_round_trip(path, tmp_path):
+    import shutil
+
     product = load_product(path)
+    shutil.copytree(path.parent / "meshes", tmp_path / "meshes")  # mesh paths are relative
     out = tmp_path / path.name
     save_product(product, out)
     again = load_product(out)
