@@ -66,7 +66,7 @@ def check_ids(product, items=(), tools=(), what="item", kinds=None):
         if x not in known:
             kind_words = ", ".join(kinds[:-1]) + " or " + kinds[-1] if len(kinds) > 1 else kinds[0]
             hint = did_you_mean(x, known).replace(" (did you mean", "; did you mean").rstrip(")")
-            raise UsageError(f"unknown {what} '{printable(x)}' (no {kind_words} has that id){hint}")
+            raise UsageError(f"unknown {what} '{printable(x)}': no {kind_words} has that id{hint}")
     tool_ids = [t.id for t in product.tools]
     for t in tools:
         if t not in tool_ids:

@@ -39,7 +39,7 @@ def test_did_you_mean_picks_the_nearest():
 
 
 @pytest.mark.parametrize("args, expected", [
-    (("plan", PC, "--target", "ram"), "unknown target 'ram' (no component or subassembly has that id); did you mean 'ram1' or 'ram2'?"),
+    (("plan", PC, "--target", "ram"), "unknown target 'ram': no component or subassembly has that id; did you mean 'ram1' or 'ram2'?"),
     (("plan", PC, "--target", "ram1", "--exclude-item", "side_covr"), "did you mean 'side_cover'?"),
     (("servo", PC, "--item", "hdd", "--tool", "sucton"), "did you mean 'suction'?"),
 ])

@@ -31,9 +31,10 @@ def test_open_path_reports_a_bad_calibration_and_a_merge_key(make_window, tmp_pa
         "  - &g {id: gripper, name: Parallel gripper, change_cost: 2.0}\n  - {<<: *g, id: g2}"))
     w = make_window(None)
     for name, where in (("cal.yaml", "camera.calibration"), ("merge.yaml", "tools[2]")):
-        assert w.open_path(str(tmp_path / name), ask=False) is False
-        title, intro, problems = prompter.problem_reports[-1]
-        assert any(p.path.startswith(where) for p in problems), problems
+        w.open_path(str(tmp_path / name), ask=False)  # no exception: the file opens with its problems
+        shown = [p.path for p in w.problems_panel.model.problems()]
+        reported = [p.path for _t, _i, problems in prompter.problem_reports for p in problems]
+        assert any(p.startswith(where) for p in shown + reported), (shown, reported)
 
 
 def test_autosave_into_an_unwritable_folder_says_so_once(make_window, tmp_path):

@@ -756,10 +756,11 @@ def _dump_block(value) -> str:
                      default_flow_style=False)
 
 
-def _form_of(text, base_dir=None):
+def _form_of(text, base_dir=None, unknown=None):
     """(``product_to_dict`` of what ``text`` reads as, its node tree), or (None, None) when
     it does not read as a product whose every list entry became a model object (the
-    writer then dumps afresh)."""
+    writer then dumps afresh). ``unknown`` (a list) receives the paths of keys the product
+    does not know (a misspelt key): a save removes them, as the product cannot hold them."""
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
@@ -769,9 +770,11 @@ def _form_of(text, base_dir=None):
         data, problems = yamlnodes.plain_data(root)
         if not isinstance(data, dict) or problems:
             return None, None
-        product, _structural, index = product_from_data(data, None, base_dir)
+        product, structural, index = product_from_data(data, None, base_dir)
         if product is None:
             return None, None
+        if unknown is not None:
+            unknown += [p.path for p in structural if p.message.startswith("unknown key '")]
         for section, kept in index.items():
             entries = data.get(section)
             if len(kept) != (len(entries) if isinstance(entries, list) else 0):
@@ -800,17 +803,19 @@ def product_text(product: Product, base: str = None, base_dir=None) -> str:
 
 def _product_text(product, base, base_dir):
     if base is not None:
-        old, root = _form_of(base, base_dir)
+        unknown = []
+        old, root = _form_of(base, base_dir, unknown)
         if old is not None:
             new = product_to_dict(product)
-            if old == new:
+            if old == new and not unknown:
                 return base
             from . import yamlpatch
 
-            patched = yamlpatch.patch_text(base, root, old, new, _dump_block)
+            patched = yamlpatch.patch_text(base, root, old, new, _dump_block, remove=unknown)
             if patched is not None:
                 text, structural = patched
-                if not structural or _form_of(text, base_dir)[0] == new:
+                again = []
+                if not structural or (_form_of(text, base_dir, again)[0] == new and not again):
                     return text
     return dump_product_text(product)
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import re
 
 import yaml
 
@@ -275,15 +276,44 @@ class _Patcher:
         return out
 
 
-def patch_text(base: str, root, old_form: dict, new_form: dict, dump_block):
+_PATH_PART = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
+
+
+def _entry_at(root, path):
+    """(mapping node, key node, value node) of the key at a document path such as
+    ``components[1].colour``; ValueError when the path does not lead there."""
+    parts = [(m.group(1), m.group(2)) for m in _PATH_PART.finditer(path)]
+    node, parent, key_node = root, None, None
+    for name, index in parts:
+        if index is not None:
+            if not isinstance(node, yaml.SequenceNode) or int(index) >= len(node.value):
+                raise ValueError(f"no list entry at {path}")
+            node, parent, key_node = node.value[int(index)], None, None
+            continue
+        if not isinstance(node, yaml.MappingNode):
+            raise ValueError(f"no mapping at {path}")
+        found = [(k, v) for k, v in node.value if _plain_key(k) == name]
+        if len(found) != 1:
+            raise ValueError(f"no single key at {path}")
+        parent, (key_node, node) = node, found[0]
+    if parent is None:
+        raise ValueError(f"{path} is not a key")
+    return parent, key_node, node
+
+
+def patch_text(base: str, root, old_form: dict, new_form: dict, dump_block, remove=()):
     """(text, structural): the base text (composed as ``root``) edited so that it reads as
-    ``new_form`` (it reads as ``old_form`` now), and whether any edit was more than a
-    scalar's new text (each of those is checked to read back as its value; the caller
-    reads a structural result back whole). None when the edit cannot be made in place."""
+    ``new_form`` (it reads as ``old_form`` now) with the keys at the paths ``remove``
+    deleted, and whether any edit was more than a scalar's new text (each of those is
+    checked to read back as its value; the caller reads a structural result back whole).
+    None when the edit cannot be made in place."""
     if not isinstance(root, yaml.MappingNode):
         return None
     patcher = _Patcher(base, dump_block)
     try:
+        for path in remove:
+            parent, key_node, value_node = _entry_at(root, path)
+            patcher.delete_entry(parent, key_node, value_node)
         patcher.value(root, old_form, new_form)
         return patcher.result(), patcher.structural
     except (ValueError, IndexError, AttributeError, TypeError):
