@@ -622,9 +622,45 @@ def _restore_sigint() -> None:
         pass
 
 
+# The C extensions a command needs, imported first with Ctrl+C held back: numpy interrupted
+# half-way through its import is left broken (a later use crashes the process), so these
+# imports finish and the interrupt is acted on right after.
+NATIVE_IMPORTS = {
+    "matrices": ("numpy",),
+    "plan": ("numpy", "pinocchio", "coal"),
+    "servo": ("numpy", "pinocchio", "coal"),
+    "costs": ("numpy", "pinocchio", "coal"),
+    "infer": ("numpy", "coal"),
+    "import": ("numpy", "coal"),
+}
+
+
+def _import_native(names) -> None:
+    import importlib
+    import signal
+
+    held = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    except ValueError:  # not the main thread: nothing to hold back
+        previous = None
+    try:
+        for name in names:
+            try:
+                importlib.import_module(name)
+            except ImportError:
+                pass  # the command's own import says what is missing
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    if held:
+        raise KeyboardInterrupt
+
+
 def _run(args) -> int:
     from .core.product.problems import ProductError
 
+    _import_native(NATIVE_IMPORTS.get(args.command, ()))
     try:
         return args.func(args)
     except UsageError as exc:

@@ -382,7 +382,7 @@ def cases() -> list:
     # the clock starts when the program's own imports are under way)
     for delay in (0.0, 0.02, 0.1, 0.4, 0.8, 1.5):
         c.append(Case(f"signals: SIGINT {delay} s after numpy starts loading", "signals",
-                      lambda tmp: ["plan", str(DESKTOP), "--target", "ram1"], expect=(0, 130),
+                      lambda tmp: ["costs", str(DESKTOP)], expect=(0, 130),
                       sigint_after=("numpy", delay)))
     return c
 
