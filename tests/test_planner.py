@@ -715,3 +715,17 @@ def test_bound_with_tool_change_chains_is_admissible_from_random_states(seed):
         assert search.heuristic(E, Fr, m) <= want + 1e-9
         if search.use_chains:
             assert search.change_bound(E, Fr, m) >= 0.0
+
+
+@pytest.mark.parametrize("seed", range(8300, 8380))
+def test_free_tool_changes_equal_brute_force(seed):
+    """With every change cost 0 the planner forgets the mounted tool and takes required
+    fasteners at once; the optimum stays the exhaustive one."""
+    rng = random.Random(seed)
+    product = small_product(seed, 4, 8)
+    for tool in product.tools:
+        tool.change_cost = 0.0
+    servo = random_servo_table(product, seed, inf_share=0.03)
+    offenders = random_offenders(product, seed, share=0.2) if seed % 2 else None
+    for target in rng.sample(targets(product), min(3, len(targets(product)))):
+        check_against_brute_force(product, target, servo, offenders=offenders)

@@ -238,6 +238,8 @@ class Search:
         self.movers_memo = {}
         self.chain_memo = {}
         self.use_chains = any(c > 0.0 for c in r.change) and len(self.columns) > 1
+        # no tool change costs anything: states need not remember the mounted tool
+        self.free_changes = all(c == 0.0 for c in r.change)
         self.h_memo = {}
         self.vec_memo = {}
         self.required_memo = {}
@@ -626,14 +628,25 @@ class Search:
         """A step some optimal completion from (E, Fr, m) starts with, or None.
 
         - A fastener every completion must remove, enabled, whose cheapest tool is the
-          mounted one: doing it now costs no change and nothing later costs more.
+          mounted one (or any tool, when no tool change costs anything): doing it now
+          costs no change and nothing later costs more.
         - An item every completion must extract, enabled, with no union left to separate:
           it costs nothing, mounts nothing and splits no workpiece that a union or closure
           still joins.
         """
         r = self.rules
         fmask, _umask, L, _extra, _uvec = self.required(E)
-        if m >= 0:
+        if self.free_changes:
+            # no change costs at all: the mounted tool never matters, so a required fastener
+            # enabled with its cheapest tool goes first (monotone: it disables nothing)
+            for j in bits(fmask & ~Fr):
+                costs = r.fcosts[j]
+                if costs and r.is_free(E, r.fparent[j]):
+                    t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+                    if not r.fastener_blocked(j, E, Fr) >> t & 1:
+                        b, s = costs[t]
+                        return (b + s, E, Fr | (1 << j), -1, ("unfasten", j, t))
+        elif m >= 0:
             for j in bits(fmask & ~Fr):
                 costs = r.fcosts[j]
                 if (m in costs and r.is_free(E, r.fparent[j])
@@ -662,6 +675,12 @@ class Search:
             if Fr >> j & 1:
                 continue
             nFr = Fr | (1 << j)
+            if self.free_changes:  # one successor: the cheapest tool; the state keeps no tool
+                usable = r.fastener_tools(j, E, Fr)
+                if usable:
+                    t = min(usable, key=lambda u: (usable[u][0] + usable[u][1], u))
+                    out.append((usable[t][0] + usable[t][1], E, nFr, -1, ("unfasten", j, t)))
+                continue
             for t, (b, s) in r.fastener_tools(j, E, Fr).items():
                 cost = b + s + (change[t] if t != m else 0.0)
                 out.append((cost, E, nFr, t, ("unfasten", j, t)))
@@ -677,6 +696,10 @@ class Search:
                     for e, (cost, order) in seps.items()
                 )
             nE = E | (1 << x)
+            if self.free_changes:
+                cost, order = min(((c, o) for _e, c, o in seps), key=lambda co: co[0])
+                out.append((cost, nE, Fr, -1, ("remove", x, order)))
+                continue
             for e, cost, order in seps:
                 out.append((cost, nE, Fr, e, ("remove", x, order)))
         return out
