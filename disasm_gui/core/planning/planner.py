@@ -769,11 +769,17 @@ class Search:
         actions.reverse()
         return actions
 
+    MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
+             "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo")
+
+    def _entries(self) -> int:
+        """Entries in the search's memo tables (what freeing them costs)."""
+        return (len(self.h_memo) + len(self.choice_memo) + 4 * len(self.required_memo)
+                + 2 * len(self.enabled_memo) + len(self.removal_memo) + 2 * len(self.chain_memo))
+
     def release(self):
         """Drop the search tables (the memory goes back before the plan is returned)."""
-        for name in ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo",
-                     "vec_memo", "required_memo", "choice_memo", "uw_rows", "movers_memo",
-                     "chain_memo"):
+        for name in self.MEMOS:
             setattr(self, name, {})
 
     def _memory_full(self) -> bool:
@@ -873,7 +879,7 @@ class Search:
                 stop = "max_states"
             elif task is not None and task.cancelled:
                 stop = "cancelled"
-            elif (time.monotonic() + TEARDOWN_PER_ENTRY * (len(heap) + len(best_g) + len(self.h_memo))
+            elif (time.monotonic() + TEARDOWN_PER_ENTRY * (len(heap) + 2 * len(best_g) + self._entries())
                   > self.deadline):
                 # freeing the open list and the tables takes time too: stop early enough for it
                 stop = "time"

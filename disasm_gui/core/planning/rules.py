@@ -121,30 +121,33 @@ class Rules:
             tuple(self.item_index[c] for c in f.fastens if c in self.item_index)
             for f in product.fasteners
         ]
+        fastening = [0] * n  # per component: the fasteners fastening it
+        for j, comps in enumerate(self.fastens):
+            for c in comps:
+                fastening[c] |= 1 << j
         self.holding = [0] * n
         for i in range(n):
-            for j, f in enumerate(self.fasteners):
-                if f in fbelow[i]:
-                    continue
-                if any(self.inside[i] >> c & 1 for c in self.fastens[j]):
-                    self.holding[i] |= 1 << j
+            m = 0
+            for c in self.inside_list[i]:
+                m |= fastening[c]
+            for f in fbelow[i]:
+                m &= ~(1 << self.fastener_index[f])
+            self.holding[i] = m
         self.holding_list = [_bits(m) for m in self.holding]
 
         # --- unions ---------------------------------------------------------------------------
         self.unions = list(product.unions)
         self.uend = [(self.item_index[u.a], self.item_index[u.b]) for u in self.unions]
         # touching[X]: (union index, its end outside inside(X)) for unions crossing X's border
-        self.touching = []
-        for i in range(n):
-            ins = self.inside[i]
-            row = []
-            for k, (p, q) in enumerate(self.uend):
-                pin, qin = ins >> p & 1, ins >> q & 1
-                if pin and not qin:
-                    row.append((k, q))
-                elif qin and not pin:
-                    row.append((k, p))
-            self.touching.append(tuple(row))
+        # (the items holding exactly one end are the ends' lines below their common ancestor)
+        rows = [[] for _ in range(n)]
+        for k, (p, q) in enumerate(self.uend):
+            for end, other in ((p, q), (q, p)):
+                for x in (end, *self.anc[end]):
+                    if self.inside[x] >> other & 1:
+                        break
+                    rows[x].append((k, other))
+        self.touching = [tuple(sorted(row)) for row in rows]
         # closers of each component: (closer, route labels (() without route), union index);
         # a closer with a list of labels belongs to each of those routes (SPEC §6)
         closers = defaultdict(list)
