@@ -729,3 +729,43 @@ def test_free_tool_changes_equal_brute_force(seed):
     offenders = random_offenders(product, seed, share=0.2) if seed % 2 else None
     for target in rng.sample(targets(product), min(3, len(targets(product)))):
         check_against_brute_force(product, target, servo, offenders=offenders)
+
+
+@pytest.mark.parametrize("seed", range(8400, 8460))
+def test_retool_gives_a_fixed_order_its_cheapest_tools(seed):
+    """retool (the free-changes plan's order, given tools under the real change costs)
+    against every tool choice and separation order, enumerated by the reference code."""
+    from brute_force import _removal_by_end_tool
+    from disasm_gui.core.planning.planner import retool
+
+    rng = random.Random(seed)
+    product = small_product(seed, 3, 7)
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    rules = Rules(product, servo)
+    for target in rng.sample(targets(product), min(2, len(targets(product)))):
+        try:
+            plan = plan_optimal(product, target, servo)
+        except UnreachableTarget:
+            continue
+        seq = [(s.action, s.item) for s in plan.steps if s.action != "separate"]
+        actions = [("unfasten", rules.fastener_index[i], 0) if a == "unfasten"
+                   else ("remove", rules.item_index[i], ()) for a, i in seq]
+        got = retool(rules, actions, rules.state_bits(None))
+        w = World(product, servo)
+        layer = {product.planner.initial_tool: 0.0}
+        extracted, removed = set(), set()
+        for a, i in seq:
+            nxt = {}
+            for tool, c in layer.items():
+                if a == "unfasten":
+                    for t, v in w.tool_costs(w.fasteners[i].costs, i).items():
+                        total = c + v + (w.change[t] if t != tool else 0.0)
+                        nxt[t] = min(nxt.get(t, math.inf), total)
+                else:
+                    options = [w.tool_costs(u.costs, i) for u in w.open_unions(i, extracted)]
+                    for t, v in _removal_by_end_tool(w, options, tool).items():
+                        nxt[t] = min(nxt.get(t, math.inf), c + v)
+            (removed if a == "unfasten" else extracted).add(i)
+            layer = nxt
+        assert close(got[0], min(layer.values()))
+        assert got[0] <= plan.total_cost + 1e-9

@@ -42,6 +42,7 @@ the weighted and the exact A* (greedy dives not counted).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import gc
 import heapq
@@ -72,6 +73,7 @@ TEARDOWN_PER_ENTRY = 7e-7  # s to free one open-list entry with its table rows (
 WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
 WEIGHTED_BUDGET = 20000  # ... expands at most this many states
 WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
+FREE_SHARE = 0.25  # with tool changes on, the free-changes plan first gets this share
 TOL = 1e-9
 MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of resident memory at which a search stops with its best plan
 MEMORY_EVERY = 512  # expansions between memory checks
@@ -130,6 +132,59 @@ def relevant(rules: Rules, target: int):
         ftodo.extend(rules.holding_list[x])
         offenders_of(rules.item_offenders[x])
     return items, fasteners
+
+
+def retool(rules: Rules, actions, start):
+    """The cheapest tools and separation orders for a fixed sequence of unfasten / remove
+    actions from ``start`` (E, Fr, mounted tool): a shortest path over the mounted tool
+    after each action. Returns (cost, actions) or None when the sequence is not valid."""
+    E, Fr, m0 = start
+    change = rules.change
+    layers = []  # per action: {tool after it: (cost, tool before it, action)}
+    costs = {m0: 0.0}
+    for act in actions:
+        nxt = {}
+        if act[0] == "unfasten":
+            j = act[1]
+            usable = rules.fastener_tools(j, E, Fr)
+            if Fr >> j & 1 or not usable or not rules.is_free(E, rules.fparent[j]):
+                return None
+            for m, c in costs.items():
+                for t, (b, sv) in usable.items():
+                    v = c + b + sv + (change[t] if t != m else 0.0)
+                    if v < nxt.get(t, (INF,))[0]:
+                        nxt[t] = (v, m, ("unfasten", j, t))
+            Fr |= 1 << j
+        else:
+            x = act[1]
+            if rules.holding[x] & ~Fr:
+                return None
+            blocked = rules.blocked_tools(x, E, Fr)
+            opened, _why = rules.removal(x, E, Fr, blocked)
+            if opened is None:
+                return None
+            options = [{t: b + sv for t, (b, sv) in rules.union_costs(k, x).items()
+                        if not blocked >> t & 1} for k in opened]
+            for m, c in costs.items():
+                for e, (v, order) in best_separations(options, m, change).items():
+                    if c + v < nxt.get(e, (INF,))[0]:
+                        nxt[e] = (c + v, m, ("remove", x, tuple((opened[i], t) for i, t in order)))
+            E |= 1 << x
+        if not nxt:
+            return None
+        layers.append(nxt)
+        costs = {t: v[0] for t, v in nxt.items()}
+    if not layers:
+        return 0.0, []
+    end = min(costs, key=lambda t: costs[t])
+    total = costs[end]
+    out = []
+    for layer in reversed(layers):
+        _v, before, act = layer[end]
+        out.append(act)
+        end = before
+    out.reverse()
+    return total, out
 
 
 def relevant_pairs(product, target: str, exclude_tools=(), exclude_items=(), offenders=None) -> list:
@@ -751,6 +806,10 @@ class Search:
         if result is None:
             return False
         cost, actions = result
+        if not self.free_changes and (self.incumbent is None or cost < self.incumbent[0] - TOL):
+            better = retool(self.rules, actions, self.start)  # same order, best tools
+            if better is not None and better[0] < cost - TOL:
+                cost, actions = better
         if self.incumbent is None or cost < self.incumbent[0] - TOL:
             self.incumbent = (cost, actions)
             if self.on_incumbent is not None:
@@ -841,12 +900,43 @@ class Search:
                 heapq.heappush(heap, (ng + weight * h, ng, seq, nkey))
                 seq += 1
 
+    def _free_first(self):
+        """With tool changes on: plan first as if changes were free (an easier search:
+        the states forget the tool), then give that plan's order its best tools with
+        the real change costs. Its cost, proven or bounded, also bounds the real optimum
+        from below (changes only add)."""
+        free_rules = copy.copy(self.rules)
+        free_rules.change = [0.0] * len(self.rules.change)
+        now = time.monotonic()
+        budget = None
+        if self.max_expansions is not None:
+            budget = max(1, int(FREE_SHARE * self.max_expansions))
+        sub = Search(free_rules, self.target, self.start, 0.0, None, budget,
+                     deadline=now + FREE_SHARE * max(0.0, self.deadline - now),
+                     memory_limit=self.memory_limit)
+        result = sub.run()
+        self.expanded += sub.expanded
+        self.timing_cut = self.timing_cut or sub.timing_cut
+        sub.release()
+        if result is None:
+            return
+        cost, actions, proven, lower = result
+        self.free_lower = cost if proven else lower
+        better = retool(self.rules, actions, self.start)
+        if better is not None:
+            self._offer(better)
+
     def run(self):
         """Returns (cost, actions, optimal, lower bound)."""
         E0, Fr0, m0 = self.start
         t = self.target
         h0 = self.heuristic(E0, Fr0, m0)
         self._offer(self.dive(E0, Fr0, m0, 0.0, []))
+        self.free_lower = 0.0
+        if not self.free_changes and (self.incumbent is None or self.incumbent[0] > h0 + TOL):
+            self._free_first()
+        if self.incumbent is not None and self.incumbent[0] <= max(h0, self.free_lower) + TOL:
+            return self.incumbent[0], self.incumbent[1], True, self.incumbent[0]
         if self.incumbent is None or self.incumbent[0] > h0 + TOL:
             span = max(0.0, self.deadline - time.monotonic())
             budget = WEIGHTED_BUDGET
@@ -867,7 +957,7 @@ class Search:
             if g > best_g.get(key, INF) + TOL:
                 continue  # stale entry
             lower = max(lower, f)
-            if self.incumbent is not None and f >= self.incumbent[0] - TOL:
+            if self.incumbent is not None and max(f, self.free_lower) >= self.incumbent[0] - TOL:
                 # nothing left open can beat the incumbent
                 return self.incumbent[0], self.incumbent[1], True, self.incumbent[0]
             if E >> t & 1:
@@ -900,7 +990,8 @@ class Search:
                     self._offer(self.dive(E, Fr, m, g, self.path(key, parents)))
                 if self.incumbent is None:
                     raise Cancelled()
-                return self.incumbent[0], self.incumbent[1], False, min(f, self.incumbent[0])
+                bound = max(f, self.free_lower)
+                return self.incumbent[0], self.incumbent[1], False, min(bound, self.incumbent[0])
             self.expanded += 1
             if self.expanded % DIVE_EVERY == 0:
                 self._offer(self.dive(E, Fr, m, g, self.path(key, parents), bounded=True))
