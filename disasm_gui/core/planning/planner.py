@@ -23,21 +23,30 @@ the closer's line: nothing else can split the two workpieces in time. The operat
 are the holding fasteners of L not yet removed and the unions crossing the border of an
 item of L whose two ends are still in one workpiece (they must end up in different ones,
 and workpieces only split by separating such a union); each costs at least its cheapest
-cost with a tool of a set S (a union with the smallest servo cost of any item that could
-move it), plus the change costs of S's tools other than the mounted one, minimised over
-S. When several routes are open for a closed component, at least one route's closers
-must go: the cheapest route's extra operations are added, for route choices whose
-operations do not overlap.
+cost with a tool of a set S (a union: over the items that can still separate it — those
+below the ends' common workpiece on the two ends' lines, never the closed side of a
+closure without route), plus the change costs of S's tools other than the mounted one,
+minimised over S. When several routes are open for a closed component, at least one
+route's closers must go: the cheapest route's extra operations are added, for route
+choices whose operations do not overlap. With change costs, a second bound: the
+operations at their cheapest tools plus the changes forced along the dearest chain of
+operations that every completion does in a fixed order with a known tool
+(``change_bound``); the heuristic is the larger of the two.
 
 Pruning that keeps an optimal plan (``forced``): a required fastener whose cheapest tool
-is mounted is unfastened at once; a landmark item with no union left to separate is
-extracted at once.
+is mounted (any tool, when no change costs anything) is unfastened at once; a landmark
+item with no union left to separate is extracted at once. When no change costs
+anything, states do not remember the mounted tool.
 
-Anytime: a greedy dive and a short weighted A* (f = g + 5h) give a first plan; the A*
-then prunes with it. When the search cannot finish within the time limit (or is
-cancelled) the best plan so far comes back with ``optimal: false`` and the smallest
-f-value left open as a lower bound. ``states_expanded`` counts the states expanded by
-the weighted and the exact A* (greedy dives not counted).
+Anytime: a greedy dive and a short weighted A* (f = g + 5h) give a first plan; with
+change costs, first the plan with changes made free (a quarter of the time), whose
+order is then given its cheapest tools (``retool``, done to every incumbent) and whose
+cost bounds the real optimum from below. The A* then prunes with the incumbent. When
+the search cannot finish within the time limit, the expansion budget or the memory
+limit (or is cancelled) the best plan so far comes back with ``optimal: false``, the
+limit that stopped it, and the smallest f-value left open as a lower bound.
+``states_expanded`` counts the states expanded by the weighted and the exact A* and
+the free-changes search (greedy dives not counted).
 """
 
 from __future__ import annotations
@@ -688,6 +697,8 @@ class Search:
         - An item every completion must extract, enabled, with no union left to separate:
           it costs nothing, mounts nothing and splits no workpiece that a union or closure
           still joins.
+        - With free tool changes: an item every completion must extract, enabled, that is
+          the only item able to separate each of its open unions (``_only_mover``).
         """
         r = self.rules
         fmask, _umask, L, _extra, _uvec = self.required(E)
@@ -715,7 +726,19 @@ class Search:
             got = self._removal_options(y, E)
             if got is not None and not got[0]:
                 return (0.0, E | (1 << y), Fr, m, ("remove", y, ()))
+            if (got is not None and self.free_changes and not r.item_offenders[y]
+                    and self._only_mover(y, E, got[0])):
+                order = tuple((k, min(opt, key=lambda t: (opt[t], t))) for k, opt in zip(*got))
+                cost = math.fsum(got[1][i][t] for i, (_k, t) in enumerate(order))
+                return (cost, E | (1 << y), Fr, -1, ("remove", y, order))
         return None
+
+    def _only_mover(self, y: int, E: int, opened) -> bool:
+        """Whether y is the only item that can ever separate each of its open unions: its
+        removal then costs the same whenever it happens (with free tool changes and no
+        offenders), and doing it now disables nothing, so some optimal plan does it now."""
+        w = self.rules.workpiece_above(E, y)
+        return all(self._movers_in(k, w) == (y,) for k in opened)
 
     def successors(self, E: int, Fr: int, m: int):
         """(cost, E', Fr', m', action) for every enabled step in the relevant part."""
