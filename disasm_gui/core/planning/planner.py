@@ -301,6 +301,9 @@ class Search:
         self.uw_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
+        self.choice_span = {}
+        self.f_cheapest = {}
+        self.pair_rows = {}
         self.use_chains = any(c > 0.0 for c in r.change) and len(self.columns) > 1
         # no tool change costs anything: states need not remember the mounted tool
         self.free_changes = all(c == 0.0 for c in r.change)
@@ -601,11 +604,67 @@ class Search:
                         for of, ou in rows
                     )
                     extra.append((priced, span_f, span_u))
-            uvec = self.zero_row.copy()
-            for k in bits(umask):
-                uvec += self._union_row_in(k, r.workpiece(E, r.uend[k][0]))
+            span = span_u = 0  # the operations the route choices look at
+            for _priced, span_f, su in extra:
+                span |= span_f
+                span_u |= su
+            uvec = self._unions_vector(E, umask, L, span_u)
+            self.choice_span[E] = span
             got = self.required_memo[E] = (fmask, umask, L, tuple(extra), uvec)
         return got
+
+    def _pair_row(self, k: int, x: int):
+        key = (k, x)
+        row = self.pair_rows.get(key)
+        if row is None:
+            row = self.pair_rows[key] = self._row(
+                {t: b + s for t, (b, s) in self.rules.union_costs(k, x).items()})
+        return row
+
+    def _unions_vector(self, E: int, umask: int, L: int, span_u: int):
+        """Per tool column, a lower bound of separating the unions in ``umask``.
+
+        Each union is separated by one of the items that can still do it. An item x
+        outside the landmarks L is extracted only for that, and then every union crossing
+        its border that still joins its workpiece (and is not counted otherwise: not in
+        ``umask``, not in a route choice's ``span_u``) must be separated too, at its
+        cheapest. That extra cost S(x) is shared: each such union's cost is divided among
+        the outside items needing it, and S(x) among the unions x could separate. So
+        Σ_k min_x [cost(k, x) + S(x)/n_x (x outside L)] never counts an operation twice."""
+        r = self.rules
+        movers = []
+        uses = {}
+        for k in bits(umask):
+            ms = self._movers_in(k, r.workpiece(E, r.uend[k][0]))
+            movers.append((k, ms))
+            for x in ms:
+                if not L >> x & 1:
+                    uses[x] = uses.get(x, 0) + 1
+        need = {}
+        count = {}
+        for x in uses:
+            w = r.workpiece_above(E, x)
+            ks = [k2 for k2, o in r.touching[x]
+                  if not (umask >> k2 & 1) and not (span_u >> k2 & 1) and r.workpiece(E, o) == w]
+            need[x] = ks
+            for k2 in ks:
+                count[k2] = count.get(k2, 0) + 1
+        share = {}
+        for x, ks in need.items():
+            extra = self.zero_row.copy()
+            for k2 in ks:
+                extra += self._union_row(k2) / count[k2]
+            share[x] = extra / uses[x]
+        uvec = self.zero_row.copy()
+        for k, ms in movers:
+            best = None
+            for x in ms:
+                row = self._pair_row(k, x)
+                if x in share:
+                    row = row + share[x]
+                best = row if best is None else np.minimum(best, row)
+            uvec += best if best is not None else INF
+        return uvec
 
     def _cheapest_fastener(self, j: int) -> float:
         return float(self._fastener_row(j)[-1])
@@ -643,7 +702,7 @@ class Search:
     def heuristic(self, E: int, Fr: int, m: int) -> float:
         fmask, _umask, _L, extra, uvec = self.required(E)
         if extra:
-            key = (E, Fr)
+            key = (E, Fr & self.choice_span[E])
             c = self.choice_memo.get(key)
             if c is None:
                 c = self.choice_memo[key] = self._choice_cost(extra, Fr)
@@ -754,10 +813,18 @@ class Search:
                 continue
             nFr = Fr | (1 << j)
             if self.free_changes:  # one successor: the cheapest tool; the state keeps no tool
-                usable = r.fastener_tools(j, E, Fr)
-                if usable:
-                    t = min(usable, key=lambda u: (usable[u][0] + usable[u][1], u))
-                    out.append((usable[t][0] + usable[t][1], E, nFr, -1, ("unfasten", j, t)))
+                if r.fastener_offenders[j]:
+                    usable = r.fastener_tools(j, E, Fr)
+                    if usable:
+                        t = min(usable, key=lambda u: (usable[u][0] + usable[u][1], u))
+                        out.append((usable[t][0] + usable[t][1], E, nFr, -1, ("unfasten", j, t)))
+                else:
+                    got = self.f_cheapest.get(j)
+                    if got is None:
+                        costs = r.fcosts[j]
+                        t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+                        got = self.f_cheapest[j] = (costs[t][0] + costs[t][1], ("unfasten", j, t))
+                    out.append((got[0], E, nFr, -1, got[1]))
                 continue
             for t, (b, s) in r.fastener_tools(j, E, Fr).items():
                 cost = b + s + (change[t] if t != m else 0.0)
@@ -852,7 +919,8 @@ class Search:
         return actions
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
-             "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo")
+             "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo",
+             "choice_span", "pair_rows")
 
     def _entries(self) -> int:
         """Entries in the search's memo tables (what freeing them costs)."""
