@@ -82,6 +82,7 @@ TEARDOWN_PER_ENTRY = 7e-7  # s to free one open-list entry with its table rows (
 WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
 WEIGHTED_BUDGET = 20000  # ... expands at most this many states
 WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
+REPORT_EVERY = 0.25  # s between progress reports to a task state
 FREE_SHARE = 0.25  # with tool changes on, the free-changes plan first gets this share
 TOL = 1e-9
 MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of resident memory at which a search stops with its best plan
@@ -222,6 +223,7 @@ class Search:
         self.memory_limit = memory_limit
         self.stopped = None  # why the search stopped early: "time", "memory", "max_states", "cancelled"
         self.timing_cut = False  # whether a clock or memory reading cut a phase short
+        self.last_report = time.monotonic()
         self.task = state
         self.max_expansions = max_expansions
         self.items, self.fasteners = relevant(r, target)
@@ -932,6 +934,14 @@ class Search:
         for name in self.MEMOS:
             setattr(self, name, {})
 
+    def _report_due(self) -> bool:
+        """Progress goes to the task state about every REPORT_EVERY seconds."""
+        now = time.monotonic()
+        if now - self.last_report < REPORT_EVERY:
+            return False
+        self.last_report = now
+        return True
+
     def _memory_full(self) -> bool:
         if self.memory_limit is None or resident_bytes() < self.memory_limit:
             return False
@@ -955,7 +965,8 @@ class Search:
         start_key = (E0, Fr0, m0)
         best_g = {start_key: 0.0}
         parents = {start_key: None}
-        heap = [(weight * self.heuristic(E0, Fr0, m0), 0.0, 0, start_key)]
+        h_start = self.heuristic(E0, Fr0, m0)
+        heap = [(weight * h_start, 0.0, 0, start_key)]
         seq = 1
         done = 0
         while heap and done < budget:
@@ -975,6 +986,10 @@ class Search:
                 return
             if done % MEMORY_EVERY == 0 and done and self._memory_full():
                 return
+            if self.task is not None and self.incumbent is not None and self._report_due():
+                inc = self.incumbent[0]
+                frac = h_start / inc if 0 < inc < INF else 0.0
+                self.task.progress(min(0.99, frac), f"{self.expanded} states; bound {h_start:.3f}, best {inc:.3f}")
             done += 1
             self.expanded += 1
             inc = self.incumbent[0] if self.incumbent is not None else INF
@@ -1002,10 +1017,16 @@ class Search:
         budget = None
         if self.max_expansions is not None:
             budget = max(1, int(FREE_SHARE * self.max_expansions))
-        sub = Search(free_rules, self.target, self.start, 0.0, None, budget,
+        def found(cost, actions):  # the free plans, retooled, are the main search's too
+            self._offer(retool(self.rules, actions, self.start))
+
+        sub = Search(free_rules, self.target, self.start, 0.0, self.task, budget, found,
                      deadline=now + FREE_SHARE * max(0.0, self.deadline - now),
                      memory_limit=self.memory_limit)
-        result = sub.run()
+        try:
+            result = sub.run()
+        except Cancelled:
+            result = None
         self.expanded += sub.expanded
         self.timing_cut = self.timing_cut or sub.timing_cut
         sub.release()
@@ -1066,7 +1087,7 @@ class Search:
                 stop = "time"
             elif self.expanded % MEMORY_EVERY == 0 and self.expanded and self._memory_full():
                 stop = "memory"
-            if task is not None and self.expanded % 1024 == 0 and self.expanded:
+            if task is not None and self._report_due():
                 inc = self.incumbent[0] if self.incumbent else INF
                 frac = lower / inc if 0 < inc < INF else 0.0
                 task.progress(min(0.99, frac), f"{self.expanded} states; bound {lower:.3f}, best {inc:.3f}")
