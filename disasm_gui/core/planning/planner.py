@@ -68,6 +68,7 @@ from ..product.moves import relevant_pairs as planning_pairs
 from ..progress import Cancelled
 from .rules import (
     INF,
+    _mask,
     ROOT,
     Rules,
     UnreachableTarget,
@@ -406,8 +407,10 @@ class Search:
           its members' removals and before undoing fasteners that are its members; an item
           that must carry a closer (or the far end of a stuck union) away before y.
 
-        Returns (nodes, preds): nodes[i] = (kind, index, tools) with kind "f" or "x" and
-        tools a tuple (empty: no tool known); preds[i] = node indices that come before i.
+        Returns (nodes, preds): nodes[i] = (kind, index, some, forced) with kind "f" or
+        "x", ``some`` the mask of tools one of which it must use (0: none known) and
+        ``forced`` the mask of tools a removal must each use; preds[i] = node indices
+        that come before i.
         None when the precedences form a cycle (then no bound is taken from them)."""
         got = self.chain_memo.get(E, False)
         if got is not False:
@@ -417,21 +420,21 @@ class Search:
         node_of = {}
         nodes = []
         for j in bits(fmask):
-            tools = tuple(r.fcosts[j])
             node_of[("f", j)] = len(nodes)
-            nodes.append(("f", j, tools if len(tools) == 1 else ()))
+            nodes.append(("f", j, _mask(r.fcosts[j]), 0))
         for y in bits(L):
             w = r.workpiece_above(E, y)
-            forced = set()
+            forced = some = 0
             for k, o in r.touching[y]:
                 if r.workpiece(E, o) != w:
                     continue
                 if self._movers_in(k, w) == (y,):
-                    usable = r.union_costs(k, y)
-                    if len(usable) == 1:
-                        forced.update(usable)
+                    usable = _mask(r.union_costs(k, y))
+                    some |= usable
+                    if usable & (usable - 1) == 0:
+                        forced |= usable
             node_of[("x", y)] = len(nodes)
-            nodes.append(("x", y, tuple(sorted(forced))))
+            nodes.append(("x", y, some, forced))
         preds = [[] for _ in nodes]
         for y in bits(L):
             i = node_of[("x", y)]
@@ -483,42 +486,48 @@ class Search:
         return got
 
     def change_bound(self, E: int, Fr: int, m: int) -> float:
-        """A lower bound of the tool-change cost every completion from (E, Fr, m) pays: the
-        most expensive chain of operations in precedence order whose tools are known. Along
-        any such chain, consecutive operations with different tools need a change to the
-        later one's tool in between (the first one: from the mounted tool); a removal that
-        must use several tools mounts each of them (and, ending on the tool it came in
-        with, that one again). Interleaving other operations cannot remove those changes."""
+        """A lower bound of the tool-change cost every completion from (E, Fr, m) pays,
+        from the dearest chain of operations in precedence order (``_chain_graph``).
+        Along a chain, the DP keeps the set of tools the last operation may have used
+        (the mounted tool at the start): an operation that must use one of its tools pays
+        the cheapest of their change costs unless the set meets them; a removal that must
+        use several tools (``forced``) mounts each of them, less the dearest one that may
+        be on already. Interleaving other operations cannot remove those changes, so
+        every chain's count is a lower bound and so is the largest."""
         graph = self._chain_graph(E)
         if graph is None:
             return 0.0
         nodes, preds = graph
         change = self.rules.change
-        best = []
+        start = 0 if m < 0 else 1 << m
+        best = []  # per node: {mask of the tools the last one may be: the dearest chain's bound}
         top = 0.0
-        for i, (kind, index, tools) in enumerate(nodes):
-            into = {m: 0.0}
+        for i, (kind, index, some, forced) in enumerate(nodes):
+            into = {start: 0.0}
             for p in preds[i]:
-                for a, v in best[p].items():
-                    if v > into.get(a, -1.0):
-                        into[a] = v
-            if kind == "f" and Fr >> index & 1:
-                tools = ()
-            if not tools:
+                for S, v in best[p].items():
+                    if v > into.get(S, -1.0):
+                        into[S] = v
+            if not some or (kind == "f" and Fr >> index & 1):
                 best.append(into)
                 continue
             out = dict(into)  # chains that skip this node
-            total = math.fsum(change[t] for t in tools)
-            for a, v in into.items():
-                enter = total - (change[a] if a in tools else 0.0)
-                for e in tools:
-                    c = enter
-                    if e == a and len(tools) > 1:
-                        c += change[a]  # started on a, must come back to it
-                    if v + c > out.get(e, -1.0):
-                        out[e] = v + c
-                        if v + c > top:
-                            top = v + c
+            if forced:
+                total = math.fsum(change[t] for t in bits(forced))
+            else:
+                cheapest = min(change[t] for t in bits(some))
+            for S, v in into.items():
+                if forced:
+                    # every forced tool is mounted here; one of them may be on already
+                    kept = [change[t] for t in bits(S & forced)]
+                    c = total - (max(kept) if kept else 0.0)
+                else:
+                    # one of the node's tools: a change unless the last tool may be one
+                    c = 0.0 if S & some else cheapest
+                if v + c > out.get(some, -1.0):
+                    out[some] = v + c
+                    if v + c > top:
+                        top = v + c
             best.append(out)
         return top
 
