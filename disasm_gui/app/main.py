@@ -53,8 +53,8 @@ def recovery_dir() -> Path:
 def offer_recovery(window, store) -> bool:
     """Offer autosaves left by a crash; True when one was opened."""
     from ..core.document import Document
-    from ..core.product.problems import ProductError
-    from ..core.loading import product_from_text
+    from ..core.product.problems import Problem
+    from ..core.loading import read_product
 
     for rec in store.pending():
         answer = window.prompter.ask_recover(rec)
@@ -63,13 +63,19 @@ def offer_recovery(window, store) -> bool:
             continue
         if answer != "recover":
             continue
-        try:
-            product = product_from_text(rec.text(), source=rec.original)
-        except (ProductError, OSError) as exc:
-            problems = getattr(exc, "problems", [])
-            window.prompter.problems("Cannot recover", "The autosave cannot be read:", problems)
+        base_dir = os.path.dirname(rec.original) if rec.original else None
+        try:  # an autosave of a product with problems (being fixed) recovers with them
+            product, problems = read_product(rec.raw(), str(rec.text_path), base_dir)
+        except (OSError, ValueError) as exc:
+            product, problems = None, [Problem(str(exc), "", str(rec.text_path))]
+        if product is None:
+            kept = store.set_aside(rec)  # shown once: not offered again at the next start
+            where = f"It is kept as {kept} and will not be offered again." if kept else ""
+            window.prompter.problems("Cannot recover",
+                                     f"The autosave {rec.text_path} cannot be read. {where}", problems)
             continue
-        doc = Document(product, rec.original)
+        product.source = rec.original
+        doc = Document(product, rec.original, file_problems=problems)
         doc.mark_modified()
         window.open_document(doc)
         store.discard(rec)
@@ -79,6 +85,19 @@ def offer_recovery(window, store) -> bool:
 
 
 def main(argv=None) -> int:
+    """The app; Ctrl+C while it starts (the Qt imports take a while) ends it with
+    'disasm-gui: interrupted' and exit 130, as the command line does, not a traceback."""
+    from ..cli import _restore_sigint
+
+    try:
+        _restore_sigint()
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("disasm-gui: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if args.screenshot:
         os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -96,6 +115,12 @@ def main(argv=None) -> int:
     from .mainwindow import MainWindow
     from .recovery import RecoveryStore
 
+    from PySide6.QtCore import QCoreApplication, Qt
+
+    # pyqtgraph's OpenGL items keep their shader programs per class: every GL widget (the 3D
+    # view, in each window) must share one set of GL resources. Only takes effect before the
+    # QApplication exists.
+    QCoreApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QApplication.instance() or QApplication([sys.argv[0]])
     app.setOrganizationName(APP_NAME)
     app.setApplicationName(APP_NAME)
