@@ -13,10 +13,11 @@ from pathlib import Path
 
 import pytest
 from PySide6.QtCore import QPoint, QRect, QSettings, Qt
+from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QAbstractScrollArea, QApplication, QDockWidget, QSizePolicy, QWidget
 
 from disasm_gui.app.mainwindow import MainWindow
-from disasm_gui.app.servopanel import PLOT_MIN_HEIGHT
+from disasm_gui.app.servoplots import PLOT_MIN_HEIGHT
 from disasm_gui.app.windowstate import first_geometry, layout_problems
 from disasm_gui.core.product.paths import products_dir
 
@@ -102,6 +103,18 @@ def press(qtbot, window, keys):
     qtbot.wait(300)
 
 
+def test_no_two_actions_share_a_key_with_this_platforms_bindings(open_window):
+    """The offscreen platform has other standard keys than X11 (here Delete is Del and
+    Ctrl+D): the walk over every action runs in the real window too."""
+    w = open_window()
+    owners = {}
+    for act in w.findChildren(QAction):
+        for key in act.shortcuts():
+            if not key.isEmpty():
+                owners.setdefault(key.toString(QKeySequence.PortableText), set()).add(act)
+    assert {k: sorted(a.text() for a in acts) for k, acts in owners.items() if len(acts) > 1} == {}
+
+
 def test_maximize_quit_restart_gives_a_sane_layout(open_window, qtbot, settings_path):
     w = open_window()
     normal = w.geometry().size()
@@ -139,7 +152,7 @@ def test_the_default_layout_gives_each_panel_room(open_window, qtbot):
     assert body.width() >= body.minimumSizeHint().width()
     servo = w.plan_panels.servo
     for plot in servo.plots.plots():
-        assert plot.geometry().height() >= PLOT_MIN_HEIGHT - 10, plot.getAxis("left").labelText
+        assert plot.geometry().height() >= PLOT_MIN_HEIGHT - 1, plot.getAxis("left").labelText
 
 
 def test_shortcuts_fire_from_the_keyboard(open_window, qtbot):
