@@ -9,7 +9,7 @@ from PySide6.QtCore import QAbstractTableModel, QModelIndex, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QFont
 from PySide6.QtWidgets import QAbstractItemView, QHeaderView, QLabel, QTableView, QVBoxLayout, QWidget
 
-from ..core.planning.plan import Plan
+from ..core.planning.plan import Plan, route_text
 from .planjobs import TITLES, Replan, totals_text
 
 COLUMNS = ("#", "action", "item", "union", "tool", "cost", "servo", "tool change", "running total")
@@ -24,7 +24,7 @@ def union_text(step) -> str:
     if step.union is None:
         return ""
     sign = "→" if step.kind == "closure" else "—"
-    return f"{step.union[0]} {sign} {step.union[1]}" + (f" [{step.route}]" if step.route else "")
+    return f"{step.union[0]} {sign} {step.union[1]}" + (f" [{route_text(step.route)}]" if step.route else "")
 
 
 class PlanStepsModel(QAbstractTableModel):
