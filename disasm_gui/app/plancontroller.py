@@ -85,7 +85,7 @@ class PlanController(QObject):
     def blocked(self) -> Optional[str]:
         """Why nothing can be planned now (the product has problems), or None."""
         doc = self.editor.document
-        problems = doc.problems() if hasattr(doc, "problems") else []
+        problems = doc.product_problems() if hasattr(doc, "product_problems") else []
         if not problems:
             return None
         n = len(problems)

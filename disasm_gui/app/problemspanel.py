@@ -4,8 +4,10 @@ A product file with problems opens anyway (``Document.read``) so it can be fixed
 panel lists the document's problems as they are now (``Document.problems``: revalidated
 after every edit, undo and redo) with the item each one is about and where it is in the
 file. Clicking a problem selects its item and puts the focus on the field in the
-inspector (``show_problem``). While there are problems the panel's header says that
-planning and the servo are off (the plan controller and the window refuse to start them).
+inspector (``show_problem``). While the product has problems the panel's header says that
+planning and the servo are off (the plan controller and the window refuse to start them);
+problems of the file the product cannot hold (a misspelt key) are listed, marked, and do
+not stop them.
 
 A file that cannot be made into a product at all (not YAML, not a mapping, unreadable) is
 not opened: the window keeps what it shows and the panel lists why (``show_unreadable``).
@@ -151,14 +153,15 @@ class ProblemsModel(QAbstractTableModel):
             if p.path:
                 where += f"  {p.path}"
             if id(p) in self._file_only:
-                where += "  (as read; saving rewrites it)"
+                where += "  (in the file)"
             return where.strip()
         if role == TOOLTIP:
             tip = str(p)
             if r < len(self._unreadable):
                 tip += "\n(this file could not be opened; the window shows what it showed before)"
             elif id(p) in self._file_only:
-                tip += "\n(in the file as it was read: the product in the window cannot hold it; saving rewrites the file)"
+                tip += ("\n(in the file: the product in the window cannot hold it, so no edit here changes it and "
+                        "saving keeps it; it does not stop planning)")
             return tip
         if role == FOREGROUND and col == 2:
             return _GREY
@@ -210,11 +213,17 @@ class ProblemsPanel(QWidget):
             path = getattr(self, "unreadable_path", None) or (bad[0].file or "the file")
             lines.append(f"<b>{os.path.basename(str(path))} could not be opened</b> "
                          f"({len(bad)} problem{'s' if len(bad) != 1 else ''}); the window shows what it showed.")
-        if mine:
-            n = len(mine)
-            lines.append(f"<b>{n} problem{'s' if n != 1 else ''}</b> in {self.editor.document.display_name()}: "
+        doc = self.editor.document
+        own = [p for p in mine if id(p) not in self.model._file_only]
+        theirs = len(mine) - len(own)
+        if own:
+            n = len(own)
+            lines.append(f"<b>{n} problem{'s' if n != 1 else ''}</b> in {doc.display_name()}: "
                          "planning and servo are off until they are fixed. Click one to go to it.")
-        elif not bad:
+        if theirs:
+            lines.append(f"{theirs} in the file that the product cannot hold (marked “in the file”): they do not "
+                         "stop planning; saving keeps them; fix them in a text editor.")
+        if not mine and not bad:
             lines.append(f"No problems in {self.editor.document.display_name()}.")
         self.header.setText("<br>".join(lines))
 

@@ -9,7 +9,8 @@ moves a row or column has it computed again.
 
 A document may hold a product with problems (a file opened to be fixed): ``problems()``
 lists them as they are now (revalidated after every edit, undo and redo, with the file's
-line where the problem was already in the file), ``valid`` says whether there are none.
+line where the problem was already in the file), ``valid`` says whether the product has
+none (``file_problems``, what the file holds but the product cannot, do not count).
 Edits are still refused when they would add a problem.
 """
 
@@ -45,9 +46,9 @@ class Change:
 class Document:
     def __init__(self, product: Optional[Product] = None, path=None, validate=default_validator, file_problems=()):
         """``file_problems``: the problems found reading the product's file (located); those
-        the product's own validation finds again are followed as it changes, the others
-        (what the file holds but the product cannot: a misspelt key, an entry that could
-        not be read, an arm the URDF cannot give) stay listed until the next save."""
+        the product's own checks find again are followed as it changes, the others (what
+        the file holds but the product cannot: a misspelt key, an entry that could not be
+        read) are the file's: listed, but not blocking what needs a valid product."""
         self.product = product if product is not None else Product()
         self.path = str(path) if path is not None else None
         if self.path is not None and self.product.source is None:
@@ -58,16 +59,21 @@ class Document:
         self._trajectories = None
         self._matrices = None
         self._listeners = []
+        self._checked = (None, [])  # (what loading.CHECKS looked at, their problems)
+        self.stack.problems()  # checked once here, then followed edit by edit
+        self._set_file_problems(file_problems)
+
+    def _set_file_problems(self, file_problems) -> None:
         self._as_read = {}  # (path, message) -> the located problem as read from the file
         self._file_only = []
-        self._checked = (None, [])  # (what loading.CHECKS looked at, their problems)
-        live = {(p.path, p.message) for p in self.stack.problems()}  # checked once, then followed
-        if file_problems:
-            for p in file_problems:
-                key = (p.path, p.message)
-                self._as_read.setdefault(key, p)
-                if key not in live:
-                    self._file_only.append(p)
+        if not file_problems:
+            return
+        own = {(p.path, p.message) for p in self.product_problems()}
+        for p in file_problems:
+            key = (p.path, p.message)
+            self._as_read.setdefault(key, p)
+            if key not in own:
+                self._file_only.append(p)
 
     # --- files -------------------------------------------------------------------------------
     @classmethod
@@ -97,8 +103,8 @@ class Document:
         save_product(self.product, target)
         self.path = target
         self.product.source = target
-        self._as_read, self._file_only = {}, []  # the file now holds the product as it is
         self.stack.revalidate()  # a URDF given by file name is looked for next to the product
+        self._set_file_problems(self._read_back(target))  # a save keeps what it cannot change
         self.stack.set_clean()
         self._emit(Change("saved"))
 
@@ -124,25 +130,39 @@ class Document:
     def redo(self):
         return self.stack.redo()
 
+    def _read_back(self, path) -> list:
+        """The problems of the file as saved (a save edits the file: what the product
+        cannot hold, a misspelt key say, stays in it)."""
+        try:
+            raw = files.read_bytes(path, productfile.MAX_FILE_BYTES, "product file")
+        except (files.InputFileError, OSError):
+            return []
+        return read_product(raw, str(path), str(Path(path).parent))[1]
+
     # --- problems ----------------------------------------------------------------------------
     def problems(self) -> list:
-        """Every problem of the product as it is now, located (file, and line where the
-        problem is one the file already had); [] when it is valid."""
+        """Every problem, located (file, and line where the problem is one the file
+        already had): the product's own, then the file's (``file_problems``); [] when none."""
+        return self.product_problems() + self._file_only
+
+    def product_problems(self) -> list:
+        """The problems of the product as it is now (SPEC §1 rules, and loading's checks
+        of the arm and meshes once those pass): what planning and the servo wait for."""
         live = self.stack.problems()
         out = [self._as_read.get((p.path, p.message)) or Problem(p.message, p.path, self.path) for p in live]
-        out += self._file_only
-        if not out:
-            out = self._checked_problems()
-        return out
+        return out or self._checked_problems()
 
     @property
     def valid(self) -> bool:
-        return not self.problems()
+        """No product problem (the file's own problems do not count: see file_problems)."""
+        return not self.product_problems()
 
     @property
     def file_problems(self) -> list:
-        """The problems of the file as read that the product cannot hold (a misspelt key,
-        an entry that could not be read): listed by problems() until the next save."""
+        """Problems of the file as read (or last saved) that the product cannot hold: a
+        misspelt key, an entry that could not be read. No edit in the app changes them
+        (a save keeps the file's text where the product has nothing to say); they do not
+        stop planning, which works on the product as read."""
         return list(self._file_only)
 
     def _checked_problems(self) -> list:

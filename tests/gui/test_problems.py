@@ -52,7 +52,7 @@ def test_opens_with_its_problems_listed_where_they_are(make_window, tmp_path, pr
     assert "-0.5" in lines[by_path["unions[2].costs.gripper"].line - 1]
     assert "colour" in lines[by_path["components[1].colour"].line - 1]
     assert all(p.file == str(path) for p in problems)
-    assert "4 problems" in w.problems_panel.header.text()
+    assert "3 problems" in w.problems_panel.header.text() and "1 in the file" in w.problems_panel.header.text()
     assert w.problems_dock.isVisible()
     assert "4 problems" in w.statusBar().currentMessage()
     # the Item column names the item each problem is about
@@ -93,14 +93,31 @@ def test_each_edit_revalidates_until_it_is_valid(make_window, tmp_path):
     # the cycle: give the new closure a route (the route column of the cost table)
     assert w.editor.push(cmd.SetUnionRoute("board", "cover", "top"))
     assert [p.path for p in w.problems_panel.model.problems()] == ["components[1].colour"]
-    # the misspelt key is the file's: the product cannot hold it; saving rewrites the file
-    assert doc.file_problems and not doc.stack.problems()
-    assert "as read" in w.problems_panel.model.index(0, 2).data()
+    # the misspelt key is the file's: the product cannot hold it, so it does not stop
+    # planning, and a save (an edit of the file) keeps it, still located
+    assert doc.valid and doc.file_problems and not doc.product_problems()
+    assert "(in the file)" in w.problems_panel.model.index(0, 2).data()
+    assert "do not stop planning" in w.problems_panel.header.text()
     assert w.save()
-    assert doc.valid and w.problems_panel.model.rowCount() == 0
-    assert "No problems" in w.problems_panel.header.text()
-    again = Document.open(path)  # the saved file loads without problems
+    [kept] = w.problems_panel.model.problems()
+    assert kept.path == "components[1].colour" and "colour" in path.read_text().splitlines()[kept.line - 1]
+    again, problems = Document.read(path)  # the saved file: the product as fixed, the key as it was
     assert product_to_dict(again.product) == product_to_dict(doc.product)
+    assert [p.path for p in problems] == ["components[1].colour"]
+
+
+def test_a_save_that_fixes_the_file_clears_its_problems(make_window, tmp_path):
+    """A value the product could not read (text for a number) took its default; a save
+    writes the product's value, and the panel, reading the saved file back, is empty."""
+    text = MINIMAL.read_text().replace("change_cost: 2.0}", "change_cost: two}")
+    path = tmp_path / "typed.yaml"
+    path.write_text(text)
+    w = make_window(path)
+    assert [p.path for p in w.document.file_problems] == ["tools[1].change_cost"]
+    assert w.editor.push(cmd.SetToolField("gripper", "change_cost", 2.5))
+    assert w.save()
+    assert w.document.problems() == [] and w.problems_panel.model.rowCount() == 0
+    assert Document.read(path)[1] == []
 
 
 def test_clicking_a_problem_selects_the_item_and_the_field(make_window, tmp_path, qtbot):
@@ -138,13 +155,11 @@ def test_planning_and_servo_wait_for_a_valid_product(make_window, tmp_path):
     w.worker.wait(60)  # the empty document's job, started before the file was opened, is cancelled
     assert w.servo_state == "blocked" and w.document.servo_table == {}
     assert view.controller.load_trajectory("board", "gripper") is None
-    # fixed: both start again
+    # fixed (the misspelt key, the file's, does not count): both start again
     w.editor.push(cmd.Macro("fix", [cmd.SetToolField("screwdriver", "standoff", 0.25),
                                      cmd.SetUnionCost("cover", "board", "closure", "gripper", 0.5),
                                      cmd.SetUnionRoute("board", "cover", "top")]))
-    assert w.document.file_problems and not w.document.valid  # the misspelt key: until saved
-    assert w.save() and w.document.valid
-    w.editor.push(cmd.SetName("board", "Main board"))
+    assert w.document.file_problems and w.document.valid
     assert w.servo_state == "computing"
     task = view.run("board")
     assert task is not None
@@ -159,7 +174,7 @@ def test_status_line_says_why_planning_waits(make_window, tmp_path):
     seen = []
     w.plan_panels.view.controller.status.connect(seen.append)
     w.plan_panels.view.run("board")
-    assert seen and "4 problems" in seen[-1] and "valid product" in seen[-1]
+    assert seen and "3 problems" in seen[-1] and "valid product" in seen[-1]
 
 
 @pytest.mark.parametrize("text,where", [
