@@ -184,7 +184,7 @@ def test_live_validation_checks_only_what_an_edit_touched(monkeypatch):
     monkeypatch.setattr(validation, "validate_parts", counting)
     tool = product.tool_ids()[1]
     doc.push(cmd.SetUnionCost(u.between[0], u.between[1], CONTACT, tool, 4.0))
-    assert calls == [["fasteners", "poses", "settings", "shapes", "tools"]]  # all but unions kept
+    assert calls == [["fasteners", "hierarchy", "ids", "poses", "settings", "shapes", "tools"]]  # all but unions
     assert doc.stack.problems() == validate_product(product)
     # the union now has a cost with a tool the next edit renames away: an "all" edit
     doc.push(cmd.RenameId(tool, "other_tool"))

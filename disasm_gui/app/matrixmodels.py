@@ -129,6 +129,11 @@ class MatrixModel(QAbstractTableModel):
         self._cache = None
         if change.kind == "edit":
             self.clear_refused()
+        if change.kind == "edit" and not change.structural and change.cells is not None:
+            # no item came, went or was renamed: the labels are as they were
+            for r0, c0, r1, c1 in change.cells.get(self.name, ()):
+                self.dataChanged.emit(self.index(r0, c0), self.index(r1, c1))
+            return
         rows, cols = self._labels()
         if self.name == "C" and self.tool not in self.editor.product.tool_ids():
             renamed = change.renamed.get(self.tool)
@@ -260,7 +265,7 @@ class MatrixModel(QAbstractTableModel):
         what = f"{a}–{b} with {tool} (moving {a})" if self.name == "C" else f"{a} with {tool}"
         base = self.base_cost(r, c)
         if base is None:
-            return f"{what}: impossible"
+            return f"{what}: impossible (type a cost > 0 to make it possible; 0 or empty: the tool cannot)"
         servo = self.servo_part(r, c)
         if not v:
             return f"{what}: impossible (the servo trajectory fails; base {format_number(base)})"

@@ -127,7 +127,8 @@ class ProductTreeModel(QAbstractItemModel):
     def _on_change(self, change):
         if change.kind != "edit":
             return
-        self._refresh_items()
+        if change.structural:  # else the same item objects under the same ids
+            self._refresh_items()
         if change.structural:
             try:
                 self._sync(change.renamed)

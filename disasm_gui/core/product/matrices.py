@@ -212,17 +212,21 @@ def update_matrices(mx: Matrices, product: Product, servo_table, touches):
         rects = [(r, c, r, c) for r, c in sorted(only)]
         for name in ("U_closure", "U_contact", "U", "C"):
             cells[name] = rects
-    n, h = len(mx.components), len(mx.tools)
     for f in {id(f): f for f in fasteners}.values():
         i = ix.f.get(f.id)
         if i is None:
             return None
+        was = mx.F[:, i].copy()
         mx.F[:, i] = 0.0
         mx.C_fasteners[i, :] = 0.0
         mx.C_fasteners_base[i, :] = 0.0
         _fill_fastener(mx, ix, f, servo_table or {})
-        cells.setdefault("F", []).append((0, i, n - 1, i))
-        cells.setdefault("C_fasteners", []).append((i, 0, i, h - 1))
+        # cells one by one (a view repaints a range as a whole): the F cells that changed,
+        # every cost cell of the fastener (its tooltip shows the base cost, even where a
+        # failed trajectory leaves the number at 0)
+        for r in np.flatnonzero(was != mx.F[:, i]):
+            cells.setdefault("F", []).append((int(r), i, int(r), i))
+        cells.setdefault("C_fasteners", []).extend((i, c, i, c) for c in range(len(mx.tools)))
     if membership:
         for arr in (mx.A, mx.A_fasteners, mx.A_assemblies):
             arr[:] = 0.0

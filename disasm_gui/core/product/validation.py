@@ -33,9 +33,9 @@ def _finite(x) -> bool:
 
 
 SECTIONS_ORDER = ("ids", "tools", "poses", "shapes", "hierarchy", "fasteners", "unions", "settings")
-# Sections whose problems LiveValidation may keep across an edit; "ids" and "hierarchy" always
-# run: they are cheap and give the look-up tables (kinds, parents) the other sections read.
-REUSABLE = ("tools", "poses", "shapes", "fasteners", "unions", "settings")
+# Sections whose problems LiveValidation may keep across an edit ("ids" and "hierarchy" with
+# the look-up tables they make, kept in the memo).
+REUSABLE = SECTIONS_ORDER
 
 
 def validate_product(product: Product, base_dir=None, index=None, **_ignored) -> list:
@@ -48,9 +48,11 @@ def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=
     """validate_product's problems by section (SECTIONS_ORDER). ``keep`` maps sections of
     REUSABLE to their problems as already known: those sections are taken as given.
     ``memo``: a dict kept between calls on one product whose ids and tools did not change,
-    holding each union's own problems; ``stale``: the id() of the unions changed since."""
+    holding the look-up tables of "ids" and "hierarchy" and each union's own problems;
+    ``stale``: the id() of the unions changed since."""
     keep = keep or {}
     parts = {s: [] for s in SECTIONS_ORDER}
+    memo = memo if memo is not None and not index else None
 
     def at(section, i):
         real = index[section][i] if index and section in index else i
@@ -61,23 +63,30 @@ def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=
 
     # --- ids ------------------------------------------------------------------------------
     problems = parts["ids"]
-    owner = {}  # id -> (section, index)
-    kind_of = {}
-    for section, kind in SECTIONS:
-        for i, item in enumerate(getattr(product, section)):
-            path = f"{at(section, i)}.id"
-            if not item.id:
-                add(path, f"the {kind} id is missing")
-                continue
-            if not ID_PATTERN.match(item.id):
-                add(path, f"id '{item.id}' is not valid: it must start with a letter or _ and hold only letters, digits, _ . -")
-            if item.id in owner:
-                s, j = owner[item.id]
-                add(path, f"id '{item.id}' is already used by {at(s, j)}")
-                continue
-            owner[item.id] = (section, i)
-            kind_of[item.id] = kind
-    tool_ids = [t.id for t in product.tools]
+    ctx = memo.get("ids") if memo is not None and "ids" in keep else None
+    if ctx is not None:  # no id changed since: the look-up tables are as they were
+        parts["ids"] = list(keep["ids"])
+        owner, kind_of, tool_ids = ctx
+    else:
+        owner = {}  # id -> (section, index)
+        kind_of = {}
+        for section, kind in SECTIONS:
+            for i, item in enumerate(getattr(product, section)):
+                path = f"{at(section, i)}.id"
+                if not item.id:
+                    add(path, f"the {kind} id is missing")
+                    continue
+                if not ID_PATTERN.match(item.id):
+                    add(path, f"id '{item.id}' is not valid: it must start with a letter or _ and hold only letters, digits, _ . -")
+                if item.id in owner:
+                    s, j = owner[item.id]
+                    add(path, f"id '{item.id}' is already used by {at(s, j)}")
+                    continue
+                owner[item.id] = (section, i)
+                kind_of[item.id] = kind
+        tool_ids = [t.id for t in product.tools]
+        if memo is not None:
+            memo["ids"] = (owner, kind_of, tool_ids)
 
     def check_costs(costs, path):
         for tool, cost in costs.items():
@@ -144,50 +153,57 @@ def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=
 
     # --- subassemblies: members, uniqueness, cycles, emptiness -----------------------------
     problems = parts["hierarchy"]
-    parent = {}  # member id -> subassembly id
-    parent_path = {}
-    for i, s in enumerate(product.subassemblies):
-        p = at("subassemblies", i)
-        if not s.members:
-            add(f"{p}.members", f"subassembly '{s.id}' is empty: it needs at least one member")
-        for j, m in enumerate(s.members):
-            mp = f"{p}.members[{j}]"
-            if not m:
-                add(mp, "a member id is missing")
-                continue
-            k = kind_of.get(m)
-            if k == "tool":
-                add(mp, f"'{m}' is a tool; only components, fasteners and subassemblies can be members")
-                continue
-            if k is None:
-                add(mp, f"unknown item '{m}'")
-                continue
-            if m == s.id:
-                add(mp, f"subassembly '{s.id}' lists itself as a member (a cycle in the hierarchy)")
-                continue
-            if m in parent:
-                add(mp, f"'{m}' is already a member of subassembly '{parent[m]}' ({parent_path[m]}); an item belongs to one subassembly")
-                continue
-            parent[m] = s.id
-            parent_path[m] = mp
-    # cycles: follow parents from every subassembly
-    reported = set()
-    for i, s in enumerate(product.subassemblies):
-        seen = [s.id]
-        cur = parent.get(s.id)
-        while cur is not None:
-            if cur == s.id:
-                cycle = frozenset(seen)
-                if cycle not in reported:
-                    reported.add(cycle)
-                    chain = " ⊂ ".join(seen + [s.id])
-                    add(f"{at('subassemblies', i)}.members", f"the hierarchy has a cycle: {chain}")
-                break
-            if cur in seen:
-                break
-            seen.append(cur)
-            cur = parent.get(cur)
-    in_cycle = set().union(*reported) if reported else set()
+    ctx = memo.get("hierarchy") if memo is not None and "hierarchy" in keep else None
+    if ctx is not None:  # no membership changed since
+        parts["hierarchy"] = list(keep["hierarchy"])
+        parent, parent_path, in_cycle = ctx
+    else:
+        parent = {}  # member id -> subassembly id
+        parent_path = {}
+        for i, s in enumerate(product.subassemblies):
+            p = at("subassemblies", i)
+            if not s.members:
+                add(f"{p}.members", f"subassembly '{s.id}' is empty: it needs at least one member")
+            for j, m in enumerate(s.members):
+                mp = f"{p}.members[{j}]"
+                if not m:
+                    add(mp, "a member id is missing")
+                    continue
+                k = kind_of.get(m)
+                if k == "tool":
+                    add(mp, f"'{m}' is a tool; only components, fasteners and subassemblies can be members")
+                    continue
+                if k is None:
+                    add(mp, f"unknown item '{m}'")
+                    continue
+                if m == s.id:
+                    add(mp, f"subassembly '{s.id}' lists itself as a member (a cycle in the hierarchy)")
+                    continue
+                if m in parent:
+                    add(mp, f"'{m}' is already a member of subassembly '{parent[m]}' ({parent_path[m]}); an item belongs to one subassembly")
+                    continue
+                parent[m] = s.id
+                parent_path[m] = mp
+        # cycles: follow parents from every subassembly
+        reported = set()
+        for i, s in enumerate(product.subassemblies):
+            seen = [s.id]
+            cur = parent.get(s.id)
+            while cur is not None:
+                if cur == s.id:
+                    cycle = frozenset(seen)
+                    if cycle not in reported:
+                        reported.add(cycle)
+                        chain = " ⊂ ".join(seen + [s.id])
+                        add(f"{at('subassemblies', i)}.members", f"the hierarchy has a cycle: {chain}")
+                    break
+                if cur in seen:
+                    break
+                seen.append(cur)
+                cur = parent.get(cur)
+        in_cycle = set().union(*reported) if reported else set()
+        if memo is not None:
+            memo["hierarchy"] = (parent, parent_path, in_cycle)
 
     def ancestors(item_id):
         out = []
@@ -250,7 +266,6 @@ def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=
                 return None
             return (u.kind, a, b) if u.kind == CLOSURE else (u.kind,) + tuple(sorted((a, b)))
 
-        memo = memo if memo is not None and not index else None
         stale = stale or ()
         for i, u in enumerate(product.unions):
             p = at("unions", i)
@@ -451,7 +466,7 @@ def sections_touched(product: Product, touches):
         elif isinstance(obj, Fastener) and attr in ("fastens", "costs"):
             dirty.add("fasteners")
         elif isinstance(obj, Subassembly) and attr == "members":
-            dirty.add("fasteners")  # the hierarchy itself is checked on every run
+            dirty.update(("hierarchy", "fasteners"))  # fasteners are checked against the hierarchy
         elif any(obj is s for s in settings_objects):
             dirty.add("settings")
         elif obj is product and attr == "explicit_sections":
@@ -494,7 +509,7 @@ class LiveValidation:
         for obj, _attr, entry in touches:
             stale.add(id(entry if _attr is None else obj))
         if len(self._memo) > 2 * len(product.unions) + 16:  # forget unions long gone
-            alive = {id(u) for u in product.unions} | {"cycles"}
+            alive = {id(u) for u in product.unions} | {"cycles", "ids", "hierarchy"}
             self._memo = {k: v for k, v in self._memo.items() if k in alive}
         self._parts = validate_parts(product, base_dir=base_dir, keep=keep, memo=self._memo, stale=stale)
         self._base_dir = base_dir
