@@ -218,3 +218,32 @@ def test_matrices_follow_in_place_and_say_which_cells(monkeypatch):
     doc.push(cmd.new_item(product, "component"))  # a new row: computed again
     doc.matrices()
     assert computed == [1]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_new_servo_costs_follow_in_place(seed):
+    """A new servo table changes the C cells of the items whose costs changed: filled in
+    place, exactly as compute_matrices, and the Change names them."""
+    rng = random.Random(seed)
+    product = generate_product(40, seed)
+    if seed == 2:
+        product = with_problems(product, rng)
+    doc = Document(product)
+    table = random_servo_table(product, seed)
+    doc.set_servo_table(table)
+    doc.matrices()
+    seen = []
+    doc.add_listener(seen.append)
+    keys = sorted(table)
+    partial = 0
+    for _round in range(12):
+        before = snapshot(doc)
+        table = dict(table)
+        for k in rng.sample(keys, rng.randint(1, 4)):
+            table[k] = rng.choice((float("inf"), 0.0, rng.uniform(0.1, 3.0)))
+        mx = doc.matrices()
+        doc.set_servo_table(table)
+        cells = seen[-1].cells
+        partial += cells is not None and doc.matrices() is mx
+        check_against_full(doc, cells, before if cells is not None else None)
+    assert partial == 12

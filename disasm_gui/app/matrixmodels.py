@@ -129,7 +129,7 @@ class MatrixModel(QAbstractTableModel):
         self._cache = None
         if change.kind == "edit":
             self.clear_refused()
-        if change.kind == "edit" and not change.structural and change.cells is not None:
+        if change.cells is not None and (change.kind == "servo" or not change.structural):
             # no item came, went or was renamed: the labels are as they were
             for r0, c0, r1, c1 in change.cells.get(self.name, ()):
                 self.dataChanged.emit(self.index(r0, c0), self.index(r1, c1))

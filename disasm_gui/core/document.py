@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from .product.commands import Command, CommandStack, StackEvent, default_validator, touches
-from .product.matrices import Matrices, compute_matrices, update_matrices
+from .product.matrices import Matrices, compute_matrices, update_matrices, update_servo
 from .product.model import Product
 from .product.problems import Problem
 from .loading import CHECKS, load_product, read_product
@@ -196,10 +196,15 @@ class Document:
         return self._trajectories
 
     def set_servo_table(self, table: dict) -> None:
-        """Replace the servo costs (item, tool) -> cost that the C matrices include."""
-        self.servo_table = dict(table or {})
-        self._matrices = None
-        self._emit(Change("servo"))
+        """Replace the servo costs (item, tool) -> cost that the C matrices include (the
+        matrices follow in place where few costs changed: ``Change.cells`` says which)."""
+        old, self.servo_table = self.servo_table, dict(table or {})
+        cells = None
+        if self._matrices is not None:
+            cells = update_servo(self._matrices, self.product, old, self.servo_table)
+            if cells is None:
+                self._matrices = None
+        self._emit(Change("servo", cells=cells))
 
     # --- listeners ---------------------------------------------------------------------------
     def add_listener(self, fn: Callable) -> None:

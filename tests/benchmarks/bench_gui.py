@@ -62,16 +62,19 @@ class _Answers:
         return "discard"
 
 
-def open_and_paint(app, window, path):
-    began = time.perf_counter()
+def open_and_paint(app, window, path, cpu=None):
+    """(open, open + paint) in seconds of wall clock; ``cpu``, a list, gets the CPU time of both."""
+    began, cpu0 = time.perf_counter(), time.process_time()
     assert window.open_path(path, ask=False)
-    opened = time.perf_counter()
+    opened, cpu1 = time.perf_counter(), time.process_time()
     window.tree.grab()
     for view in window.matrix_views.values():
         window.tabs.setCurrentWidget(view.parentWidget())
         view.parentWidget().grab()
     app.processEvents()
     painted = time.perf_counter()
+    if cpu is not None:
+        cpu[:] = [cpu1 - cpu0, time.process_time() - cpu0]
     return opened - began, painted - began
 
 
@@ -174,10 +177,11 @@ def main(argv=None) -> int:
     app = QApplication.instance() or QApplication([])
     worst_200 = 0.0
     per_size = {}
+    per_size_cpu = {}
     worst_edit = {}
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.sizes:
-            totals, firsts, laters = [], [], []
+            totals, firsts, laters, cpus = [], [], [], []
             for seed in range(args.seeds):
                 product = generate_product(n, seed)
                 path = Path(tmp) / f"gen_{n}_{seed}.yaml"
@@ -188,19 +192,21 @@ def main(argv=None) -> int:
                 window.resize(1440, 900)
                 window.show()
                 app.processEvents()
-                t_open, t_total = open_and_paint(app, window, path)
+                cpu = []
+                t_open, t_total = open_and_paint(app, window, path, cpu)
                 window.document.set_servo_table(random_servo_table(window.document.product, seed))
                 app.processEvents()
                 first, later, grabbed, resets = edit_cells(app, window, seed, args.edits)
                 p = window.document.product
                 print(f"n={n:4d} seed={seed}: {len(p.components)} components, {len(p.fasteners)} fasteners, "
                       f"{len(p.subassemblies)} subassemblies, {len(p.unions)} unions, {len(p.tools)} tools | "
-                      f"open {t_open * 1000:6.0f} ms, open + paint tree and {len(window.matrix_views)} tables "
-                      f"{t_total * 1000:6.0f} ms")
+                      f"open {t_open * 1000:6.0f} ms ({cpu[0] * 1000:.0f} cpu), open + paint tree and "
+                      f"{len(window.matrix_views)} tables {t_total * 1000:6.0f} ms ({cpu[1] * 1000:.0f} cpu)")
                 print(f"    cell edit + repaint, ms wall (cpu): first {_ms(first)}; next {len(later)}: "
                       f"median {_ms(_median(later))}, worst {_ms(_worst(later))}; "
                       f"with a full table grab: median {_ms(_median(grabbed))} | model resets {resets}")
                 totals.append(t_total)
+                cpus.append(cpu[1])
                 firsts.append(first)
                 laters += later
                 window.close()
@@ -209,6 +215,7 @@ def main(argv=None) -> int:
             if n == 200:
                 worst_200 = max(worst_200, max(totals))
             per_size[n] = statistics.median(totals)
+            per_size_cpu[n] = statistics.median(cpus)
             worst_edit[n] = max([f[1] for f in firsts] + [t[1] for t in laters])
             print(f"n={n}: open+paint median {per_size[n] * 1000:.0f} ms ({per_size[n] / n * 1e6:.0f} µs per "
                   f"component); cell edit median {_median(laters)[0] * 1000:.1f} ms wall, "
@@ -223,8 +230,8 @@ def main(argv=None) -> int:
                   f"{worst * 1000:.1f} ms cpu, {verdict} it")
     if len(per_size) > 1:
         sizes = sorted(per_size)
-        ratios = ", ".join(f"{n}: {per_size[n] / n * 1e6:.0f}" for n in sizes)
-        print(f"open + paint per component (µs): {ratios} (linear: about the same at every size)")
+        ratios = ", ".join(f"{n}: {per_size[n] / n * 1e6:.0f} ({per_size_cpu[n] / n * 1e6:.0f} cpu)" for n in sizes)
+        print(f"open + paint per component, µs wall (cpu): {ratios} (linear or better: not growing with the size)")
     return 0
 
 

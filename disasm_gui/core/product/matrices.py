@@ -153,6 +153,49 @@ def _fill_membership(mx: Matrices, ix: _Indices, product: Product):
                 mx.A_assemblies[ix.s[x], col] = 1
 
 
+def update_servo(mx: Matrices, product: Product, old_table, new_table):
+    """Bring ``mx`` up to date in place for a new servo cost table (the product as it was);
+    returns the changed cells as update_matrices does, or None (compute them again) when
+    the labels moved or too much changed for a partial refill to pay."""
+    old_table, new_table = old_table or {}, new_table or {}
+    labels = (product.component_ids(), product.fastener_ids(), product.subassembly_ids(), product.tool_ids())
+    if labels != (mx.components, mx.fasteners, mx.subassemblies, mx.tools):
+        return None
+    if any(len(set(x)) != len(x) for x in labels):
+        return None
+    changed = {k for k in set(old_table) | set(new_table) if old_table.get(k, 0.0) != new_table.get(k, 0.0)}
+    if len(changed) > max(64, len(labels[0]) // 4):
+        return None
+    movers = {item for item, _tool in changed}
+    ix = _Indices(mx)
+    only = set()
+    for u in product.unions:
+        if len(u.between) == 2 and (u.between[0] in movers or u.between[1] in movers):
+            j, k = ix.c.get(u.between[0]), ix.c.get(u.between[1])
+            if j is not None and k is not None:
+                only.update(((j, k), (k, j)))
+    cells = {}
+    if only:
+        for name in ("U_closure", "U_contact"):
+            arr = getattr(mx, name)
+            for cell in only:
+                arr[cell] = 0.0
+        for t in mx.tools:
+            for cell in only:
+                mx.C_base[t][cell] = 0.0
+                mx.C[t][cell] = 0.0
+        _fill_unions(mx, ix, product, new_table, only)
+        cells["C"] = [(r, c, r, c) for r, c in sorted(only)]
+    for f in product.fasteners:
+        if f.id in movers and f.id in ix.f:
+            i = ix.f[f.id]
+            mx.C_fasteners[i, :] = 0.0
+            mx.C_fasteners_base[i, :] = 0.0
+            _fill_fastener(mx, ix, f, new_table)
+            cells.setdefault("C_fasteners", []).extend((i, c, i, c) for c in range(len(mx.tools)))
+    return cells
+
+
 # Attributes no matrix reads: an edit of only these leaves the matrices as they are.
 _NOT_IN_MATRICES = {"name", "pose", "features", "change_cost", "standoff", "yaw", "route"}
 
