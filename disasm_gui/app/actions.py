@@ -65,6 +65,9 @@ def install_actions(w) -> None:
                                "Delete the selected items", context=tree_ctx)
     w.act_delete.setIcon(st.standardIcon(QStyle.SP_TrashIcon))
     w.act_about = make_action(w, "&About", lambda: about(w))
+    from .geometryactions import install_geometry_actions
+
+    install_geometry_actions(w)
     for act in (w.act_duplicate, w.act_rename, w.act_delete):
         w.tree.addAction(act)
 
@@ -86,6 +89,8 @@ def install_menus(w) -> None:
     w.recent_menu = file_menu.addMenu("Open &Recent")
     w.recent_menu.aboutToShow.connect(w._fill_recent_menu)
     file_menu.addSeparator()
+    file_menu.addActions([w.act_import, w.act_import_folder])
+    file_menu.addSeparator()
     file_menu.addActions([w.act_save, w.act_save_as])
     file_menu.addSeparator()
     file_menu.addAction(w.act_quit)
@@ -95,6 +100,8 @@ def install_menus(w) -> None:
     edit.addActions(add_actions(w))
     edit.addSeparator()
     edit.addActions(item_actions(w))
+    edit.addSeparator()
+    edit.addAction(w.act_infer)
     w.view_menu = mb.addMenu("&View")
     w.view_menu.addAction(w.tree_dock.toggleViewAction())
     w.view_menu.addAction(w.inspector_dock.toggleViewAction())

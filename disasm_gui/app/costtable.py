@@ -4,14 +4,16 @@ removal, or every union of a component (one row each), with each closure's route
 from __future__ import annotations
 
 from PySide6.QtCore import QAbstractTableModel, QModelIndex
+from PySide6.QtGui import QBrush, QColor
 
 from ..core.product.commands import CommandRefused, SetFastenerCost, SetUnionCost, SetUnionRoute, parse_cost
 from .matrixmodels import format_number
 from .roles import (
-    ALIGN_CENTER, ALIGNMENT, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL, TOOLTIP,
+    ALIGN_CENTER, ALIGNMENT, BACKGROUND, DISPLAY, EDIT, EDITABLE, EDITABLE_CELL, HORIZONTAL, NO_FLAGS, READ_ONLY_CELL, TOOLTIP,
 )
 
 ROUTE = ("route",)  # the route column's key (a tuple: never a tool id)
+UNCOSTED_BRUSH = QBrush(QColor(255, 236, 179))  # amber: a union waiting for its costs
 
 
 class CostTableModel(QAbstractTableModel):
@@ -72,7 +74,13 @@ class CostTableModel(QAbstractTableModel):
     def columnCount(self, parent=QModelIndex()):
         return 0 if parent.isValid() else len(self._cols)
 
+    def uncosted(self, r) -> bool:
+        """A union with no costs yet (SPEC §6: an inferred union waits for its costs)."""
+        return self._rows[r][0] != "fastener" and not self._costs(r)
+
     def headerData(self, section, orientation, role=DISPLAY):
+        if role == TOOLTIP and orientation != HORIZONTAL and 0 <= section < len(self._rows) and self.uncosted(section):
+            return "no costs yet: no tool can separate this union until you give one a cost"
         if role != DISPLAY:
             return None
         if orientation == HORIZONTAL:
@@ -85,9 +93,10 @@ class CostTableModel(QAbstractTableModel):
         if row[0] == "fastener":
             return f"remove {row[1]}"
         kind, a, b = row
+        mark = "  ⚠ no costs" if self.uncosted(section) else ""
         if kind == "contact":
-            return f"– {b if a == self.item_id else a}"
-        return f"closes {b}" if a == self.item_id else f"closed by {a}"
+            return f"– {b if a == self.item_id else a}{mark}"
+        return (f"closes {b}" if a == self.item_id else f"closed by {a}") + mark
 
     def data(self, index, role=DISPLAY):
         if not index.isValid():
@@ -96,6 +105,8 @@ class CostTableModel(QAbstractTableModel):
             return ALIGN_CENTER
         r, col = index.row(), self._cols[index.column()]
         row = self._rows[r]
+        if role == BACKGROUND and col != ROUTE and self.uncosted(r):
+            return UNCOSTED_BRUSH
         if col == ROUTE:
             if role in (DISPLAY, EDIT):
                 u = self._union(r)

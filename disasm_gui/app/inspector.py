@@ -21,6 +21,7 @@ from ..core.product.commands import (
 from ..core.product.model import DEFAULT_FEATURES, INTERACTION_MODES, Pose
 from .icons import icon
 from .costtable import CostTableModel
+from .shapeeditor import ShapeBox
 
 KIND_TITLES = {
     "component": "Component",
@@ -144,6 +145,9 @@ class Inspector(QScrollArea):
         fl.addWidget(self.features_edit)
         fl.addWidget(self.features_apply, 0, Qt.AlignRight)
         lay.addWidget(self.features_box)
+
+        self.shape_box = ShapeBox(editor, self)
+        lay.addWidget(self.shape_box)
 
         self.tool_box = QGroupBox("Tool")
         tform = QFormLayout(self.tool_box)
@@ -287,6 +291,7 @@ class Inspector(QScrollArea):
             self.member_box.setVisible(placed)
             self.pose_box.setVisible(placed)
             self.features_box.setVisible(placed)
+            self.shape_box.setVisible(kind in ("component", "fastener"))
             self.tool_box.setVisible(kind == "tool")
             self.cost_box.setVisible(kind in ("component", "fastener"))
             self.settings_box.setVisible(kind == "product")
@@ -306,6 +311,8 @@ class Inspector(QScrollArea):
                 self._fill_membership(p, kind, item)
                 self._fill_pose(item)
                 self._fill_features(item)
+            if kind in ("component", "fastener"):
+                self.shape_box.fill(item, kind)
             if kind == "tool":
                 self.change_cost.setValue(item.change_cost)
                 self.standoff.setValue(item.standoff)

@@ -68,6 +68,18 @@ class Prompter:
         answer = box.exec()
         return {QMessageBox.Yes: "recover", QMessageBox.Discard: "discard"}.get(answer, "later")
 
+    def open_assembly(self, start, folder=False):
+        """An assembly file (or, with folder, a folder of part meshes) to import, or None."""
+        from .geometryactions import open_assembly
+
+        return open_assembly(self.window, start, folder)
+
+    def review_inference(self, summary, details, can_add) -> bool:
+        """Show inferred unions and the differences; True to add the suggestions."""
+        from .geometryactions import review_inference
+
+        return review_inference(self.window, summary, details, can_add)
+
     def open_file(self, start) -> str:
         path, _ = QFileDialog.getOpenFileName(self.window, "Open product", start, "Products (*.yaml *.yml);;All files (*)")
         return path or None

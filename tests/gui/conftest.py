@@ -63,6 +63,9 @@ class ScriptedPrompter:
         self.asked_recover = []
         self.open_answer = None
         self.save_answer = None
+        self.assembly_answer = None  # File › Import
+        self.review_answer = True  # Edit › Infer unions: add the suggestions
+        self.reviews = []  # (summary, details, can_add)
 
     def warn(self, title, text):
         self.warnings.append(text)
@@ -83,6 +86,13 @@ class ScriptedPrompter:
 
     def save_file(self, start):
         return self.save_answer
+
+    def open_assembly(self, start, folder=False):
+        return self.assembly_answer
+
+    def review_inference(self, summary, details, can_add):
+        self.reviews.append((summary, details, can_add))
+        return self.review_answer and can_add
 
 
 @pytest.fixture

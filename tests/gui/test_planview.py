@@ -277,8 +277,8 @@ def test_a_cost_edit_replans_without_recomputing_trajectories(qtbot, make_view, 
     assert view.plan("optimal").removal_order == ["top_panel", "ram1"]
     simulated = []
     real = core_servo.simulate
-    monkeypatch.setattr(core_servo, "simulate", lambda tasks, state=None: simulated.extend(
-        (t.item, t.tool) for t in tasks) or real(tasks, state))
+    monkeypatch.setattr(core_servo, "simulate", lambda tasks, state=None, deadline=None: simulated.extend(
+        (t.item, t.tool) for t in tasks) or real(tasks, state, deadline))
     cached = len(view.controller.cache)
     with qtbot.waitSignal(view.planned, timeout=30000):
         view.editor.push(SetFastenerCost("top_screw1", "screwdriver", 80.0))  # debounced replan
@@ -294,8 +294,8 @@ def test_a_pose_edit_recomputes_only_that_items_trajectories(qtbot, make_view, m
     plan_and_wait(qtbot, view, "ram1")
     simulated = []
     real = core_servo.simulate
-    monkeypatch.setattr(core_servo, "simulate", lambda tasks, state=None: simulated.extend(
-        (t.item, t.tool) for t in tasks) or real(tasks, state))
+    monkeypatch.setattr(core_servo, "simulate", lambda tasks, state=None, deadline=None: simulated.extend(
+        (t.item, t.tool) for t in tasks) or real(tasks, state, deadline))
     pose = view.editor.product.item("top_panel").pose
     with qtbot.waitSignal(view.planned, timeout=30000):
         view.editor.push(SetPose("top_panel", Pose((pose.xyz[0] + 0.01, pose.xyz[1], pose.xyz[2]), pose.rpy)))

@@ -23,7 +23,7 @@ import re
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-from .model import CLOSURE, CONTACT, Component, Fastener, Pose, Product, Subassembly, Tool, Union
+from .model import CLOSURE, CONTACT, SHAPE_KINDS, Component, Fastener, Pose, Product, Shape, Subassembly, Tool, Union
 
 ID_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")
 KIND_LIST = {
@@ -549,6 +549,108 @@ class SetFeatures(Command):
                 raise CommandRefused("features must hold at least one point (or use the default square)")
         self.ids = frozenset({self.item_id})
         return [] if item.features == feats else [SetAttr(item, "features", feats)]
+
+
+class SetShape(Command):
+    """Set (or, with None, clear) the shape of a component or fastener (SPEC §6)."""
+
+    def __init__(self, item_id: str, shape):
+        super().__init__()
+        self.item_id, self.shape = item_id, shape
+        self.text = f"Set shape of {item_id}" if shape is not None else f"Clear shape of {item_id}"
+
+    def build(self, product):
+        item = _item(product, self.item_id, ["component", "fastener"])
+        shape = None
+        if self.shape is not None:
+            s = self.shape
+            if s.kind not in SHAPE_KINDS:
+                raise CommandRefused(f"a shape is one of {', '.join(SHAPE_KINDS)}, not {s.kind!r}")
+            if item.pose is None:
+                raise CommandRefused(f"'{item.id}' has no pose: give it a pose first (a shape needs one to be placed)")
+            if s.kind == "box":
+                size = tuple(check_number(v, "a box size", 0, strict=True) for v in s.size)
+                if len(size) != 3:
+                    raise CommandRefused("a box has three sizes sx, sy, sz (m)")
+                shape = Shape("box", size)
+            elif s.kind == "cylinder":
+                shape = Shape("cylinder", radius=check_number(s.radius, "a cylinder radius", 0, strict=True),
+                              length=check_number(s.length, "a cylinder length", 0, strict=True))
+            elif s.kind == "sphere":
+                shape = Shape("sphere", radius=check_number(s.radius, "a sphere radius", 0, strict=True))
+            else:
+                if not str(s.mesh).strip():
+                    raise CommandRefused("give the mesh file (relative to the product file)")
+                shape = Shape("mesh", mesh=str(s.mesh).strip(),
+                              scale=check_number(s.scale, "a mesh scale", 0, strict=True))
+        self.ids = frozenset({self.item_id})
+        return [] if item.shape == shape else [SetAttr(item, "shape", shape)]
+
+
+class SetExtract(Command):
+    """Set a component's extraction directions {label: (x, y, z)} (None: the default +z)."""
+
+    def __init__(self, item_id: str, extract):
+        super().__init__()
+        self.item_id, self.extract = item_id, extract
+        self.text = f"Set extraction directions of {item_id}"
+
+    def build(self, product):
+        item = _item(product, self.item_id, ["component"])
+        extract = None
+        if self.extract is not None:
+            extract = {}
+            for label, d in dict(self.extract).items():
+                label = str(label).strip()
+                if not label:
+                    raise CommandRefused("an extraction direction needs a label")
+                v = tuple(check_number(x, "a direction coordinate") for x in d)
+                if len(v) != 3:
+                    raise CommandRefused(f"direction '{label}' is three numbers x, y, z")
+                if not any(v):
+                    raise CommandRefused(f"direction '{label}' is the zero vector: it has no direction")
+                extract[label] = v
+            if not extract:
+                raise CommandRefused("give at least one direction (or use the default +z)")
+        self.ids = frozenset({self.item_id})
+        return [] if item.extract == extract else [SetAttr(item, "extract", extract)]
+
+
+class AddInferred(Command):
+    """Add what union inference suggests (SPEC §6) as one edit: new unions (no costs) after
+    the file's, and new fastened components after each fastener's own. Nothing is removed;
+    a union already there (same pair and kind) is left as it is."""
+
+    structural = False
+
+    def __init__(self, unions, fastens=None, text="Add inferred unions"):
+        super().__init__()
+        self.unions = [(tuple(b), k, r) for b, k, r in unions]  # (between, kind, route)
+        self.fastens = {f: list(cs) for f, cs in (fastens or {}).items()}
+        self.text = text
+
+    def build(self, product):
+        ops, ids, have = [], set(), set()
+        for u in product.unions:
+            have.add((u.kind, u.a, u.b) if u.kind == CLOSURE else (u.kind,) + tuple(sorted(u.between)))
+        comps = set(product.component_ids())
+        for between, kind, route in self.unions:
+            if kind not in (CONTACT, CLOSURE) or len(between) != 2 or not set(between) <= comps:
+                raise CommandRefused(f"cannot add the {kind} between {' and '.join(between)}: unknown components")
+            key = (kind,) + (tuple(between) if kind == CLOSURE else tuple(sorted(between)))
+            if key in have:
+                continue
+            have.add(key)
+            ops.append(Insert(product.unions, None, Union(tuple(between), kind, {}, route)))
+            ids |= set(between)
+        for fid, cs in self.fastens.items():
+            f = _item(product, fid, ["fastener"])
+            new = f.fastens + [c for c in cs if c not in f.fastens and c in comps]
+            if new != f.fastens:
+                ops.append(SetAttr(f, "fastens", new))
+                ids |= {fid} | set(cs)
+        self.ids = frozenset(ids)
+        return ops
 
 
 class SetToolField(Command):
