@@ -59,19 +59,47 @@ def _load(resolved: Path, shown: str):
     try:
         import trimesh
 
-        loaded = trimesh.load(str(resolved), force="mesh", process=True)
+        loaded = trimesh.load(str(resolved), process=False)
+        if isinstance(loaded, trimesh.Scene):  # glTF, 3MF, OBJ with parts: node transforms applied
+            parts = [m for m in loaded.dump() if hasattr(m, "faces")]
+        else:
+            parts = [loaded] if hasattr(loaded, "faces") else []
     except Exception as exc:  # trimesh raises many kinds; the user gets one line
         detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise MeshError(f"cannot read mesh {shown}: {detail}") from None
-    V = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
-    F = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
+    Vs, Fs, base = [], [], 0
+    for m in parts:
+        v = np.asarray(m.vertices, dtype=float).reshape(-1, 3)
+        f = np.asarray(m.faces, dtype=np.int64).reshape(-1, 3)
+        Vs.append(v)
+        Fs.append(f + base)
+        base += len(v)
+    V = np.concatenate(Vs) if Vs else np.zeros((0, 3))
+    F = np.concatenate(Fs) if Fs else np.zeros((0, 3), dtype=np.int64)
     if len(F) == 0 or len(V) == 0:
         raise MeshError(f"mesh {shown} has no triangles")
     if not np.all(np.isfinite(V)):
         raise MeshError(f"mesh {shown} has non-finite vertex coordinates")
     if F.min() < 0 or F.max() >= len(V):
         raise MeshError(f"mesh {shown} has faces that index missing vertices")
-    return V.copy(), F.copy()
+    return merge_vertices(V, F)
+
+
+def merge_vertices(V, F):
+    """One vertex for each distinct position (an STL repeats them per triangle), so that
+    faces sharing a corner share its index (``connected_bodies`` needs it)."""
+    V = np.ascontiguousarray(V, dtype=float) + 0.0  # -0.0 and 0.0 alike
+    if len(V) == 0:
+        return V, F
+    bits = V.view(np.uint64)  # exact positions, sorted as integers (much faster than rows)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0]))
+    ranked = bits[order]
+    new = np.ones(len(V), dtype=bool)
+    new[1:] = np.any(ranked[1:] != ranked[:-1], axis=1)
+    inverse = np.empty(len(V), dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    first = order[new]
+    return V[first].copy(), inverse.reshape(-1)[F].astype(np.int64)
 
 
 def clear_cache() -> None:
