@@ -224,3 +224,25 @@ def test_a_zero_volume_part_is_a_located_problem_after_import(tmp_path):
     (tmp_path / "f.glb").write_bytes(trimesh.exchange.gltf.export_glb(s))
     with pytest.raises(AssemblyError, match="no volume"):
         import_assembly(tmp_path / "f.glb", tmp_path / "f.yaml", up="z")
+
+
+def test_step_solids_become_parts_with_the_extra(tmp_path):
+    pytest.importorskip("OCP", reason="STEP import needs the optional extra 'cad'")
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    from OCP.gp import gp_Pnt
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+    from OCP.TopoDS import TopoDS_Compound
+
+    builder, compound = BRep_Builder(), TopoDS_Compound()
+    builder.MakeCompound(compound)
+    builder.Add(compound, BRepPrimAPI_MakeBox(gp_Pnt(0, 0, 0), 100, 100, 10).Shape())  # mm
+    builder.Add(compound, BRepPrimAPI_MakeBox(gp_Pnt(20, 20, 10), 30, 30, 30).Shape())
+    writer = STEPControl_Writer()
+    writer.Transfer(compound, STEPControl_AsIs)
+    writer.Write(str(tmp_path / "two.step"))
+    product, result = import_assembly(tmp_path / "two.step", tmp_path / "two.yaml")
+    assert product.component_ids() == ["two_1", "two_2"]
+    assert np.allclose(product.component("two_2").pose.xyz, (0.035, 0.035, 0.025))
+    assert [(a, b) for a, b, _ in result.contacts] == [("two_1", "two_2")]
+    assert [(c.closer, c.closed) for c in result.closures] == [("two_2", "two_1")]

@@ -12,7 +12,8 @@ What is read (every failure is an ``AssemblyError`` with a one-line message):
 - a folder: each STL, PLY, OFF or OBJ file in it is a part named after the file;
 - a single STL, PLY or OFF file: each connected body is a part;
 - STEP (``.step``, ``.stp``) with the optional extra ``cad`` (OpenCascade through
-  cadquery-ocp): each solid is a part, named from the file's product names where it has them.
+  cadquery-ocp): each solid is a part, named after the file and its rank (``NAME_1``...),
+  its faces meshed to 0.1 mm; STEP lengths are taken as mm.
 
 A part whose name looks like a fastener (``FASTENER_WORDS``, configurable) becomes a
 fastener. Parts without their own frame (OBJ objects, folder files, STEP solids) get a
@@ -295,7 +296,7 @@ def _read_single(p: Path) -> Group:
     return Group(p.stem, np.eye(4), parts)
 
 
-def _read_step(p: Path) -> Group:  # pragma: no cover - needs the optional extra
+def _read_step(p: Path) -> Group:
     try:
         from OCP.BRepMesh import BRepMesh_IncrementalMesh
         from OCP.BRep import BRep_Tool
@@ -304,6 +305,7 @@ def _read_step(p: Path) -> Group:  # pragma: no cover - needs the optional extra
         from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID
         from OCP.TopExp import TopExp_Explorer
         from OCP.TopLoc import TopLoc_Location
+        from OCP.TopoDS import TopoDS
     except ImportError:
         raise AssemblyError(CAD_HINT) from None
     reader = STEPControl_Reader()
@@ -322,7 +324,7 @@ def _read_step(p: Path) -> Group:  # pragma: no cover - needs the optional extra
         fx = TopExp_Explorer(solid, TopAbs_FACE)
         while fx.More():
             loc = TopLoc_Location()
-            tri = BRep_Tool.Triangulation_s(fx.Current(), loc)
+            tri = BRep_Tool.Triangulation_s(TopoDS.Face(fx.Current()), loc)
             if tri is not None:
                 trsf = loc.Transformation()
                 base = len(verts)
