@@ -244,12 +244,28 @@ def _out_dir(path) -> Path:
 def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
     """The servo costs a plan for ``target`` can use: None when the servo is off (--no-servo
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
-    if not enabled or not product.servo.enabled:
-        return None
-    from .core.planning.planner import relevant_pairs
+    return plan_tables(product, target, exclude_tools, exclude_items, enabled, deadline)[0]
 
-    pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
-    return servo_table_for(product, pairs=pairs, deadline=deadline)
+
+
+def plan_tables(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
+    """(servo table or None, SPEC §7 offenders {(item, tool): {offender: reason}}) for a plan."""
+    if not enabled or not product.servo.enabled:
+        return None, {}
+    from .core.planning.planner import relevant_pairs
+    from .core.servo.costs import planning_tables_for
+    from .core.servo.tasks import ServoInputError
+
+    def pairs_for(offenders):
+        return relevant_pairs(product, target, exclude_tools, exclude_items, offenders)
+
+    short = []
+    try:
+        tables = planning_tables_for(product, pairs_for, deadline=deadline, cut_short=short)
+    except ServoInputError as exc:
+        raise UsageError(f"{product.source or product.name}: {exc}") from None
+    warn_cut_short(short)
+    return tables
 
 
 def cmd_plan(args) -> int:
@@ -267,18 +283,22 @@ def cmd_plan(args) -> int:
     check_ids(product, args.exclude_item, args.exclude_tool, what="--exclude-item")
     check_output(args.json)
     deadline = _deadline(args)  # one limit for the servo phase and the search together
+    if args.max_states is not None and args.max_states < 1:
+        raise UsageError(f"--max-states must be a positive number of states, not {args.max_states}")
     try:
         start = load_state(args.start) if args.start else None
-        servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
-                                 enabled=not args.no_servo, deadline=deadline)
+        servo, offenders = plan_tables(product, args.target, args.exclude_tool, args.exclude_item,
+                                       enabled=not args.no_servo, deadline=deadline)
         if args.planner == "paper":
-            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
+            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item,
+                              offenders=offenders)
         else:
             import time
 
             left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                                args.exclude_item, time_limit=left)
+                               args.exclude_item, time_limit=left, max_expansions=args.max_states,
+                               offenders=offenders)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -286,7 +306,10 @@ def cmd_plan(args) -> int:
         for line in blocking_lines(exc.reasons):
             print(f"  {line}", file=sys.stderr)
         return EXIT_UNREACHABLE
-    report(plan_to_json(plan), plan_to_text(plan), args.json)
+    from .core.planning.explain import notes_text, offender_notes
+
+    notes = notes_text(offender_notes(product, plan, offenders))
+    report(plan_to_json(plan), plan_to_text(plan) + ("\n" + notes if notes else ""), args.json)
     if not plan.feasible:
         for reason in plan.reasons:
             print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)
@@ -497,6 +520,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="servo costs and then the optimal planner within S seconds in all: servo trajectories "
                         "still running are cut short (named on stderr), the planner returns its best plan "
                         "so far (default 10)")
+    p.add_argument("--max-states", type=int, default=None, metavar="N",
+                   help="optimal planner: return the best plan so far after expanding N states "
+                        "(a limit that gives the same plan on every run and machine)")
     p.add_argument("--from", dest="start", metavar="STATE.json",
                    help="start from this state (extracted, removed, tool) instead of the beginning")
     p.add_argument("--exclude-tool", action="append", default=[], metavar="ID",
@@ -553,6 +579,7 @@ def main(argv=None) -> int:
     input, an unwritable output or a standard output that is closed or full; 130 for
     Ctrl+C, whenever it comes (imports included)."""
     try:
+        _restore_sigint()
         if sys.stdout is None:  # started with stdout closed (>&-): nothing could be shown
             print("disasm: standard output is closed", file=sys.stderr)
             return EXIT_USAGE
@@ -570,6 +597,19 @@ def main(argv=None) -> int:
         _silence_stdout()
         print(f"disasm: cannot write to standard output: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
+
+
+def _restore_sigint() -> None:
+    """From here on Ctrl+C is Python's KeyboardInterrupt again (``disasm_gui`` set a
+    start-up handler that exits at once, for the imports before this guard)."""
+    import signal
+
+    try:
+        if signal.getsignal(signal.SIGINT) is not signal.default_int_handler and \
+                getattr(signal.getsignal(signal.SIGINT), "__name__", "") == "_interrupted_during_start_up":
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:
+        pass
 
 
 def _run(args) -> int:

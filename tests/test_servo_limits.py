@@ -3,6 +3,7 @@ fewer than 3 feature points fail ``rank_deficient``; past a deadline the running
 stop with ``time_limit`` and what they sampled; the CLI's --time-limit bounds plan, servo, costs."""
 
 import json
+import shutil
 import subprocess
 import sys
 import time
@@ -20,7 +21,8 @@ from disasm_gui.core.servo import tasks as servo_tasks
 ROOT = Path(__file__).resolve().parents[1]
 PC = ROOT / "products" / "desktop_pc.yaml"
 SCHEMAS = ROOT / "resources" / "schemas"
-RAM1 = "{id: ram1, name: RAM module 1, pose: {xyz: [0.53, 0.14, 0.07], rpy: [0, 0, -1.5708]}}"
+RAM1 = ("{id: ram1, name: RAM module 1, pose: {xyz: [0.5425, 0.105, 0.0225], rpy: [0, 0, -1.5708]},\n"
+        "     shape: {box: [0.01, 0.005, 0.015]}, extract: {side: [0, 0, 1], top: [0, 1, 0]}}")
 
 
 def disasm(*args, timeout=120):
@@ -33,6 +35,7 @@ def _variant(tmp_path, name, old, new):
     assert old in text
     path = tmp_path / f"{name}.yaml"
     path.write_text(text.replace(old, new))
+    shutil.copytree(PC.parent / "meshes", tmp_path / "meshes", dirs_exist_ok=True)  # what its shapes need
     return path
 
 
@@ -114,7 +117,8 @@ def test_deadline_stops_running_trajectories_with_their_samples(pc):
     product = _slow_product(pc)
     robot = servo_tasks.resolve_robot(product)  # one robot: the three are stepped together
     tasks = [servo_tasks.make_task(product, i, "gripper", robot=robot) for i in ("ram1", "ram2", "gpu")]
-    out = sv.simulate(tasks, deadline=time.monotonic() + 0.3)
+    sv.simulate([servo_tasks.make_task(pc, "ram1", "gripper")])  # the kernel loaded before the clock runs
+    out = sv.simulate(tasks, deadline=time.monotonic() + 0.5)
     for task, traj in zip(tasks, out):
         assert traj.failure == "time_limit" and not traj.converged
         assert traj.iterations > 0 and traj.samples == traj.iterations
@@ -165,3 +169,22 @@ def test_cli_time_limits_bound_slow_servo_runs(tmp_path):
     for bad in ("0", "-1", "nan", "inf"):
         out = disasm("costs", PC, "--time-limit", bad)
         assert out.returncode == 2 and "--time-limit" in out.stderr and "Traceback" not in out.stderr
+
+
+@pytest.mark.parametrize("numpy_loop", [False, True])
+def test_sample_budget_bounds_memory(pc, monkeypatch, numpy_loop):
+    """A run keeps at most SAMPLE_BUDGET samples: past it the running trajectories stop with
+    ``sample_limit`` and what they have; the budget is shared by all trajectories of a call."""
+    from disasm_gui.core.servo import kernel
+
+    if numpy_loop:
+        monkeypatch.setattr(kernel, "available", lambda: False)
+    monkeypatch.setattr(sv, "SAMPLE_BUDGET", 20000)
+    product = _slow_product(pc)
+    robot = servo_tasks.resolve_robot(product)
+    tasks = [servo_tasks.make_task(product, i, "gripper", robot=robot) for i in ("ram1", "ram2", "gpu")]
+    out = sv.simulate(tasks)
+    assert [t.failure for t in out] == ["sample_limit"] * 3
+    assert sum(t.samples for t in out) <= 20000
+    assert all(t.samples == t.iterations > 0 and "20,000 samples" in t.failure_message for t in out)
+    jsonschema.validate(sv.trajectory_to_json(out[0]), json.loads((SCHEMAS / "servo.schema.json").read_text()))

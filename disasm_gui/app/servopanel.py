@@ -34,21 +34,25 @@ from ..core.servo.tasks import ServoInputError, resolve_camera
 from .servoimage import ImagePlane
 from .servoplots import ServoPlots
 from .servotransport import Transport
+from .windowstate import SPLITTER_HANDLE
 from .worker import Worker
 
 TICK_MS = 40
+PLOT_MIN_HEIGHT = 95  # below this a plot's ticks overlap and its title is cut
 
 
 class ServoPanel(QWidget):
     requestTrajectory = Signal(str, str)  # item, tool picked in the combos
     frameChanged = Signal(int)  # the sample shown
     videoWritten = Signal(str)  # a video export finished (its path)
+    offendersShown = Signal(object)  # the set of SPEC §7 offender ids of the trajectory shown
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.product = None
         self.traj = None
         self.cost = None
+        self.offences = []  # SPEC §7 offenders of the trajectory shown (core servo.offenders.Offence)
         self.k = 0
         self.speed = 1.0
         self._carry = 0.0
@@ -90,13 +94,18 @@ class ServoPanel(QWidget):
         self.act_export_plots = menu.addAction("Plots as PNG…", self.export_plots_dialog)
         self.act_export_image = menu.addAction("Image plane as PNG…", self.export_image_dialog)
         self.act_export_video = menu.addAction("Playback as video…", self.export_video_dialog)
+        self.act_export_json = menu.addAction("Trajectory as JSON (disasm-servo/1)…", self.export_json_dialog)
         self.export_button.setMenu(menu)
         top.addWidget(self.export_button)
 
         self.image = ImagePlane()
+        self.image.setMinimumSize(220, 200)
         self.plots = ServoPlots()
+        self.plots.setMinimumHeight(3 * PLOT_MIN_HEIGHT)  # three plots, each readable (its width: its titles)
         self.plots.seekRequested.connect(self.seek)
         split = QSplitter(Qt.Horizontal)
+        split.setHandleWidth(SPLITTER_HANDLE)
+        split.setChildrenCollapsible(False)
         split.addWidget(self.image)
         split.addWidget(self.plots)
         split.setStretchFactor(0, 5)
@@ -147,6 +156,16 @@ class ServoPanel(QWidget):
         if i >= 0:
             combo.setCurrentIndex(i)
 
+    def follow_selection(self, item_id) -> None:
+        """The item selected in the window: the Item choice follows it (items with a pose) and,
+        when it is not the one shown, its trajectory with the chosen tool is asked for."""
+        i = self.item_combo.findData(item_id)
+        if i < 0:
+            return
+        self.item_combo.setCurrentIndex(i)
+        if self.traj is None or self.traj.item != item_id:
+            self._on_pick()
+
     def _on_pick(self):
         item, tool = self.item_combo.currentData(), self.tool_combo.currentData()
         if item is not None and tool is not None:
@@ -159,8 +178,12 @@ class ServoPanel(QWidget):
         self.cost = None
         self.k = 0
         self.summary.setText(message)
-        self.image.clear()
-        self.plots.clear()
+        self.image.reset()
+        self.plots.reset()
+        self.plots.set_offences([])
+        if self.offences:
+            self.offences = []
+            self.offendersShown.emit(set())
         self.transport.set_range(0)
         self.transport.position_label.setText("")
         self._enable_controls(False)
@@ -173,13 +196,15 @@ class ServoPanel(QWidget):
         """A line above the plots (computing..., no pose...) without dropping the trajectory."""
         self.summary.setText(message)
 
-    def show_trajectory(self, traj, cost=None, product=None) -> None:
-        """Load a trajectory (a core servo.Trajectory) and show its first sample."""
+    def show_trajectory(self, traj, cost=None, product=None, offences=()) -> None:
+        """Load a trajectory (a core servo.Trajectory) and its SPEC §7 offences (a list of
+        core servo.offenders.Offence) and show its first sample."""
         if product is not None and product is not self.product:
             self.set_product(product)
         self.pause()
         self.traj = traj
         self.cost = cost
+        self.offences = list(offences or ())
         self.k = 0
         self._carry = 0.0
         self._set_combo(self.item_combo, traj.item)
@@ -191,6 +216,8 @@ class ServoPanel(QWidget):
         self.summary.setToolTip(self.describe())
         self.image.load(traj)
         self.plots.load(traj)
+        self.plots.set_offences(self.offences)
+        self.offendersShown.emit({o.item for o in self.offences})
         self.transport.set_range(traj.samples - 1)
         self._enable_controls(traj.samples > 1)
         self._update_frame()
@@ -201,6 +228,7 @@ class ServoPanel(QWidget):
         self.act_export_plots.setEnabled(has)
         self.act_export_image.setEnabled(has)
         self.act_export_video.setEnabled(has and self.traj.samples > 0)
+        self.act_export_json.setEnabled(has)
 
     def camera(self):
         if self._camera is None and self.product is not None:
@@ -230,6 +258,9 @@ class ServoPanel(QWidget):
             head += f" · C_r = {t.c_r:.4g}"
         if self.cost is not None:
             head += " · servo cost " + (f"{self.cost:.4g}" if math.isfinite(self.cost) else "∞ (tool unusable)")
+        if self.offences:
+            head += (" · <span style='color:#e06e00'>offenders (SPEC §7): "
+                     + "; ".join(o.reason() for o in self.offences) + "</span>")
         return head
 
     # --- playback -------------------------------------------------------------------------------
@@ -317,6 +348,7 @@ class ServoPanel(QWidget):
         camera = self.camera()
         img = self.frame_image(k) if n else render.render_frame(camera, None)
         err = self.image.show_sample(t, k, img, float(camera.width), float(camera.height))
+        self.image.show_offences(t, k, self.offences)
         self.plots.set_cursor(k)
         if n:
             self.transport.position_label.setText(
@@ -369,6 +401,26 @@ class ServoPanel(QWidget):
             self.export_video(path)
         return path
 
+    def export_json(self, path) -> dict:
+        """Write the trajectory shown as SPEC §5's disasm-servo/1 JSON, byte for byte what
+        ``disasm servo --json`` writes for the same item and tool; returns the document."""
+        from .exporting import export_trajectory
+
+        return export_trajectory(self.traj, self.cost, path)
+
+    def export_json_dialog(self):
+        path = self._ask("Export the trajectory", f"{self._stem()}.json", "Servo JSON (*.json)")
+        if path:
+            from .exporting import ExportError
+
+            try:
+                self.export_json(path)
+            except ExportError as exc:
+                self._report(f"export failed: {exc}")
+                return None
+            self._report(f"wrote {path}")
+        return path
+
     def export_video(self, path, fps: float | None = None, stride: int = 1):
         """Render the playback to a video in the background (OpenCV); returns the Task."""
         from .exporting import export_video
@@ -378,12 +430,42 @@ class ServoPanel(QWidget):
         if fps is None:  # the trajectory's own time at 1×
             fps = min(60.0, max(1.0, 1.0 / self._dt()))
         traj, product = self.traj, self.product
+        side_view = getattr(self, "side_view", None)  # the 3D view (planpanels sets it)
+        if side_view is not None and side_view.can_render():
+            return self._export_video_beside(side_view, path, fps, stride)
         task = self.worker.start("video", export_video, product, traj, str(path), fps, stride)
         task.progress.connect(lambda f, _m: self.show_message(f"writing {path}: {100 * f:.0f} %"))
         task.finished.connect(lambda n: self._video_done(path, n))
         task.failed.connect(lambda exc: self._report(f"video export failed: {exc}"))
         task.cancelled.connect(lambda _r: self._report("video export cancelled"))
         return task
+
+    def _export_video_beside(self, side_view, path, fps, stride):
+        """The video with the 3D view beside the camera image: OpenGL draws in this (the GUI)
+        thread, so this runs here, frame by frame, keeping the window responsive."""
+        from PySide6.QtWidgets import QApplication
+
+        from ..core.progress import TaskState
+        from .exporting import ExportError, export_video
+
+        height = int(self.camera().height)
+        k_now = self.k
+        state = TaskState()
+
+        def side(k):
+            self.show_message(f"writing {path}: sample {k + 1}/{self.traj.samples}")
+            QApplication.processEvents()
+            return side_view.frame_bgr(k, height)
+
+        try:
+            frames = export_video(self.product, self.traj, str(path), fps, stride, state=state, side=side)
+        except ExportError as exc:
+            self._report(f"video export failed: {exc}")
+            return None
+        finally:
+            side_view.set_sample(k_now)
+        self._video_done(path, frames)
+        return None
 
     def _video_done(self, path, frames):
         self._report(f"wrote {path} ({frames} frames)")

@@ -35,14 +35,17 @@ import hashlib
 import json
 import re
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Optional
 
 import coal
 import numpy as np
-import pinocchio as pin
 
+from ..geometry.meshes import MeshError
+from ..geometry.shapes import coal_pieces, mesh_path
 from ..product.hierarchy import build_hierarchy
-from ..product.model import BOX, CYLINDER, SPHERE, Product
+from ..product.model import MESH, Product
+from .robotgeometry import joint_poses, robot_geometry
 
 CAMERA = "camera"  # the link name of the camera's box in messages and JSON
 CAMERA_BOX = (0.06, 0.04, 0.04)  # SPEC §6, centred on the camera frame
@@ -129,26 +132,20 @@ def reasons(offences) -> dict:
 @dataclass
 class Obstacle:
     id: str
-    geometry: object  # coal.CollisionGeometry in the item frame
+    pieces: tuple  # convex Coal geometries in the item frame (core.geometry.shapes.coal_pieces)
     pose: np.ndarray  # 4×4 world pose of the item frame
-    lo: np.ndarray  # local bounding box of the geometry (item frame)
+    lo: np.ndarray  # local bounding box of the pieces (item frame)
     hi: np.ndarray
-    box: bool  # the geometry is a box: the slab test is exact and erosion is sure
+    box: bool  # one box: the separating-axis depths are exact, no Coal call needed
     key: str  # hash of what the checks against it depend on (shape and pose)
+
+
+class ObstacleError(ValueError):
+    """A shape that cannot be turned into Coal geometry (a bad mesh, a size <= 0)."""
 
 
 def _digest(obj) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode("utf-8")).hexdigest()
-
-
-def _coal_primitive(shape):
-    if shape.kind == BOX:
-        return coal.Box(*(float(a) for a in shape.size))
-    if shape.kind == CYLINDER:
-        return coal.Cylinder(float(shape.radius), float(shape.length))
-    if shape.kind == SPHERE:
-        return coal.Sphere(float(shape.radius))
-    return None
 
 
 def _local_box(geometry) -> tuple:
@@ -157,35 +154,40 @@ def _local_box(geometry) -> tuple:
     return np.array(box.min_, dtype=float), np.array(box.max_, dtype=float)
 
 
+def _mesh_stamp(shape, base_dir) -> list:
+    """What a mesh file's content is known by: its path, size and modification time."""
+    if shape.kind != MESH:
+        return []
+    try:
+        path = mesh_path(shape, base_dir)
+        st = path.stat()
+        return [str(path), st.st_size, st.st_mtime_ns]
+    except (OSError, ValueError):
+        return [shape.mesh, str(base_dir)]
+
+
 def product_obstacles(product: Product, base_dir=None) -> list:
-    """Every component and fastener with a shape and a pose, as an Obstacle (file order)."""
+    """Every component and fastener with a shape and a pose, as an Obstacle (components
+    first, file order, as ``core.geometry.shapes.item_geometries``). Raises ObstacleError."""
+    if base_dir is None and product.source:
+        base_dir = str(Path(product.source).resolve().parent)
     out = []
     for item in list(product.components) + list(product.fasteners):
         shape = getattr(item, "shape", None)
         if shape is None or item.pose is None:
             continue
-        geometry = _coal_primitive(shape)
-        if geometry is None:
-            geometry = _mesh_geometry(shape, base_dir)
-            if geometry is None:
-                continue
-        lo, hi = _local_box(geometry)
+        try:
+            pieces = tuple(coal_pieces(shape, base_dir))
+        except (MeshError, ValueError, OSError) as exc:
+            raise ObstacleError(f"{item.id}: shape: {exc}") from None
+        boxes = [_local_box(g) for g in pieces]
+        lo = np.min([b[0] for b in boxes], axis=0)
+        hi = np.max([b[1] for b in boxes], axis=0)
         key = _digest([shape.kind, list(shape.size), shape.radius, shape.length, shape.mesh, shape.scale,
-                       str(base_dir) if shape.mesh else "", list(item.pose.xyz), list(item.pose.rpy)])
-        out.append(Obstacle(item.id, geometry, item.pose.matrix(), lo, hi, shape.kind == BOX, key))
+                       _mesh_stamp(shape, base_dir), list(item.pose.xyz), list(item.pose.rpy)])
+        box = len(pieces) == 1 and isinstance(pieces[0], coal.Box)
+        out.append(Obstacle(item.id, pieces, item.pose.matrix(), lo, hi, box, key))
     return out
-
-
-def _mesh_geometry(shape, base_dir):
-    """A mesh shape as a Coal convex hull (None when the mesh cannot be read)."""
-    try:
-        from ..geometry.shapes import coal_geometry
-    except ImportError:
-        return None
-    try:
-        return coal_geometry(shape, base_dir)
-    except Exception:  # a located problem already reported by validation
-        return None
 
 
 @dataclass
@@ -193,72 +195,23 @@ class LinkShape:
     link: str  # the URDF link (frame) name
     joint: int  # the Pinocchio joint it moves with
     placement: np.ndarray  # 4×4 pose of the geometry in the joint frame
-    geometry: object
-    lo: np.ndarray
+    geometry: object  # Coal geometry
+    lo: np.ndarray  # its local bounding box
     hi: np.ndarray
 
 
 def robot_link_shapes(robot) -> list:
-    """The arm's link shapes: URDF ``<collision>`` elements, ``<visual>`` for a link without
-    any (SPEC §6). ``robot`` is a servo.robot.RobotModel; [] for a free camera (None)."""
+    """The arm's link shapes as ``robotgeometry.robot_geometry`` reads them (URDF
+    ``<collision>``, ``<visual>`` for a link without), with their Coal geometry and local
+    boxes; [] for a free camera (None). Raises RobotError for a mesh it cannot read."""
     if robot is None:
         return []
-    model = robot.model
+    rg = robot_geometry(robot)
     out = []
-    have = set()
-    for kind in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL):
-        try:
-            gmodel = pin.buildGeomFromUrdfString(model, robot.urdf_text, kind)
-        except Exception:
-            continue
-        for g in gmodel.geometryObjects:
-            link = model.frames[g.parentFrame].name if g.parentFrame < len(model.frames) else g.name
-            if kind == pin.GeometryType.VISUAL and link in have:
-                continue
-            if g.geometry is None:
-                continue
-            lo, hi = _local_box(g.geometry)
-            out.append(LinkShape(link, int(g.parentJoint), g.placement.homogeneous.copy(), g.geometry, lo, hi))
-        have |= {s.link for s in out}
-    return out
-
-
-def joint_poses(model, Q: np.ndarray) -> np.ndarray:
-    """World poses oMi (S, njoints, 4, 4) of every joint for joint vectors Q (S, nq),
-    vectorised over samples for revolute and prismatic joints, Pinocchio otherwise."""
-    Q = np.asarray(Q, dtype=float).reshape(-1, model.nq)
-    S = Q.shape[0]
-    out = np.empty((S, model.njoints, 4, 4))
-    out[:, 0] = np.eye(4)
-    for j in range(1, model.njoints):
-        joint = model.joints[j]
-        name = joint.shortname()
-        motion = np.tile(np.eye(4), (S, 1, 1))
-        q = Q[:, joint.idx_q] if joint.nq == 1 else None
-        if name in ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"):
-            axis = {"JointModelRX": (1, 0, 0), "JointModelRY": (0, 1, 0), "JointModelRZ": (0, 0, 1)}.get(name)
-            axis = np.array(axis if axis is not None else joint.extract().axis, dtype=float)
-            axis = axis / np.linalg.norm(axis)
-            K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-            s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
-            motion[:, :3, :3] = np.eye(3) + s * K + (1 - c) * (K @ K)
-        elif name in ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"):
-            axis = {"JointModelPX": (1, 0, 0), "JointModelPY": (0, 1, 0), "JointModelPZ": (0, 0, 1)}.get(name)
-            axis = np.array(axis if axis is not None else joint.extract().axis, dtype=float)
-            motion[:, :3, 3] = q[:, None] * axis
-        else:
-            return _joint_poses_pinocchio(model, Q)
-        out[:, j] = out[:, model.parents[j]] @ model.jointPlacements[j].homogeneous @ motion
-    return out
-
-
-def _joint_poses_pinocchio(model, Q):
-    data = model.createData()
-    out = np.empty((Q.shape[0], model.njoints, 4, 4))
-    for k, q in enumerate(Q):
-        pin.forwardKinematics(model, data, q)
-        for j in range(model.njoints):
-            out[k, j] = data.oMi[j].homogeneous
+    for shape, obj in zip(rg.shapes, rg.geometry_model.geometryObjects):
+        lo, hi = _local_box(obj.geometry)
+        out.append(LinkShape(shape.link, int(shape.joint), np.asarray(shape.placement, dtype=float),
+                             obj.geometry, lo, hi))
     return out
 
 
@@ -346,14 +299,15 @@ def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
     shape_poses = np.empty((K, L + 1, 4, 4))
     if L and K:
         Q = np.concatenate([np.asarray(t.q, dtype=float).reshape(-1, robot.n) for t in trajectories])
-        oMi = joint_poses(robot.model, Q)
-        for i, s in enumerate(links):
-            shape_poses[:, i] = oMi[:, s.joint] @ s.placement
+        oMi = joint_poses(robot, Q)
+        for i, s in enumerate(links):  # (K·4, 4) @ (4, 4): one 2-D product per shape
+            shape_poses[:, i] = (oMi[:, s.joint].reshape(-1, 4) @ s.placement).reshape(K, 4, 4)
     shape_poses[:, L] = poses
     return Sweep(poses[:, :3, 3].copy(), traj, sample, P, valid, shape_poses)
 
 
 _CAMERA_GEOMETRY = coal.Box(*CAMERA_BOX)
+_BLOCK = 8  # samples per time block of the occlusion cull
 _WINDOWS = ((0, 1), (1, 4), (4, 16), (16, 64), (64, np.inf))  # sample windows of the occlusion checks
 _CAMERA_LO = -np.array(CAMERA_BOX) / 2
 _CAMERA_HI = np.array(CAMERA_BOX) / 2
@@ -361,7 +315,11 @@ _CAMERA_HI = np.array(CAMERA_BOX) / 2
 
 def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> list:
     """Per trajectory j, {obstacle id: (Occlusion or None, Collision or None)} for the
-    obstacles ``wanted[j]`` (the caller leaves out X and what moves with it)."""
+    obstacles ``wanted[j]`` (the caller leaves out X and what moves with it).
+
+    Each obstacle is checked piece by piece (an item penetrates by > T where one of its
+    convex pieces does, SPEC §6 via core.geometry.shapes): the first hit of an item is the
+    earliest of its pieces' (sample, then feature or shape index)."""
     T = float(tolerance)
     obstacles, index = [], {}
     for group in wanted:
@@ -369,38 +327,83 @@ def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> li
             if o.id not in index:
                 index[o.id] = len(obstacles)
                 obstacles.append(o)
+    parts, owner = [], []
+    for m, o in enumerate(obstacles):
+        for piece in o.pieces:
+            parts.append(_part(o, piece))
+            owner.append(m)
+    owner = np.array(owner, dtype=int)
     J = len(wanted)
     allowed = np.zeros((J, len(obstacles)), bool)
     for j, group in enumerate(wanted):
         allowed[j, [index[o.id] for o in group]] = True
     occ, col = {}, {}
-    if obstacles and sweep.camera_centres.shape[0]:
-        occ = _occlusions(sweep, obstacles, allowed, T)
-        col = _collisions(sweep, links, obstacles, allowed, T)
-    return [{o.id: (occ.get((j, index[o.id])), col.get((j, index[o.id]))) for o in group}
-            for j, group in enumerate(wanted)]
+    if parts and sweep.camera_centres.shape[0]:
+        for source, target in ((_occlusions(sweep, parts, allowed[:, owner], T), occ),
+                               (_collisions(sweep, links, parts, allowed[:, owner], T), col)):
+            for (j, p), hit in source.items():
+                key = (j, int(owner[p]))
+                if key not in target or hit < target[key]:
+                    target[key] = hit
+    names = [s.link for s in links] + [CAMERA]
+    out = []
+    for j, group in enumerate(wanted):
+        row = {}
+        for o in group:
+            a, b = occ.get((j, index[o.id])), col.get((j, index[o.id]))
+            row[o.id] = (None if a is None else Occlusion(*a), None if b is None else Collision(b[0], names[b[1]]))
+        out.append(row)
+    return out
+
+
+@dataclass
+class _Part:
+    """One convex piece of an obstacle, for the checks."""
+
+    pieces: tuple  # (the piece,)
+    pose: np.ndarray
+    lo: np.ndarray  # the piece's local bounding box
+    hi: np.ndarray
+    box: bool  # the piece is its bounding box (a box, or a hull of its 8 corners)
+
+
+def _part(ob: Obstacle, piece) -> _Part:
+    lo, hi = _local_box(piece)
+    exact = isinstance(piece, coal.Box)
+    if not exact and type(piece).__name__.startswith("Convex"):
+        pts = np.array(piece.points(), dtype=float).reshape(-1, 3)
+        on_faces = np.isclose(pts, lo, atol=1e-12) | np.isclose(pts, hi, atol=1e-12)
+        corners = {tuple(np.isclose(p, hi, atol=1e-12)) for p in pts}
+        exact = bool(on_faces.all()) and len(corners) == 8
+    return _Part((piece,), ob.pose, lo, hi, exact)
 
 
 def _world_boxes(poses, lo, hi):
     """World axis-aligned boxes of local boxes [lo, hi] (…, 3) placed at poses (…, 4, 4)."""
-    c = (lo + hi) / 2
-    e = (hi - lo) / 2
+    c = np.broadcast_to((lo + hi) / 2, poses.shape[:-2] + (3,))
+    e = np.broadcast_to((hi - lo) / 2, poses.shape[:-2] + (3,))
     R = poses[..., :3, :3]
-    wc = (R @ c[..., None])[..., 0] + poses[..., :3, 3]
-    we = (np.abs(R) @ e[..., None])[..., 0]
+    wc = poses[..., :3, 3].copy()
+    we = np.zeros_like(wc)
+    for a in range(3):
+        wc += R[..., :, a] * c[..., None, a]
+        we += np.abs(R[..., :, a]) * e[..., None, a]
     return wc - we, wc + we
 
 
 def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) -> dict:
-    """(j, m) -> the first Occlusion of trajectory j by obstacle m.
+    """(j, m) -> the first (sample, feature) of trajectory j occluded by part m.
 
     1. cull (obstacle, sample) pairs: every line of sight of a sample lies within r_f (the
        features' spread about their centroid) of the axis from the camera centre to the
        centroid, so an obstacle whose bounding sphere is farther than its radius + r_f
        from that axis meets none of them;
-    2. box obstacles: the exact penetration depth of each remaining segment (separating
-       axes, ``segment_box_depths``); other shapes: the slab test against their local
-       bounding box, then Coal, in sample order, until the first hit.
+    2. the penetration depth of each remaining segment into the part's bounding box
+       (separating axes, ``segment_box_depths``; exact for a box, and an upper bound of the
+       depth into any shape inside the box: support functions grow with the set), with a
+       cull by time blocks, window by window of samples; a part that is not its box
+       confirms the segments deeper than T into its box with Coal, in (sample, feature)
+       order, until the first confirmed one.
     """
     C = sweep.camera_centres
     lo = np.array([o.lo for o in obstacles])
@@ -421,23 +424,47 @@ def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) ->
     ww = np.einsum("mi,mi->m", centre_w, centre_w)[:, None] - 2.0 * (centre_w @ C.T) + np.einsum("ki,ki->k", C, C)
     u = np.clip(wd / dd, 0.0, 1.0)
     gap2 = ww - 2.0 * u * wd + u * u * dd
-    near = (gap2 <= (radius[:, None] + r_f) ** 2 + 1e-12) & allowed[sweep.traj].T  # (M, K)
+    # each trajectory's lines of sight lie in the box of its camera centres and feature
+    # points: parts outside it are out for that trajectory
+    J = sweep.points.shape[0]
+    tlo = np.full((J, 3), np.inf)
+    thi = np.full((J, 3), -np.inf)
+    np.minimum.at(tlo, sweep.traj, C)
+    np.maximum.at(thi, sweep.traj, C)
+    pts = np.where(sweep.valid[..., None], sweep.points, np.nan)
+    tlo, thi = np.fmin(tlo, np.nanmin(pts, 1)), np.fmax(thi, np.nanmax(pts, 1))
+    wlo, whi = _world_boxes(poses, lo, hi)  # (M, 3)
+    reach = np.all((tlo[:, None] <= whi[None]) & (thi[:, None] >= wlo[None]), axis=-1) & allowed  # (J, M)
+    near = (gap2 <= (radius[:, None] + r_f) ** 2 + 1e-12) & reach[sweep.traj].T  # (M, K)
     mm, kk = np.nonzero(near)
     out = {}
     if mm.size == 0:
         return out
     is_box = np.array([o.box for o in obstacles])
-    # tighter for boxes: the axis must meet the box grown by r_f on every side
-    kb = is_box[mm]
+    kb = np.ones(mm.size, bool)
+    # box obstacles, time blocks of _BLOCK samples: the lines of sight of a block stay within
+    # ρ (how far the camera gets from the block's first sample) of those of its first
+    # sample, so a block whose first lines of sight all clear a box by more than ρ (the
+    # separating-axis gap is a lower bound on the distance) is clear of it
     ib = np.flatnonzero(kb)
     if ib.size:
-        m, k = mm[ib], kk[ib]
-        c0 = ((lo + hi) / 2)[m]
-        A = ((C[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
-        B = ((pbar[k] - t[m])[:, None, :] @ R[m])[:, 0] - c0
-        grown = segment_box_depths(A, B, (hi - lo)[m] / 2 + r_f[k][:, None]) >= 0
+        starts = sweep.sample % _BLOCK == 0
+        first = np.flatnonzero(starts)
+        block = np.cumsum(starts) - 1  # (K,)
+        moved = np.sqrt(((C - C[first[block]]) ** 2).sum(1))
+        rho = np.maximum.reduceat(moved, first)  # (blocks,)
+        keys = mm[ib] * first.size + block[kk[ib]]
+        ukeys, inverse = np.unique(keys, return_inverse=True)
+        um, ub = ukeys // first.size, ukeys % first.size
+        k0 = first[ub]
+        c0 = ((lo + hi) / 2)[um][:, None, :]
+        A = (C[k0] - t[um])[:, None, :] @ R[um] - c0
+        B = (sweep.points[sweep.traj[k0]] - t[um][:, None, :]) @ R[um] - c0
+        depth = segment_box_depths(np.broadcast_to(A, B.shape), B, ((hi - lo) / 2)[um][:, None, :])
+        depth = np.where(sweep.valid[sweep.traj[k0]], depth, -np.inf).max(1)
+        clear = depth < -rho[ub]
         keep = np.ones(mm.size, bool)
-        keep[ib[~grown]] = False
+        keep[ib[clear[inverse.reshape(-1)]]] = False
         mm, kk, kb = mm[keep], kk[keep], kb[keep]
     # box obstacles, window by window of samples (most offenders hide X from the start, and
     # a (trajectory, obstacle) pair is done at its first hit), in blocks of segments
@@ -460,31 +487,28 @@ def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) ->
             hits_k.append(k[r])
             hits_n.append(n)
         if hits_m:
+            hm, hk, hn = np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n)
+            loose = ~is_box[hm]
+            if loose.any():  # confirm with Coal, in order, the first per (trajectory, part)
+                keep = ~loose
+                order = np.flatnonzero(loose)
+                order = order[np.lexsort((hn[order], hk[order], hm[order], sweep.traj[hk[order]]))]
+                done = set()
+                for r in order:
+                    key = (int(sweep.traj[hk[r]]), int(hm[r]))
+                    if key in done:
+                        continue
+                    if _segment_penetration(C[hk[r]], sweep.points[key[0], hn[r]], obstacles[hm[r]]) > T:
+                        keep[r] = True
+                        done.add(key)
+                hm, hk, hn = hm[keep], hk[keep], hn[keep]
+            hits_m, hits_k, hits_n = [hm], [hk], [hn]
             found = {}
-            _first_hits(found, sweep, np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n), Occlusion)
+            _first_hits(found, sweep, np.concatenate(hits_m), np.concatenate(hits_k), np.concatenate(hits_n),
+                        lambda sample, n: (sample, n))
             out.update(found)
             for j, m in found:
                 resolved[j, m] = True
-    # other shapes: slab test, then Coal, per (trajectory, obstacle) in sample order
-    idx_o = np.flatnonzero(~kb)
-    if idx_o.size:
-        m, k = mm[idx_o], kk[idx_o]
-        Rm, tm = R[m], t[m]
-        A = (C[k] - tm)[:, None, :] @ Rm
-        B = (sweep.points[sweep.traj[k]] - tm[:, None, :]) @ Rm
-        possible = _slab(np.broadcast_to(A, B.shape), B, lo[m][:, None, :], hi[m][:, None, :])
-        possible &= sweep.valid[sweep.traj[k]]
-        order = np.lexsort((k, m, sweep.traj[k]))  # by trajectory, obstacle, then sample
-        for r in order:
-            key = (int(sweep.traj[k[r]]), int(m[r]))
-            if key in out:
-                continue
-            ob = obstacles[m[r]]
-            a = C[k[r]]
-            for n in np.flatnonzero(possible[r]):
-                if _segment_penetration(a, sweep.points[key[0], n], ob) > T:
-                    out[key] = Occlusion(int(sweep.sample[k[r]]), int(n))
-                    break
     return out
 
 
@@ -528,13 +552,18 @@ def segment_box_depths(A, B, h):
 
 def _segment_penetration(a, b, ob) -> float:
     seg, Ts = _segment(a, b)
-    return _penetration(seg, Ts, ob.geometry, ob.pose)
+    return _obstacle_penetration(seg, Ts, ob)
+
+
+def _obstacle_penetration(g, T, ob) -> float:
+    """penetration(g at T, ob): the deepest over ob's convex pieces (core.geometry.shapes)."""
+    return max(_penetration(g, T, piece, ob.pose) for piece in ob.pieces)
 
 
 def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray, T: float) -> dict:
-    """(j, m) -> the first Collision of trajectory j with obstacle m: world boxes of each
-    sample's shapes together, then of each shape, cull; Coal decides, in sample order and
-    link order (the camera last), until the first hit."""
+    """(j, m) -> the first (sample, shape index) of trajectory j colliding with part m:
+    world boxes per shape over the sweep, then per sample, cull; Coal decides, in sample
+    order and shape order (the camera last), until the first hit."""
     geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
     names = [s.link for s in links] + [CAMERA]
     los = np.array([s.lo for s in links] + [_CAMERA_LO])
@@ -542,15 +571,32 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
     wlo, whi = _world_boxes(sweep.shape_poses, los, his)  # (K, L+1, 3)
     olo, ohi = _world_boxes(np.array([o.pose for o in obstacles]),
                             np.array([o.lo for o in obstacles]), np.array([o.hi for o in obstacles]))  # (M, 3)
-    slo, shi = wlo.min(1), whi.max(1)  # (K, 3)
-    near = np.ones((len(obstacles), slo.shape[0]), bool)
-    for a in range(3):
-        near &= (slo[None, :, a] <= ohi[:, None, a]) & (shi[None, :, a] >= olo[:, None, a])
-    near &= allowed[sweep.traj].T
-    mm, kk = np.nonzero(near)
+    # shapes that never come near an obstacle over the whole sweep are out at once
+    glo, ghi = wlo.min(0), whi.max(0)  # (L+1, 3)
+    pair_ok = np.all((glo[:, None] <= ohi[None]) & (ghi[:, None] >= olo[None]), axis=-1)  # (L+1, M)
+    cand_m, cand_k, cand_i = [], [], []
+    for i, m in zip(*np.nonzero(pair_ok)):
+        lo_i, hi_i = wlo[:, i], whi[:, i]
+        ov = ((lo_i[:, 0] <= ohi[m, 0]) & (hi_i[:, 0] >= olo[m, 0]) & (lo_i[:, 1] <= ohi[m, 1])
+              & (hi_i[:, 1] >= olo[m, 1]) & (lo_i[:, 2] <= ohi[m, 2]) & (hi_i[:, 2] >= olo[m, 2]))
+        ks = np.flatnonzero(ov & allowed[sweep.traj, m])
+        if ks.size:
+            cand_m.append(np.full(ks.size, m))
+            cand_k.append(ks)
+            cand_i.append(np.full(ks.size, i))
     out = {}
-    if mm.size == 0:
+    if not cand_m:
         return out
+    mm, kk, ii = np.concatenate(cand_m), np.concatenate(cand_k), np.concatenate(cand_i)
+    order = np.lexsort((ii, kk, mm, sweep.traj[kk]))  # trajectory, obstacle, sample, shape
+    for r in order:
+        key = (int(sweep.traj[kk[r]]), int(mm[r]))
+        if key in out:
+            continue
+        ob, k, i = obstacles[mm[r]], kk[r], ii[r]
+        if _obstacle_penetration(geoms[i], sweep.shape_poses[k, i], ob) > T:
+            out[key] = (int(sweep.sample[k]), int(i))
+    return out
     possible = np.all((wlo[kk] <= ohi[mm][:, None]) & (whi[kk] >= olo[mm][:, None]), axis=-1)  # (P, L+1)
     rows = np.flatnonzero(possible.any(1))
     order = rows[np.lexsort((kk[rows], mm[rows], sweep.traj[kk[rows]]))]
@@ -560,7 +606,7 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
             continue
         ob, k = obstacles[mm[r]], kk[r]
         for i in np.flatnonzero(possible[r]):
-            if _penetration(geoms[i], sweep.shape_poses[k, i], ob.geometry, ob.pose) > T:
+            if _obstacle_penetration(geoms[i], sweep.shape_poses[k, i], ob) > T:
                 out[key] = Collision(int(sweep.sample[k]), names[i])
                 break
     return out
