@@ -90,23 +90,33 @@ def inference_texts(product, result):
     return summary, inference.report_text(product, result), n_new
 
 
-def infer_unions(w) -> bool:
-    """Edit › Infer unions from shapes. True when suggestions were added."""
+def _infer(product, base_dir, state=None):
+    return inference.infer(product, base_dir=base_dir, state=state)
+
+
+def infer_unions(w) -> None:
+    """Edit › Infer unions from shapes: runs in the background (status bar progress), then
+    shows the suggestions; what the user accepts is one undoable edit."""
     product = w.editor.product
     if not any(c.shape is not None and c.pose is not None for c in product.components):
         w.prompter.warn("Infer unions", "No component has both a shape and a pose: give shapes in the inspector first.")
-        return False
+        return
     base = str(Path(product.source).parent) if product.source else None
-    try:
-        with _Busy():
-            result = inference.infer(product, base_dir=base)
-    except (MeshError, ValueError) as exc:
-        w.prompter.warn("Infer unions", f"The shapes cannot be used: {exc}")
-        return False
-    summary, details, n_new = inference_texts(product, result)
+    snapshot = product.copy()
+    task = w.worker.start("infer", _infer, snapshot, base)
+    w.act_infer.setEnabled(False)
+    task.progress.connect(lambda f, m: w.statusBar().showMessage(f"Inferring unions: {m}"))
+    task.finished.connect(lambda result: _review(w, snapshot, result))
+    task.failed.connect(lambda exc: w.prompter.warn("Infer unions", f"The shapes cannot be used: {exc}"))
+    task.ended.connect(lambda: w.act_infer.setEnabled(True))
+
+
+def _review(w, snapshot, result) -> bool:
+    w.statusBar().clearMessage()
+    summary, details, n_new = inference_texts(snapshot, result)
     if not w.prompter.review_inference(summary, details, n_new > 0):
         return False
-    diff = inference.differences(product, result)
+    diff = inference.differences(snapshot, result)
     unions = [(u.between, u.kind, u.route) for u in diff["new_unions"]]
     ok = w.editor.push(AddInferred(unions, diff["new_fastens"], "Add unions inferred from the shapes"))
     if ok:

@@ -72,6 +72,7 @@ def test_infer_shows_the_suggestions_then_adds_them_as_one_edit(make_window, tmp
     w = make_window(pump_without_unions(tmp_path))
     assert w.document.product.unions == []
     w.act_infer.trigger()
+    assert w.worker.wait(60)
     summary, details, can_add = prompter.reviews[-1]
     assert can_add and "18 unions" in summary and "new: cover → o_ring" in details
     p = w.document.product
@@ -83,11 +84,13 @@ def test_infer_shows_the_suggestions_then_adds_them_as_one_edit(make_window, tmp
     assert w.document.product.unions == []
     prompter.review_answer = False
     w.act_infer.trigger()
-    assert w.document.product.unions == []  # cancelled: nothing added
+    assert w.worker.wait(60)
+    assert w.document.product.unions == [] and len(prompter.reviews) == 2  # declined: nothing added
 
 
 def test_infer_on_a_product_that_has_everything(window, prompter):
     window.act_infer.trigger()
+    assert window.worker.wait(60)
     summary, _, can_add = prompter.reviews[-1]
     assert not can_add and "already has every union" in summary
 
@@ -116,3 +119,15 @@ def test_import_of_a_bad_file_warns(make_window, tmp_path, prompter):
     prompter.save_answer = str(tmp_path / "bad.yaml")
     w.act_import.trigger()
     assert "cannot read" in prompter.warnings[-1] and w.document.product.name == "Minimal box"
+
+
+def test_infer_of_a_bad_mesh_warns(make_window, tmp_path, prompter):
+    path = pump_without_unions(tmp_path)
+    w = make_window(path)
+    (tmp_path / "meshes" / "gear_pump_body.stl").write_bytes(b"solid broken\n")  # broken after opening
+    from disasm_gui.core.geometry import meshes
+    meshes.clear_cache()
+    w.act_infer.trigger()
+    assert w.worker.wait(60)
+    assert "cannot be used" in prompter.warnings[-1] and prompter.reviews == []
+    assert w.act_infer.isEnabled()

@@ -145,9 +145,10 @@ def clearing_length(b: ItemGeometry, d, lo, hi) -> float:
     return max(0.0, best)
 
 
-def infer(product, tolerance=None, base_dir=None, progress=None) -> Inference:
+def infer(product, tolerance=None, base_dir=None, state=None) -> Inference:
     """The SPEC §6 inference for a product. Raises MeshError/ValueError for a bad shape
-    (validation reports those first). ``progress(done, total)`` is called per component."""
+    (validation reports those first). ``state`` (a TaskState) gets the progress, one step
+    per component, and can cancel (``progress.Cancelled``)."""
     T = float(product.geometry.tolerance if tolerance is None else tolerance)
     geoms = item_geometries(product, base_dir)
     comps = [geoms[c.id] for c in product.components if c.id in geoms]
@@ -182,8 +183,9 @@ def infer(product, tolerance=None, base_dir=None, progress=None) -> Inference:
             blocked[label] = [a.id for a in comps if a is not b and blocks(a, b, d, T, S)]
         result.blockers[b.id] = blocked
         result.free[b.id] = [label for label, _ in labels if not blocked[label]]
-        if progress is not None:
-            progress(n + 1, len(comps))
+        if state is not None:
+            state.check()
+            state.progress((n + 1) / len(comps), f"blocking of {b.id} ({n + 1}/{len(comps)})")
         if result.free[b.id] or not labels:
             continue
         order = [a.id for a in comps if any(a.id in ids for ids in blocked.values())]
