@@ -159,6 +159,10 @@ unions:
 robot: {urdf: ur5, tip_frame: tool0, home: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0],
         hand_eye: {xyz: [0, 0, 0.05], rpy: [0, 0, 0]}}
 camera: {fx: 800, fy: 800, cx: 320, cy: 240, width: 640, height: 480}
+# geometry: false: the shapes serve the union inference (SPEC §6) only, not the occlusion
+# and collision checks of SPEC §7: the layout is schematic (parts flattened onto the tray,
+# screws buried in what they hold, the default feature squares inside the solids), and with
+# the camera looking down through the side cover the RAM's `top` route would be moot.
 servo: {enabled: true, gain: 1.0, dt: 0.04, max_iterations: 1000, tolerance: 0.5,
-        interaction: current, k_r: 0.5, k_v: 0.5, weight: 0.05}
+        interaction: current, k_r: 0.5, k_v: 0.5, weight: 0.05, geometry: false}
 planner: {initial_tool: null}

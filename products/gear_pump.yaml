@@ -39,15 +39,21 @@ components:
      shape: {box: [0.006, 0.008, 0.01]}, extract: {out: [0, 1, 0]}}
   - {id: body, name: Pump body, pose: {xyz: [0.49, 0.11, 0.08], rpy: [0, 0, -1.5708]},
      shape: {mesh: meshes/gear_pump_body.stl, scale: 0.001}, extract: {down: [0, 0, -1]}}
+# Each screw's feature points float 1 mm above its head (its shape is buried in the cover
+# and the body), where the camera sees them past the cover (SPEC §7).
 fasteners:
   - {id: screw1, name: Cover screw 1, fastens: [cover, body], costs: {screwdriver: 1.0},
-     pose: {xyz: [0.46, 0.08, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
+     pose: {xyz: [0.46, 0.08, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}},
+     features: [[-0.01, -0.01, 0.016], [0.01, -0.01, 0.016], [0.01, 0.01, 0.016], [-0.01, 0.01, 0.016]]}
   - {id: screw2, name: Cover screw 2, fastens: [cover, body], costs: {screwdriver: 1.0},
-     pose: {xyz: [0.52, 0.08, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
+     pose: {xyz: [0.52, 0.08, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}},
+     features: [[-0.01, -0.01, 0.016], [0.01, -0.01, 0.016], [0.01, 0.01, 0.016], [-0.01, 0.01, 0.016]]}
   - {id: screw3, name: Cover screw 3, fastens: [cover, body], costs: {screwdriver: 1.0},
-     pose: {xyz: [0.46, 0.14, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
+     pose: {xyz: [0.46, 0.14, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}},
+     features: [[-0.01, -0.01, 0.016], [0.01, -0.01, 0.016], [0.01, 0.01, 0.016], [-0.01, 0.01, 0.016]]}
   - {id: screw4, name: Cover screw 4, fastens: [cover, body], costs: {screwdriver: 1.0},
-     pose: {xyz: [0.52, 0.14, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
+     pose: {xyz: [0.52, 0.14, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}},
+     features: [[-0.01, -0.01, 0.016], [0.01, -0.01, 0.016], [0.01, 0.01, 0.016], [-0.01, 0.01, 0.016]]}
 subassemblies:
   - {id: drive_asm, name: Drive shaft assembly, members: [drive_shaft, drive_gear, key],
      pose: {xyz: [0.49, 0.09, 0.115], rpy: [0, 0, -1.5708]}}
