@@ -29,6 +29,7 @@ def changed_lines(a: str, b: str):
 def copy(request, tmp_path):
     dst = tmp_path / request.param.name
     shutil.copy(request.param, dst)
+    shutil.copytree(request.param.parent / "meshes", tmp_path / "meshes", dirs_exist_ok=True)  # what shapes need
     return request.param, dst
 
 
