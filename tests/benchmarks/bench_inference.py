@@ -20,7 +20,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from disasm_gui.core.geometry import inference, meshes, shapes  # noqa: E402
+from disasm_gui.core.geometry import checks, inference, meshes, shapes  # noqa: E402
 from disasm_gui.core.loading import load_product  # noqa: E402
 from disasm_gui.core.product.model import Component, Fastener, Pose, Product, Shape, Tool  # noqa: E402
 
@@ -76,12 +76,14 @@ def main() -> None:
         meshes.clear_cache()
         V, F = timed("read_mesh (trimesh, merge vertices)", lambda: meshes.read_mesh(path))
         timed("read_mesh again (cache)", lambda: meshes.read_mesh(path))
+        timed("the load-time mesh check (read, bodies, volume)",
+              lambda: checks.mesh_problems(Product(components=[Component("ball", pose=Pose(), shape=Shape("mesh", mesh=str(path)))])))
         timed("coal_pieces (connected bodies + convex hull)", lambda: shapes.coal_pieces(Shape("mesh", mesh=str(path))))
+        timed("coal_pieces again (hull cache)", lambda: shapes.coal_pieces(Shape("mesh", mesh=str(path))))
         p = Product(tools=[Tool("g")], components=[
             Component("ball", pose=Pose((0, 0, 0.05)), shape=Shape("mesh", mesh=str(path))),
             Component("lid", pose=Pose((0, 0, 0.105)), shape=Shape("box", (0.2, 0.2, 0.01)))])
-        meshes.clear_cache()
-        r = timed("infer with it (cold: reads the mesh)", lambda: inference.infer(p))
+        r = timed("infer with it (mesh and hull cached)", lambda: inference.infer(p))
         print(f"  closures {[(c.closer, c.closed) for c in r.closures]}")
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..product.model import MESH
 from ..product.problems import Problem
 from .meshes import MeshError
-from .shapes import coal_pieces, mesh_path
+from .shapes import check_volume, mesh_bodies, mesh_path
 
 
 def mesh_problems(product, base_dir=None) -> list:
@@ -23,8 +23,9 @@ def mesh_problems(product, base_dir=None) -> list:
                 continue
             if not mesh_path(shape, base_dir).is_file():
                 continue  # validation already says the file is missing
-            try:
-                coal_pieces(shape, base_dir)
+            try:  # readable, with triangles, every body with a volume (no hull: that waits for use)
+                for what, points in mesh_bodies(shape, base_dir):
+                    check_volume(points, what)
             except MeshError as exc:
                 out.append(Problem(str(exc), f"{section}[{i}].shape.mesh"))
     return out

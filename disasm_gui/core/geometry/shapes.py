@@ -48,9 +48,9 @@ def _vec3s(points):
     return v
 
 
-def convex_hull(points, what="mesh"):
-    """coal.Convex hull of points; MeshError for a flat (zero-volume) set, which qhull
-    cannot take (it would abort the process)."""
+def check_volume(points, what="mesh"):
+    """The distinct points, or MeshError for a flat (zero-volume) set, which qhull cannot
+    take (it would abort the process)."""
     pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 3), axis=0)
     if len(pts) < 4:
         raise MeshError(f"{what} has no volume (fewer than 4 distinct points)")
@@ -59,7 +59,27 @@ def convex_hull(points, what="mesh"):
     thickness = np.ptp(centred @ vt[-1])
     if thickness <= max(FLAT, 1e-9 * np.ptp(centred @ vt[0])):
         raise MeshError(f"{what} has no volume (all its points lie in a plane)")
-    return coal.Convex.convexHull(_vec3s(pts), False, "")
+    return pts
+
+
+def convex_hull(points, what="mesh"):
+    """coal.Convex hull of points (MeshError for a flat set)."""
+    return coal.Convex.convexHull(_vec3s(check_volume(points, what)), False, "")
+
+
+def mesh_bodies(shape: Shape, base_dir=None) -> list:
+    """The vertices of each connected body of a mesh shape (MeshError for a bad one)."""
+    V, F = read_mesh(mesh_path(shape, base_dir), shape.scale)
+    bodies = connected_bodies(V, F)
+    out = []
+    for k, faces in enumerate(bodies):
+        what = f"mesh {shape.mesh}" + (f" (body {k + 1} of {len(bodies)})" if len(bodies) > 1 else "")
+        out.append((what, V[np.unique(F[faces])]))
+    return out
+
+
+_hulls: dict = {}  # (resolved path, mtime, scale) -> convex pieces: a hull of a big mesh takes seconds
+HULL_CACHE_SIZE = 32
 
 
 def coal_pieces(shape: Shape, base_dir=None) -> list:
@@ -79,12 +99,18 @@ def coal_pieces(shape: Shape, base_dir=None) -> list:
             raise ValueError("sphere radius must be > 0")
         return [coal.Sphere(float(shape.radius))]
     if shape.kind == MESH:
-        V, F = read_mesh(mesh_path(shape, base_dir), shape.scale)
-        bodies = connected_bodies(V, F)
-        out = []
-        for k, faces in enumerate(bodies):
-            what = f"mesh {shape.mesh}" + (f" (body {k + 1} of {len(bodies)})" if len(bodies) > 1 else "")
-            out.append(convex_hull(V[np.unique(F[faces])], what))
+        path = mesh_path(shape, base_dir)
+        try:
+            key = (str(path.resolve()), path.stat().st_mtime_ns, float(shape.scale))
+        except OSError:
+            key = None
+        if key is not None and key in _hulls:
+            return list(_hulls[key])
+        out = [convex_hull(points, what) for what, points in mesh_bodies(shape, base_dir)]
+        if key is not None:
+            _hulls[key] = tuple(out)
+            while len(_hulls) > HULL_CACHE_SIZE:
+                _hulls.pop(next(iter(_hulls)))
         return out
     raise ValueError(f"unknown shape kind {shape.kind!r}")
 
