@@ -51,7 +51,9 @@ def _vec3s(points):
 def check_volume(points, what="mesh"):
     """The distinct points, or MeshError for a flat (zero-volume) set, which qhull cannot
     take (it would abort the process)."""
-    pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 3), axis=0)
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(pts) < 64:  # mesh vertices come merged already; a few points are cheap to dedupe
+        pts = np.unique(pts, axis=0)
     if len(pts) < 4:
         raise MeshError(f"{what} has no volume (fewer than 4 distinct points)")
     centred = pts - pts.mean(axis=0)
