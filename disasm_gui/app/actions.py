@@ -80,6 +80,9 @@ def install_actions(w) -> None:
     w.act_shortcuts = make_action(w, "&Keyboard shortcuts", lambda: ShortcutsDialog(w).exec(), QKeySequence.HelpContents,
                                   "Every command with its keys")
     w.act_about = make_action(w, "&About", lambda: about(w))
+    from .geometryactions import install_geometry_actions
+
+    install_geometry_actions(w)
     for act in (w.act_duplicate, w.act_rename, w.act_delete):
         w.tree.addAction(act)
 
@@ -101,6 +104,8 @@ def install_menus(w) -> None:
     w.recent_menu = file_menu.addMenu("Open &Recent")
     w.recent_menu.aboutToShow.connect(w._fill_recent_menu)
     file_menu.addSeparator()
+    file_menu.addActions([w.act_import, w.act_import_folder])
+    file_menu.addSeparator()
     file_menu.addActions([w.act_save, w.act_save_as])
     file_menu.addSeparator()
     file_menu.addAction(w.act_quit)
@@ -111,6 +116,8 @@ def install_menus(w) -> None:
     edit.addAction(w.act_add_union)
     edit.addSeparator()
     edit.addActions(item_actions(w))
+    edit.addSeparator()
+    edit.addAction(w.act_infer)
     w.view_menu = mb.addMenu("&View")
     w.view_menu.addAction(w.tree_dock.toggleViewAction())
     w.view_menu.addAction(w.inspector_dock.toggleViewAction())

@@ -23,12 +23,13 @@ def mesh_problems(product, base_dir=None) -> list:
             if shape is None or shape.kind != MESH or not shape.mesh or not shape.scale > 0:
                 continue
             from .meshes import MeshError
-            from .shapes import coal_pieces, mesh_path
+            from .shapes import check_volume, mesh_bodies, mesh_path
 
             if not mesh_path(shape, base_dir).is_file():
                 continue  # validation already says the file is missing
-            try:
-                coal_pieces(shape, base_dir)
+            try:  # readable, with triangles, every body with a volume (no hull: that waits for use)
+                for what, points in mesh_bodies(shape, base_dir):
+                    check_volume(points, what)
             except MeshError as exc:
                 out.append(Problem(str(exc), f"{section}[{i}].shape.mesh"))
     return out
