@@ -134,10 +134,18 @@ def _tasks_near_home(robot, count=3):
     return out
 
 
+@pytest.mark.parametrize("loop", ["kernel", "numpy"])
 @pytest.mark.parametrize("name", ["ur5", "panda", "odd"])
-def test_every_batched_step_follows_pinocchio(arms, name):
-    """Trajectories stepped together use the numpy chain: every sample's camera pose and ω_r,
-    and every joint step q_{k+1} − q_k = dt · pinv(J(q_k)) v_k, recomputed with Pinocchio."""
+def test_every_batched_step_follows_pinocchio(arms, name, loop, monkeypatch):
+    """Trajectories stepped together (the compiled kernel, or the numpy loop's batched chain):
+    every sample's camera pose and ω_r, and every joint step q_{k+1} − q_k = dt · pinv(J(q_k)) v_k,
+    recomputed with Pinocchio."""
+    from disasm_gui.core.servo import kernel
+
+    if loop == "kernel":
+        assert kernel.load()
+    else:
+        _numpy_only(monkeypatch)
     robot = arms[name]
     tasks = _tasks_near_home(robot)
     trajs = sv.simulate(tasks)
@@ -156,8 +164,10 @@ def test_every_batched_step_follows_pinocchio(arms, name):
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "odd"])
-def test_batch_equals_single_trajectory_runs(arms, name):
-    """The numpy chain (batch) and Pinocchio (a single trajectory) give the same trajectory."""
+def test_batch_equals_single_trajectory_runs(arms, name, monkeypatch):
+    """In the numpy loop, the chain (a batch) and Pinocchio (a single trajectory) give the same
+    trajectory."""
+    _numpy_only(monkeypatch)
     robot = arms[name]
     tasks = _tasks_near_home(robot)
     for task, batched in zip(tasks, sv.simulate(tasks)):
@@ -205,7 +215,7 @@ def test_kernel_equals_numpy_loop(monkeypatch, name, product):
     from disasm_gui.core.product.moves import all_pairs
     from disasm_gui.core.servo import kernel
 
-    assert kernel.available()
+    assert kernel.load()
     setting = servo_tasks.resolve_setting(product)
     tasks = [servo_tasks.make_task_for(setting, *servo_tasks.lookup(product, servo_tasks.items_by_id(product), i, t))
              for i, t in all_pairs(product)]
@@ -235,6 +245,9 @@ def test_kernel_deadline_and_cancel(monkeypatch):
 
     from disasm_gui.core.progress import TaskState
 
+    from disasm_gui.core.servo import kernel
+
+    assert kernel.load()
     robot = odd_robot()
     tasks = _tasks_near_home(robot)
     for t in tasks:

@@ -176,6 +176,8 @@ def test_sample_budget_bounds_memory(pc, monkeypatch, numpy_loop):
 
     if numpy_loop:
         monkeypatch.setattr(kernel, "available", lambda: False)
+    else:
+        assert kernel.load()
     monkeypatch.setattr(sv, "SAMPLE_BUDGET", 20000)
     product = _slow_product(pc)
     robot = servo_tasks.resolve_robot(product)

@@ -13,7 +13,11 @@ conditioned (``_CONDITION_LIMIT`` as in servo.py), the kernel stops with FALLBAC
 anything of that step is recorded: the caller then runs the whole trajectory with the numpy
 loop, which uses np.linalg.pinv there.
 
-``available()`` is False when numba cannot be imported; the servo then uses numpy alone.
+Numba is imported and the kernel compiled (or read from numba's on-disk cache) only by
+``load()``: the import alone costs ~0.5 s, more than the numpy loop needs for a small run, so
+``servo.simulate`` loads the kernel for a run of at least LOAD_STEPS expected steps and, once
+loaded, uses it for every run of the process. ``available()`` is False without numba; the
+servo then uses its numpy loop alone.
 """
 
 from __future__ import annotations
@@ -22,40 +26,73 @@ import math
 
 import numpy as np
 
-try:
-    import numba
-    from numba.core.errors import NumbaError
-except Exception:  # numba missing or unusable: servo.py keeps its numpy loop
-    numba = None
+import importlib.util
 
-    class NumbaError(Exception):
-        pass
+# a run expected to take at least this many steps loads the kernel (see the module docstring)
+LOAD_STEPS = 150_000
+
+_compiled = {}  # name -> numba dispatcher, filled by load()
+_failed = []  # why numba could not be used in this process
 
 
-def _compile(f):
-    """numba.njit with an on-disk cache; without one where the cache has no place (a frozen app)."""
+def available() -> bool:
+    """numba is installed (nothing imported) and has not failed in this process."""
+    return not _failed and importlib.util.find_spec("numba") is not None
+
+
+def loaded() -> bool:
+    return "step" in _compiled
+
+
+def ready(expected_steps: float) -> bool:
+    """Whether a run of about ``expected_steps`` steps should use the kernel (loading it if so)."""
+    if not available():
+        return False
+    return loaded() or (expected_steps >= LOAD_STEPS and load())
+
+
+def load() -> bool:
+    """Import numba and compile the kernel (numba's cache makes this ~0.5 s after the first time)."""
+    if loaded():
+        return True
+    if _failed:
+        return False
     try:
-        return numba.njit(cache=True, nogil=True)(f)
-    except RuntimeError:
-        return numba.njit(nogil=True)(f)
+        import numba
+
+        def jit(f):
+            try:  # an on-disk cache next to this file; none where there is no place (a frozen app)
+                return numba.njit(cache=True, nogil=True)(f)
+            except RuntimeError:
+                return numba.njit(nogil=True)(f)
+
+        g = globals()
+        for name in ("_cholesky", "_gram_solve", "_least_squares"):  # callees first: numba binds them
+            g[name] = jit(g[name])
+        _compiled["step"] = jit(_step_trajectory)
+    except Exception as exc:  # numba missing or unusable: the numpy loop runs
+        _failed.append(f"{type(exc).__name__}: {exc}")
+        return False
+    return True
 
 
-_jit = _compile if numba is not None else None
-_disabled = []
+def compile_errors() -> tuple:
+    """The exceptions numba raises when it cannot compile the kernel (once loaded)."""
+    from numba.core.errors import NumbaError
+
+    return (NumbaError,)
+
+
+def disable(reason: str) -> None:
+    """Stop using the kernel in this process (it could not be compiled here)."""
+    _failed.append(reason)
+    _compiled.clear()
+
 
 RUNNING, CONVERGED, BEHIND, LEFT, JOINT, SINGULAR, MAX_ITERATIONS, FALLBACK = range(8)
 CODES = {CONVERGED: None, BEHIND: "behind_camera", LEFT: "left_image", JOINT: "joint_limit",
          SINGULAR: "singular", MAX_ITERATIONS: "max_iterations"}
 MODES = {"current": 0, "desired": 1, "mean": 2}
-
-
-def available() -> bool:
-    return _jit is not None and not _disabled
-
-
-def disable(reason: str) -> None:
-    """Stop using the kernel in this process (it could not be compiled here)."""
-    _disabled.append(reason)
 
 
 def _cholesky(G, C, X, limit):
@@ -365,13 +402,6 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
     return RUNNING, k
 
 
-if _jit is not None:
-    _cholesky = _jit(_cholesky)
-    _gram_solve = _jit(_gram_solve)
-    _least_squares = _jit(_least_squares)
-    _step_trajectory = _jit(_step_trajectory)
-
-
 class Buffers:
     """Reusable output rows for ``run_trajectory`` (grown when a run needs more)."""
 
@@ -413,7 +443,7 @@ class Run:
     def advance(self, buf: Buffers) -> int:
         """Up to len(buf) more steps; returns the status (RUNNING: not finished yet)."""
         rows = buf.wv.shape[0]
-        status, k1 = _step_trajectory(self.q, self.k, rows, buf.uv, buf.wv, buf.wr, buf.pose, buf.q, buf.v,
+        status, k1 = _compiled["step"](self.q, self.k, rows, buf.uv, buf.wv, buf.wr, buf.pose, buf.q, buf.v,
                                       *self._args)
         self.status = status
         if status != FALLBACK:

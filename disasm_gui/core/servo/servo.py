@@ -114,6 +114,9 @@ _MAX_BATCH = 512
 # the compiled kernel runs each trajectory this many steps at a time (see _run_group_kernel)
 _KERNEL_CHUNK = 4096
 
+# the length of a trajectory when estimating a run's steps before it (kernel.ready)
+_TYPICAL_STEPS = 150
+
 
 # --------------------------------------------------------------------------------------
 # geometry
@@ -234,12 +237,15 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
     budget = [SAMPLE_BUDGET]  # samples the trajectories may still keep
     for group in groups.values():
         first = tasks[group[0]]
-        if first.robot is not None and first.robot.chain is not None and kernel.available():
+        expected = len(group) * min(int(first.settings.max_iterations) + 1, _TYPICAL_STEPS)
+        if first.robot is not None and first.robot.chain is not None and kernel.ready(expected):
             # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
             # Gram matrix on the way) go through the numpy loop below
             try:
                 out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline, budget)
-            except kernel.NumbaError as exc:  # numba could not compile the kernel here
+            except Exception as exc:  # numba could not compile the kernel here (its errors vary)
+                if not isinstance(exc, kernel.compile_errors()):
+                    raise
                 kernel.disable(str(exc))
                 out = [None] * len(group)
             for i, traj in zip(group, out):
