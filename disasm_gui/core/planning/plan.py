@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from typing import Optional
+
+from ..product import files
+from ..product.problems import printable
 
 PLAN_FORMAT = "disasm-plan/1"
 STATE_FORMAT = "disasm-plan-state/1"
@@ -55,7 +56,7 @@ class Step:
     tool_change_cost: float = 0.0  # paid before this step
     union: Optional[tuple] = None  # separate: the union's two components as in the file
     kind: Optional[str] = None  # separate: "contact" | "closure"
-    route: Optional[str] = None  # separate: the closure's route label, if any
+    route: Optional[object] = None  # separate: the closure's route (a label or a list), if any
 
     @property
     def cost(self) -> float:
@@ -79,22 +80,29 @@ class Plan:
     excluded_items: tuple = ()
     servo: bool = True  # whether servo costs were used
     elapsed_s: float = 0.0
+    stopped_by: Optional[str] = None  # what cut the search short: time, memory, max_states, cancelled
+    timing_dependent: list = field(default_factory=lambda: ["elapsed_s"])  # fields a rerun may change
 
     @property
     def operations_cost(self) -> float:
-        return math.fsum(s.cost for s in self.steps)
+        return exact_sum(s.cost for s in self.steps)
 
     @property
     def tool_change_cost(self) -> float:
-        return math.fsum(s.tool_change_cost for s in self.steps)
+        return exact_sum(s.tool_change_cost for s in self.steps)
 
     @property
     def servo_cost(self) -> float:
-        return math.fsum(s.servo_cost for s in self.steps)
+        return exact_sum(s.servo_cost for s in self.steps)
 
     @property
     def total_cost(self) -> float:
-        return math.fsum([s.cost for s in self.steps] + [s.tool_change_cost for s in self.steps])
+        return exact_sum([s.cost for s in self.steps] + [s.tool_change_cost for s in self.steps])
+
+    @property
+    def overflows(self) -> bool:
+        """Whether the cost sum is too large for a float (reported as infeasible)."""
+        return not math.isfinite(self.total_cost)
 
     @property
     def removal_order(self) -> list:
@@ -103,6 +111,21 @@ class Plan:
     def end_state(self) -> PlanState:
         """The state after the whole plan."""
         return state_after(self.start, self.steps)
+
+
+def exact_sum(values) -> float:
+    """math.fsum, but inf (not OverflowError) when the sum is beyond the largest float."""
+    values = list(values)
+    try:
+        return math.fsum(values)
+    except OverflowError:
+        return math.inf
+
+
+def _number(x):
+    """A JSON number, or None for inf / nan (JSON has neither)."""
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def state_after(start: PlanState, steps) -> PlanState:
@@ -130,12 +153,12 @@ def step_to_json(step: Step, index: int) -> dict:
         "item": step.item,
         "union": list(step.union) if step.union is not None else None,
         "kind": step.kind,
-        "route": step.route,
+        "route": list(step.route) if isinstance(step.route, (list, tuple)) else step.route,
         "tool": step.tool,
-        "cost": step.cost,
-        "base_cost": step.base_cost,
-        "servo_cost": step.servo_cost,
-        "tool_change_cost": step.tool_change_cost,
+        "cost": _number(step.cost),
+        "base_cost": _number(step.base_cost),
+        "servo_cost": _number(step.servo_cost),
+        "tool_change_cost": _number(step.tool_change_cost),
     }
 
 
@@ -163,10 +186,10 @@ def plan_to_json(plan: Plan) -> dict:
         "product": plan.product,
         "target": plan.target,
         "planner": plan.planner,
-        "total_cost": plan.total_cost,
-        "operations_cost": plan.operations_cost,
-        "tool_change_cost": plan.tool_change_cost,
-        "servo_cost": plan.servo_cost,
+        "total_cost": _number(plan.total_cost),
+        "operations_cost": _number(plan.operations_cost),
+        "tool_change_cost": _number(plan.tool_change_cost),
+        "servo_cost": _number(plan.servo_cost),
         "optimal": bool(plan.optimal),
         "feasible": bool(plan.feasible),
         "removal_order": plan.removal_order,
@@ -178,6 +201,8 @@ def plan_to_json(plan: Plan) -> dict:
         "excluded_items": list(plan.excluded_items),
         "servo": bool(plan.servo),
         "elapsed_s": float(plan.elapsed_s),
+        "stopped_by": plan.stopped_by,
+        "timing_dependent": list(plan.timing_dependent),
     }
     if not plan.optimal and plan.lower_bound is not None:
         out["lower_bound"] = float(plan.lower_bound)
@@ -221,12 +246,26 @@ def plan_from_json(data: dict) -> Plan:
         excluded_items=tuple(data.get("excluded_items", ())),
         servo=bool(data.get("servo", True)),
         elapsed_s=float(data.get("elapsed_s", 0.0)),
+        stopped_by=data.get("stopped_by"),
+        timing_dependent=list(data.get("timing_dependent", ["elapsed_s"])),
     )
+
+
+def route_text(route) -> str:
+    """A step's route as text: the label, or the labels of a list joined by commas."""
+    if isinstance(route, (list, tuple)):
+        return ", ".join(str(x) for x in route)
+    return "" if route is None else str(route)
+
+
+STOP_TEXT = {"time": "the time limit", "memory": "the memory limit",
+             "max_states": "the --max-states budget", "cancelled": "cancellation"}
 
 
 def plan_to_text(plan: Plan) -> str:
     """A readable step table with the totals."""
-    lines = [f"{plan.planner} plan for {plan.target} ({plan.product})"]
+    esc = printable  # ids, names and route labels come from the file: one line each, no escapes
+    lines = [f"{plan.planner} plan for {esc(plan.target)} ({esc(plan.product)})"]
     header = f"{'#':>3}  {'action':<9} {'item':<18} {'union':<28} {'tool':<14} {'base':>8} {'servo':>8} {'change':>8}"
     lines.append(header)
     lines.append("-" * len(header))
@@ -234,16 +273,16 @@ def plan_to_text(plan: Plan) -> str:
         union = ""
         if s.union is not None:
             sign = "->" if s.kind == "closure" else "--"
-            union = f"{s.union[0]} {sign} {s.union[1]}" + (f" [{s.route}]" if s.route else "")
+            union = f"{esc(s.union[0])} {sign} {esc(s.union[1])}" + (f" [{esc(route_text(s.route))}]" if s.route else "")
         lines.append(
-            f"{i:>3}  {s.action:<9} {s.item:<18} {union:<28} {s.tool or '-':<14} "
+            f"{i:>3}  {s.action:<9} {esc(s.item):<18} {union:<28} {esc(s.tool or '-'):<14} "
             f"{s.base_cost:>8.3f} {s.servo_cost:>8.3f} {s.tool_change_cost:>8.3f}"
         )
     lines.append("-" * len(header))
     lines.append(f"operations cost   {plan.operations_cost:.4f}  (servo {plan.servo_cost:.4f})")
     lines.append(f"tool change cost  {plan.tool_change_cost:.4f}")
     lines.append(f"total cost        {plan.total_cost:.4f}")
-    lines.append(f"removal order     {' '.join(plan.removal_order)}")
+    lines.append(f"removal order     {' '.join(esc(x) for x in plan.removal_order)}")
     if plan.planner == "optimal":
         if plan.optimal:
             proof = "proven optimal"
@@ -251,10 +290,12 @@ def plan_to_text(plan: Plan) -> str:
             proof = f"not proven optimal, lower bound {plan.lower_bound:.4f}"
         else:
             proof = "not proven optimal"
+        if plan.stopped_by is not None:
+            proof += f" (stopped by {STOP_TEXT.get(plan.stopped_by, plan.stopped_by)})"
         lines.append(f"search            {proof}, {plan.states_expanded} states expanded, {plan.elapsed_s:.3f} s")
     if not plan.feasible:
         lines.append("NOT FEASIBLE:")
-        lines.extend(f"  {r}" for r in plan.reasons)
+        lines.extend(f"  {esc(r)}" for r in plan.reasons)
     return "\n".join(lines)
 
 
@@ -273,7 +314,7 @@ def state_from_json(data, where: str = "state") -> PlanState:
         raise PlanStateError(f"{where}: format is {fmt!r}, expected {STATE_FORMAT!r}")
     unknown = set(data) - {"format", "extracted", "removed", "tool"}
     if unknown:
-        raise PlanStateError(f"{where}: unknown keys {', '.join(sorted(unknown))}")
+        raise PlanStateError(f"{where}: unknown keys {', '.join(printable(k) for k in sorted(unknown))}")
     lists = {}
     for key in ("extracted", "removed"):
         value = data.get(key, [])
@@ -286,29 +327,31 @@ def state_from_json(data, where: str = "state") -> PlanState:
     return PlanState(lists["extracted"], lists["removed"], tool)
 
 
+MAX_STATE_BYTES = 16 * 1024 * 1024
+
+
 def load_state(path) -> PlanState:
+    """Read a state file; PlanStateError (never anything else) when it cannot be used:
+    not a regular file, too large, not UTF-8, not JSON, nested or numbered absurdly."""
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as exc:
-        raise PlanStateError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raw = files.read_bytes(path, MAX_STATE_BYTES, "state file")
+    except files.InputFileError as exc:
+        raise PlanStateError(f"{path}: {exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlanStateError(f"{path}: not a UTF-8 text file (byte {exc.start} cannot be read)") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise PlanStateError(f"{path}:{exc.lineno}: not valid JSON: {exc.msg}") from None
+    except RecursionError:
+        raise PlanStateError(f"{path}: not a state file (the JSON is nested too deeply)") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise PlanStateError(f"{path}: not a state file ({' '.join(str(exc).split())})") from None
     return state_from_json(data, where=str(path))
 
 
 def save_state(state: PlanState, path, order=None) -> None:
-    """Write a state file atomically."""
-    text = json.dumps(state_to_json(state, order), indent=2) + "\n"
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".state-", suffix=".json")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Write a state file safely (``files.write_text``: atomic for a regular file)."""
+    files.write_text(path, json.dumps(state_to_json(state, order), indent=2) + "\n")

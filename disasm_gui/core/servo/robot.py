@@ -22,11 +22,13 @@ from typing import Optional
 import numpy as np
 import pinocchio as pin
 
-from ..product import paths
+from ..product import files, paths
 from ..product.model import FREE_CAMERA, Robot
 from ..product.problems import Problem
+from .urdfcheck import zero_axis_problem
 
 CAMERA_FRAME = "camera"
+MAX_URDF_BYTES = 16 * 1024 * 1024
 
 
 class RobotError(Exception):
@@ -119,9 +121,11 @@ def load_robot(robot: Robot, base_dir=None) -> RobotModel:
     """Load ``robot`` (an arm) with Pinocchio and add the camera frame from hand_eye."""
     path = resolve_urdf(robot.urdf, base_dir)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotError(f"robot.urdf: cannot read {path}: {exc}")
+        text = files.read_bytes(path, MAX_URDF_BYTES, "URDF").decode("utf-8")
+    except files.InputFileError as exc:
+        raise RobotError(f"robot.urdf: {path}: {exc}") from None
+    except UnicodeDecodeError:
+        raise RobotError(f"robot.urdf: cannot read {path}: not a UTF-8 text file") from None
     return build_robot(text, robot, name=robot.urdf, urdf_path=str(path))
 
 
@@ -132,6 +136,9 @@ def build_robot(urdf_text: str, robot: Robot, name: str = "robot", urdf_path: st
         model = pin.buildModelFromXML(urdf_text)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError on bad XML
         raise RobotError(f"{where}: not a usable URDF ({_first_line(exc)})")
+    zero_axis = zero_axis_problem(urdf_text)
+    if zero_axis:
+        raise RobotError(f"{where}: {zero_axis}")
     if model.nq != model.nv:
         raise RobotError(
             f"{where}: only revolute and prismatic joints are supported "
