@@ -3,6 +3,8 @@ fewer than 3 feature points fail ``rank_deficient``; past a deadline the running
 stop with ``time_limit`` and what they sampled; the CLI's --time-limit bounds plan, servo, costs."""
 
 import json
+import re
+import shutil
 import subprocess
 import sys
 import time
@@ -20,7 +22,7 @@ from disasm_gui.core.servo import tasks as servo_tasks
 ROOT = Path(__file__).resolve().parents[1]
 PC = ROOT / "products" / "desktop_pc.yaml"
 SCHEMAS = ROOT / "resources" / "schemas"
-RAM1 = "{id: ram1, name: RAM module 1, pose: {xyz: [0.53, 0.14, 0.07], rpy: [0, 0, -1.5708]}}"
+RAM1 = re.search(r"\{id: ram1, name: RAM module 1, pose: \{[^}]*\}", PC.read_text()).group(0)  # up to its pose
 
 
 def disasm(*args, timeout=120):
@@ -33,6 +35,7 @@ def _variant(tmp_path, name, old, new):
     assert old in text
     path = tmp_path / f"{name}.yaml"
     path.write_text(text.replace(old, new))
+    shutil.copytree(ROOT / "products" / "meshes", tmp_path / "meshes", dirs_exist_ok=True)  # its shapes
     return path
 
 
@@ -77,7 +80,7 @@ def test_three_points_still_run(pc):
 
 @pytest.mark.parametrize("features", ["[[0.02, 0, 0]]", "[[0.02, 0, 0], [-0.02, 0, 0]]"])
 def test_cli_servo_and_plan_with_two_points_no_traceback(tmp_path, features):
-    path = _variant(tmp_path, "few", RAM1, RAM1[:-1] + f", features: {features}}}")
+    path = _variant(tmp_path, "few", RAM1, RAM1 + f", features: {features}")
     out = disasm("servo", path, "--item", "ram1", "--tool", "gripper", "--json", "-")
     assert out.returncode == 0, out.stderr
     assert "Traceback" not in out.stderr

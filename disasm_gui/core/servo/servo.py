@@ -394,7 +394,7 @@ def _inverse_poses(T: np.ndarray) -> np.ndarray:
 class _Running:
     """The state of the trajectories still running, one row each (kept together)."""
 
-    FIELDS = ("idx", "P", "s_star", "L_star", "L_star_pinv", "q", "C")
+    FIELDS = ("idx", "P", "P_h", "s_star", "L_star", "L_star_pinv", "q", "C")
 
     def __init__(self, **values):
         for name in self.FIELDS:
@@ -511,9 +511,10 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
         square = n == 6
         lower, upper = robot.lower, robot.upper
         chain = robot.chain
-    else:  # the free camera is tracked as cMw (world to camera)
+    else:  # the free camera is tracked as cMw (world to camera), the points homogeneous
         starts = np.array([np.asarray(tasks[i].start, float) for i in idx]).reshape(b, 4, 4)
         run.C = _inverse_poses(starts)
+        run.P_h = np.concatenate((run.P, np.ones((b, N, 1))), -1)
 
     # The image in normalized coordinates: 0 <= u < W  <=>  lo_x <= x < hi_x (same for v, y).
     # a = [x, y, 1, 1/Z] is unchanged by clipping to [lo4, hi4] (hi4 just below the bounds)
@@ -557,9 +558,8 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
                     pose, J = _pinocchio_kinematics(robot, data, q)
                 np.matmul(run.P - pose[:, None, :3, 3], pose[:, :3, :3], out=pc[..., :3])
             else:
-                pose = run.C
-                np.matmul(run.P, pose[:, :3, :3].transpose(0, 2, 1), out=pc[..., :3])
-                pc[..., :3] += pose[:, None, :3, 3]
+                pose = run.C  # [X, Y, Z, 1] = cMw · [P, 1], as one product
+                np.matmul(run.P_h, pose.transpose(0, 2, 1), out=pc)
             pc[..., 3] = 1.0
             a = pc / pc[..., 2:3]
             # 2-3. failures before the sample (the whole batch is checked first)
