@@ -13,11 +13,9 @@ conditioned (``_CONDITION_LIMIT`` as in servo.py), the kernel stops with FALLBAC
 anything of that step is recorded: the caller then runs the whole trajectory with the numpy
 loop, which uses np.linalg.pinv there.
 
-Numba is imported and the kernel compiled (or read from numba's on-disk cache) only by
-``load()``: the import alone costs ~0.5 s, more than the numpy loop needs for a small run, so
-``servo.simulate`` loads the kernel for a run of at least LOAD_STEPS expected steps and, once
-loaded, uses it for every run of the process. ``available()`` is False without numba; the
-servo then uses its numpy loop alone.
+Numba is imported and the kernel compiled (or read from numba's on-disk cache, ~0.5 s in
+all) by ``load()``, at the first run that needs it, not when this module is imported.
+Without numba ``load()`` is False and the servo uses its numpy loop alone.
 """
 
 from __future__ import annotations
@@ -27,9 +25,6 @@ import math
 import numpy as np
 
 import importlib.util
-
-# a run expected to take at least this many steps loads the kernel (see the module docstring)
-LOAD_STEPS = 150_000
 
 _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
@@ -44,19 +39,13 @@ def loaded() -> bool:
     return "step" in _compiled
 
 
-def ready(expected_steps: float) -> bool:
-    """Whether a run of about ``expected_steps`` steps should use the kernel (loading it if so)."""
+def load() -> bool:
+    """Import numba and compile the kernel (numba's cache makes this ~0.5 s after the first
+    time); False without numba, or when it failed before in this process."""
     if not available():
         return False
-    return loaded() or (expected_steps >= LOAD_STEPS and load())
-
-
-def load() -> bool:
-    """Import numba and compile the kernel (numba's cache makes this ~0.5 s after the first time)."""
     if loaded():
         return True
-    if _failed:
-        return False
     try:
         import numba
 

@@ -24,13 +24,15 @@ in the goal camera's focal plane, Z* = 0, has no image) or ``no_start`` (a free 
 without start). A goal outside the image is not checked up front: the loop fails with
 ``left_image`` when the features get there, as SPEC §3 words it.
 
-``simulate`` runs many trajectories at once: the projections, interaction matrices and
-pseudo-inverses of all running trajectories are computed together with numpy; Pinocchio
-is called once per trajectory and step. A pseudo-inverse is taken through the normal
-equations (one refinement step) when the matrix is well conditioned, which gives
-np.linalg.pinv's result to rounding, and through np.linalg.pinv otherwise. While a single
-trajectory runs, OpenCV's SVD least squares (and LU for a square arm Jacobian) on the 2-D
-matrices give the same result in fewer calls.
+``simulate`` runs an arm's trajectories in the compiled kernel (kernel.py, numba) when numba
+is installed, each on its own. Otherwise, and for the free camera and for the trajectories
+the kernel hands back, it steps many trajectories at once with numpy: projections,
+interaction matrices, the arm's kinematics (robot.chain_kinematics, or Pinocchio per
+trajectory for a chain it does not model) and pseudo-inverses of all running trajectories
+together, with the same arithmetic for each whatever it is batched with. A pseudo-inverse is
+taken through the normal equations (one refinement step) when the matrix is well
+conditioned, which gives np.linalg.pinv's result to rounding, and through np.linalg.pinv
+otherwise.
 """
 
 from __future__ import annotations
@@ -40,7 +42,6 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
-import cv2
 import numpy as np
 import pinocchio as pin
 
@@ -100,9 +101,6 @@ except (ImportError, AttributeError):  # another numpy layout: the public functi
 # it. Other matrices (rank deficient, or nearly) go through np.linalg.pinv.
 _CONDITION_LIMIT = 1e12
 
-# from this many running trajectories on, the arm's kinematics are computed with numpy for all of
-# them at once (robot.chain_kinematics, checked against Pinocchio); below, Pinocchio is faster
-_CHAIN_BATCH = 2
 
 # the samples (rows of pixels, ω, pose, q, velocity: ~300 bytes each) one simulate call keeps;
 # trajectories still running when they are used up stop with failure ``sample_limit``
@@ -113,9 +111,6 @@ _MAX_BATCH = 512
 
 # the compiled kernel runs each trajectory this many steps at a time (see _run_group_kernel)
 _KERNEL_CHUNK = 4096
-
-# the length of a trajectory when estimating a run's steps before it (kernel.ready)
-_TYPICAL_STEPS = 150
 
 
 # --------------------------------------------------------------------------------------
@@ -237,8 +232,7 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
     budget = [SAMPLE_BUDGET]  # samples the trajectories may still keep
     for group in groups.values():
         first = tasks[group[0]]
-        expected = len(group) * min(int(first.settings.max_iterations) + 1, _TYPICAL_STEPS)
-        if first.robot is not None and first.robot.chain is not None and kernel.ready(expected):
+        if first.robot is not None and first.robot.chain is not None and kernel.load():
             # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
             # Gram matrix on the way) go through the numpy loop below
             try:
@@ -331,30 +325,6 @@ def _least_squares(L, Lt, e, Minv, ok, all_ok) -> np.ndarray:
         bad = ~ok
         x[bad] = _apply_pinv_fallback(L[bad], e[bad])
     return x
-
-
-def _control_one(L, e, L_star_pinv, J, square: bool, lam: float):
-    """v = −λ L⁺ e (1, 6) and q̇ = J⁺ v (1, n) (None without J) for a single trajectory.
-
-    OpenCV's solvers on the 2-D matrices cost less than numpy's batched calls for one
-    matrix: the SVD least-squares solution is the pseudo-inverse's (minimum norm, rank
-    deficiency included); a square J is invertible here (ω_r >= 1e-9) and solved by LU; a
-    redundant J gets the minimum-norm solution from its SVD.
-    """
-    if L_star_pinv is not None:
-        x = L_star_pinv[0] @ e[0]
-    else:
-        x = cv2.solve(L[0], e[0][:, None], flags=cv2.DECOMP_SVD)[1][:, 0]
-    v = -lam * x
-    if J is None:
-        return v[None], None
-    if square:
-        solved, qdot = cv2.solve(J[0], v[:, None], flags=cv2.DECOMP_LU)
-        if not solved:
-            qdot = np.linalg.pinv(J[0]) @ v[:, None]
-    else:
-        qdot = cv2.SVBackSubst(*cv2.SVDecomp(J[0]), v[:, None])
-    return v[None], qdot[:, 0][None]
 
 
 def _control_batch(L, Lt, e, L_star_pinv, Linv, L_ok, J, Jt, JJt, JJinv, J_ok, lam: float):
@@ -547,12 +517,11 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
                     ends[i] = end
                 done[0] += b
                 break
-            batch = b > 1
             # 1. camera pose and features a = [x, y, 1, 1/Z]
             pc = np.empty((b, N, 4))
             if arm:
                 q = run.q
-                if batch and chain is not None and b >= _CHAIN_BATCH:
+                if chain is not None:
                     pose, J = chain_kinematics(chain, q)
                 else:
                     pose, J = _pinocchio_kinematics(robot, data, q)
@@ -581,28 +550,19 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
             # 4. quality (ω_r, ω_v), recorded
             L = np.matmul((a[..., :3, None] * a[..., None, :]).reshape(b, N, 12), _A_BASIS).reshape(b, 2 * N, 6)
             Lt = L.transpose(0, 2, 1)
-            # G[0] = LᵀL; arm: G[1] = J Jᵀ (batch, or a redundant arm) or J (one trajectory of a
-            # 6-joint arm). sqrt(det) (and for a batch the inverses) in one numpy call each.
+            # G[0] = LᵀL; arm: G[1] = J Jᵀ. sqrt(det) and inverses through one Cholesky each.
             G = np.empty((2, b, 6, 6)) if arm else np.empty((1, b, 6, 6))
             np.matmul(Lt, L, out=G[0])
             if arm:
                 Jt = J.transpose(0, 2, 1)
-                if square and not batch:
-                    G[1] = J
-                else:
-                    np.matmul(J, Jt, out=G[1])
-            if batch:
-                roots, Ginv, ok = _gram_batch(G)
-                omega_v = roots[0]
-            else:
-                dets = _det(G)
-                omega_v = np.sqrt(np.maximum(dets[0], 0.0))
+                np.matmul(J, Jt, out=G[1])
+            roots, Ginv, ok = _gram_batch(G)
+            omega_v = roots[0]
             if arm:
-                # ω_r = sqrt(det(J Jᵀ)) = |det J| for a square J
-                if batch:
-                    omega_r = roots[1]
-                else:
-                    omega_r = np.abs(dets[1]) if square else np.sqrt(np.maximum(dets[1], 0.0))
+                omega_r = roots[1]  # ω_r = sqrt(det(J Jᵀ))
+                if square and not ok[1].all():  # = |det J|, which LU gives to rounding near a singularity
+                    near = ~ok[1]
+                    omega_r[near] = np.abs(_det(J[near]))
                 samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose, wr=omega_r, q=q)
             else:
                 samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose)
@@ -625,8 +585,7 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
                 keep = ~stop
                 run.keep(keep)
                 e, L, Lt, G, pose = e[keep], L[keep], Lt[keep], G[:, keep], pose[keep]
-                if batch:
-                    Ginv, ok = Ginv[:, keep], ok[:, keep]
+                Ginv, ok = Ginv[:, keep], ok[:, keep]
                 if arm:
                     q, J, Jt = run.q, J[keep], Jt[keep]
                 done[0] += int(stop.sum())
@@ -638,19 +597,16 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
             if mode == "mean":  # (ω_v was taken from the current L above)
                 L = 0.5 * (L + run.L_star)
                 Lt = L.transpose(0, 2, 1)
-            if b == 1:
-                v, qdot = _control_one(L, e, run.L_star_pinv, J if arm else None, arm and square, lam)
+            if mode == "mean":
+                _, Linv, L_ok = _gram_batch(np.matmul(Lt, L))
+            elif mode == "current":
+                Linv, L_ok = Ginv[0], ok[0]
             else:
-                if mode == "mean":
-                    _, Linv, L_ok = _gram_batch(np.matmul(Lt, L))
-                elif mode == "current":
-                    Linv, L_ok = Ginv[0], ok[0]
-                else:
-                    Linv = L_ok = None
-                if arm:
-                    v, qdot = _control_batch(L, Lt, e, run.L_star_pinv, Linv, L_ok, J, Jt, G[1], Ginv[1], ok[1], lam)
-                else:
-                    v, qdot = _control_batch(L, Lt, e, run.L_star_pinv, Linv, L_ok, None, None, None, None, None, lam)
+                Linv = L_ok = None
+            if arm:
+                v, qdot = _control_batch(L, Lt, e, run.L_star_pinv, Linv, L_ok, J, Jt, G[1], Ginv[1], ok[1], lam)
+            else:
+                v, qdot = _control_batch(L, Lt, e, run.L_star_pinv, Linv, L_ok, None, None, None, None, None, lam)
             steps.add(run.idx, v=v)
             if arm:
                 run.q = q + qdot * dt
