@@ -5,8 +5,10 @@
 1. one trajectory (UR5, desktop_pc items) through ``servo.run_servo``: goal (issue 12) >= 100,000
    steps/s;
 2. ``costs.run_all`` (no cache) on products/desktop_pc.yaml and on a generated product of
-   ``--components`` components (poses spread over desktop_pc's, every tool of desktop_pc): goal
-   (issue 12) >= 500,000 steps/s aggregate on one core;
+   ``--components`` components (poses spread over desktop_pc's, every tool of desktop_pc, no
+   shapes): goal (issue 12) >= 500,000 steps/s aggregate on one core; desktop_pc with
+   ``servo.geometry`` off, since its SPEC §7 offender checks are not the servo loop (their
+   time is printed on its own);
 3. set-up (everything ``compute_trajectories`` does besides stepping: settings, look-ups, cache
    keys, tasks) per trajectory for 20 to 640 components: goal linear (constant per trajectory);
 4. the same single trajectories with a straightforward per-step numpy loop (np.linalg.pinv
@@ -181,7 +183,12 @@ def main(argv=None) -> int:
 
     rates = []
     big = generated_product(product, args.components)
-    for name, prod in (("products/desktop_pc.yaml", product), (f"generated, {args.components} components", big)):
+    whole, t_whole, _, _ = timed(lambda: costs.run_all(product), 1)
+    print(f"costs.run_all, products/desktop_pc.yaml with its SPEC §7 offender checks: {t_whole * 1e3:.0f} ms, "
+          f"{whole.geometry_s * 1e3:.0f} ms of it the checks (wall; not the servo loop, not part of the goal)")
+    servo_only = product.copy()
+    servo_only.servo.geometry = False  # the servo loop alone
+    for name, prod in (("products/desktop_pc.yaml", servo_only), (f"generated, {args.components} components", big)):
         costs.run_all(prod)  # warm up
         run, t_all, b_all, c_all = timed(lambda: costs.run_all(prod), max(1, args.repeat // 2))
         n_ok = sum(t.converged for t in run.trajectories)
