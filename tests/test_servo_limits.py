@@ -150,7 +150,8 @@ def test_cut_short_trajectories_are_not_cached_and_are_reported(pc):
 
 def test_cli_time_limits_bound_slow_servo_runs(tmp_path):
     slow = _slow(tmp_path)
-    out = disasm("servo", slow, "--item", "ram1", "--tool", "gripper", "--time-limit", "0.5", "--json", "-")
+    # the limit counts from the start of the command (loading and imports too): 3 s leave steps to do
+    out = disasm("servo", slow, "--item", "ram1", "--tool", "gripper", "--time-limit", "3", "--json", "-")
     assert out.returncode == 0, out.stderr
     doc = json.loads(out.stdout)
     assert doc["failure"] == "time_limit" and doc["iterations"] > 0 and doc["c_r"] is not None
