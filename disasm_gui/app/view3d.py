@@ -309,6 +309,11 @@ class View3D(QWidget):
             return b
 
         self.fit_button = button("Fit", "Fit the whole scene in the view (F)", self.fit)
+        from PySide6.QtGui import QKeySequence, QShortcut
+
+        fit_key = QShortcut(QKeySequence("F"), self.view)
+        fit_key.setContext(Qt.WidgetWithChildrenShortcut)
+        fit_key.activated.connect(self.fit)
         for name in STANDARD_VIEWS:
             button(name.capitalize(), f"{name} view", lambda _=False, n=name: self.set_view(n))
         self.move_box = QCheckBox("Move extracted out", self)

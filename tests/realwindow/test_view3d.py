@@ -227,3 +227,32 @@ def test_offenders_of_the_trajectory_are_drawn_red(qtbot, view, ram1):
     view.set_plan_state(extracted={"blocker"})  # extracted, in nobody's way: not red
     view.set_mode("move")
     assert view.item_colour("blocker") not in (None, OFFENDER)
+
+
+def test_standard_views_look_along_the_world_axes(qtbot, view):
+    def screen(p):
+        return np.array(view.project(p))
+
+    o = np.array([0.5, 0.1, 0.05])
+    ex, ey, ez = np.eye(3) * 0.1
+    view.set_view("top")  # looking down: +x right, +y up the screen
+    d = screen(o + ex) - screen(o)
+    assert d[0] > 20 and abs(d[1]) < 1
+    d = screen(o + ey) - screen(o)
+    assert d[1] < -20 and abs(d[0]) < 1
+    view.set_view("front")  # from -y: +x right, +z up
+    d = screen(o + ex) - screen(o)
+    assert d[0] > 20 and abs(d[1]) < 1
+    d = screen(o + ez) - screen(o)
+    assert d[1] < -20 and abs(d[0]) < 1
+    view.set_view("side")  # from +x: +y right, +z up
+    d = screen(o + ey) - screen(o)
+    assert d[0] > 20 and abs(d[1]) < 1
+    d = screen(o + ez) - screen(o)
+    assert d[1] < -20 and abs(d[0]) < 1
+    # fit: every drawn item's box corner is inside the view
+    view.set_view("iso")
+    lo, hi = view.bounds()
+    for corner in [np.array([x, y, z]) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]:
+        x, y = screen(corner)
+        assert 0 <= x <= view.view.width() and 0 <= y <= view.view.height()
