@@ -244,12 +244,28 @@ def _out_dir(path) -> Path:
 def plan_servo_table(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
     """The servo costs a plan for ``target`` can use: None when the servo is off (--no-servo
     or servo.enabled false), else {(item, tool): cost} for the pairs planning needs."""
-    if not enabled or not product.servo.enabled:
-        return None
-    from .core.planning.planner import relevant_pairs
+    return plan_tables(product, target, exclude_tools, exclude_items, enabled, deadline)[0]
 
-    pairs = relevant_pairs(product, target, exclude_tools, exclude_items)
-    return servo_table_for(product, pairs=pairs, deadline=deadline)
+
+
+def plan_tables(product, target, exclude_tools=(), exclude_items=(), enabled=True, deadline=None):
+    """(servo table or None, SPEC §7 offenders {(item, tool): {offender: reason}}) for a plan."""
+    if not enabled or not product.servo.enabled:
+        return None, {}
+    from .core.planning.planner import relevant_pairs
+    from .core.servo.costs import planning_tables_for
+    from .core.servo.tasks import ServoInputError
+
+    def pairs_for(offenders):
+        return relevant_pairs(product, target, exclude_tools, exclude_items, offenders)
+
+    short = []
+    try:
+        tables = planning_tables_for(product, pairs_for, deadline=deadline, cut_short=short)
+    except ServoInputError as exc:
+        raise UsageError(f"{product.source or product.name}: {exc}") from None
+    warn_cut_short(short)
+    return tables
 
 
 def cmd_plan(args) -> int:
@@ -267,18 +283,22 @@ def cmd_plan(args) -> int:
     check_ids(product, args.exclude_item, args.exclude_tool, what="--exclude-item")
     check_output(args.json)
     deadline = _deadline(args)  # one limit for the servo phase and the search together
+    if args.max_states is not None and args.max_states < 1:
+        raise UsageError(f"--max-states must be a positive number of states, not {args.max_states}")
     try:
         start = load_state(args.start) if args.start else None
-        servo = plan_servo_table(product, args.target, args.exclude_tool, args.exclude_item,
-                                 enabled=not args.no_servo, deadline=deadline)
+        servo, offenders = plan_tables(product, args.target, args.exclude_tool, args.exclude_item,
+                                       enabled=not args.no_servo, deadline=deadline)
         if args.planner == "paper":
-            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item)
+            plan = plan_paper(product, args.target, servo, start, args.exclude_tool, args.exclude_item,
+                              offenders=offenders)
         else:
             import time
 
             left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
             plan = plan_optimal(product, args.target, servo, start, args.exclude_tool,
-                                args.exclude_item, time_limit=left)
+                               args.exclude_item, time_limit=left, max_expansions=args.max_states,
+                               offenders=offenders)
     except (PlanningError, PlanStateError) as exc:
         raise UsageError(str(exc)) from None
     except UnreachableTarget as exc:
@@ -286,7 +306,10 @@ def cmd_plan(args) -> int:
         for line in blocking_lines(exc.reasons):
             print(f"  {line}", file=sys.stderr)
         return EXIT_UNREACHABLE
-    report(plan_to_json(plan), plan_to_text(plan), args.json)
+    from .core.planning.explain import notes_text, offender_notes
+
+    notes = notes_text(offender_notes(product, plan, offenders))
+    report(plan_to_json(plan), plan_to_text(plan) + ("\n" + notes if notes else ""), args.json)
     if not plan.feasible:
         for reason in plan.reasons:
             print(f"disasm: warning: plan not feasible: {reason}", file=sys.stderr)
@@ -416,6 +439,52 @@ def cmd_infer(args) -> int:
 
 
 # --------------------------------------------------------------------------------------------
+# import (SPEC §6)
+# --------------------------------------------------------------------------------------------
+def _tool_cost(text):
+    tool, sep, cost = text.partition("=")
+    try:
+        value = float(cost)
+    except ValueError:
+        value = float("nan")
+    if not sep or not tool or not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected TOOL=COST with a cost > 0, not {text!r}")
+    return tool, value
+
+
+def cmd_import(args) -> int:
+    from .core.geometry import importing, inference
+    from .core.loading import check_file
+    from .core.product.productfile import save_product
+
+    src = Path(args.assembly)
+    out = Path(args.out) if args.out else Path.cwd() / (src.stem + ".yaml")
+    if out.exists() and not args.force:
+        raise UsageError(f"{out} exists: give another --out, or --force to replace it")
+    words = tuple(w.strip() for w in args.fastener_words.split(",") if w.strip()) if args.fastener_words is not None \
+        else importing.FASTENER_WORDS
+    costs = dict(args.cost) if args.cost else None
+    try:
+        product, result = importing.import_assembly(src, out, words, args.up, costs, args.tolerance)
+    except importing.AssemblyError as exc:
+        raise UsageError(str(exc)) from None
+    save_product(product, out)
+    problems = check_file(out)
+    print(f"wrote {out}: {len(product.components)} components, {len(product.fasteners)} fasteners, "
+          f"{len(product.subassemblies)} subassemblies, {len(product.unions)} unions "
+          f"(meshes in {out.parent / 'meshes'})")
+    if result.overlaps:
+        print(f"{len(result.overlaps)} pairs of parts overlap at rest by more than the tolerance: "
+              + ", ".join(f"{a}/{b}" for a, b, _ in result.overlaps[:5]) + (" ..." if len(result.overlaps) > 5 else ""))
+    uncosted = inference.uncosted_unions(product)
+    if uncosted or any(not f.costs for f in product.fasteners):
+        print("next: give tools and costs (in the app, or again with --cost TOOL=COST), then plan")
+    for p in problems:
+        print(p, file=sys.stderr)
+    return EXIT_USAGE if problems else EXIT_OK
+
+
+# --------------------------------------------------------------------------------------------
 # Parser and entry point
 # --------------------------------------------------------------------------------------------
 class _Parser(argparse.ArgumentParser):
@@ -451,6 +520,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="servo costs and then the optimal planner within S seconds in all: servo trajectories "
                         "still running are cut short (named on stderr), the planner returns its best plan "
                         "so far (default 10)")
+    p.add_argument("--max-states", type=int, default=None, metavar="N",
+                   help="optimal planner: return the best plan so far after expanding N states "
+                        "(a limit that gives the same plan on every run and machine)")
     p.add_argument("--from", dest="start", metavar="STATE.json",
                    help="start from this state (extracted, removed, tool) instead of the beginning")
     p.add_argument("--exclude-tool", action="append", default=[], metavar="ID",
@@ -484,6 +556,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the product with the suggestions added (nothing deleted; new unions without costs)")
     p.set_defaults(func=cmd_infer)
 
+    p = sub.add_parser("import", help="a product from a CAD or mesh assembly (glTF/GLB, 3MF, OBJ, STL/PLY folder, STEP)")
+    p.add_argument("assembly", metavar="ASSEMBLY", help="an assembly file, or a folder with one mesh file per part")
+    p.add_argument("--out", metavar="PRODUCT.yaml", help="the product to write (default: ./<assembly name>.yaml); "
+                   "meshes go to meshes/ beside it")
+    p.add_argument("--force", action="store_true", help="replace --out if it exists")
+    p.add_argument("--fastener-words", metavar="W1,W2", default=None,
+                   help="parts whose names hold one of these become fasteners (default: screw,bolt,nut,rivet,clip,pin)")
+    p.add_argument("--up", choices=("y", "z"), default=None,
+                   help="the file's up axis (default: y for glTF as its specification says, z otherwise)")
+    p.add_argument("--cost", type=_tool_cost, action="append", metavar="TOOL=COST",
+                   help="create TOOL and give every inferred union and every fastener this base cost (repeatable); "
+                        "without it unions and fasteners have no costs yet")
+    p.add_argument("--tolerance", type=_positive_length, metavar="T", help="contact tolerance (m), default 0.001")
+    p.set_defaults(func=cmd_import)
+
     return parser
 
 
@@ -492,6 +579,7 @@ def main(argv=None) -> int:
     input, an unwritable output or a standard output that is closed or full; 130 for
     Ctrl+C, whenever it comes (imports included)."""
     try:
+        _restore_sigint()
         if sys.stdout is None:  # started with stdout closed (>&-): nothing could be shown
             print("disasm: standard output is closed", file=sys.stderr)
             return EXIT_USAGE
@@ -509,6 +597,19 @@ def main(argv=None) -> int:
         _silence_stdout()
         print(f"disasm: cannot write to standard output: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
+
+
+def _restore_sigint() -> None:
+    """From here on Ctrl+C is Python's KeyboardInterrupt again (``disasm_gui`` set a
+    start-up handler that exits at once, for the imports before this guard)."""
+    import signal
+
+    try:
+        if signal.getsignal(signal.SIGINT) is not signal.default_int_handler and \
+                getattr(signal.getsignal(signal.SIGINT), "__name__", "") == "_interrupted_during_start_up":
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:
+        pass
 
 
 def _run(args) -> int:

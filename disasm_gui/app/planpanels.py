@@ -28,10 +28,14 @@ class OrderDelegate(QStyledItemDelegate):
         self.id_role = id_role
         self.marks = {}
         self.target = None
+        self.offenders = set()  # SPEC §7 offenders of the trajectory in the servo panel
 
     def set_marks(self, marks: dict, target=None) -> None:
         self.marks = dict(marks or {})
         self.target = target
+
+    def set_offenders(self, ids) -> None:
+        self.offenders = set(ids or ())
 
     def paint(self, painter, option, index):
         item_id = index.data(self.id_role)
@@ -42,6 +46,12 @@ class OrderDelegate(QStyledItemDelegate):
             tint.setAlpha(70)
             painter.fillRect(option.rect, tint)
         super().paint(painter, option, index)
+        if item_id in self.offenders:  # a red frame: this item hides the servoed one or is hit
+            painter.save()
+            painter.setPen(QPen(QColor(210, 60, 0), 2))
+            painter.setBrush(Qt.NoBrush)
+            painter.drawRect(option.rect.adjusted(1, 1, -1, -1))
+            painter.restore()
         if mark is None:
             return
         place, colour = mark
@@ -81,8 +91,7 @@ def install_plan_panels(window) -> PlanPanels:
     graph = ProductGraph()
     view = PlanView(window.editor, servo, graph)
     window.add_panel(view, "Plan", area=None, name="plan")
-    dock = window.add_panel(servo, "Servo playback", Qt.BottomDockWidgetArea, name="servo")
-    window.resizeDocks([dock], [int(window.height() * 0.42)], Qt.Vertical)
+    window.add_panel(servo, "Servo playback", Qt.BottomDockWidgetArea, name="servo", share=0.4, minimum=330)
     delegate = OrderDelegate(ItemIdRole, window.tree)
     window.tree.setItemDelegateForColumn(0, delegate)
 
@@ -92,7 +101,14 @@ def install_plan_panels(window) -> PlanPanels:
         window.tree.viewport().update()
 
     view.highlightChanged.connect(on_highlight)
+
+    def on_offenders(ids):  # SPEC §7: what hides the item or is in the arm's way, red in the tree
+        delegate.set_offenders(ids)
+        window.tree.viewport().update()
+
+    servo.offendersShown.connect(on_offenders)
     view.itemSelected.connect(lambda item_id: window.select(item_id))
+    window.itemSelected.connect(servo.follow_selection)
 
     def on_current(current, _previous):
         view.set_selection(window.tree_model.id_at(current))
@@ -149,30 +165,20 @@ def _install_scene3d(window, view, servo) -> View3D:
 
 
 def _add_plan_menu(window, view, servo) -> None:
-    """A Plan menu (before Help) with the plan view's actions and their shortcuts."""
+    """A Plan menu (before Help) with the plan view's own actions (the same QActions as its
+    buttons: one enablement) and the servo playback's play / pause."""
     from PySide6.QtGui import QKeySequence
 
     def show_plan_tab():
         window.tabs.setCurrentWidget(view)
 
-    def plan_now():
-        show_plan_tab()
-        view.run(reason="user")
-
     menu = QMenu("&Plan", window)
-    act_plan = menu.addAction("&Plan the target", plan_now)
-    act_plan.setObjectName("plan-run")
-    act_plan.setShortcut(QKeySequence("F5"))
-    act_cancel = menu.addAction("&Cancel planning", lambda: view.cancel() if view.busy() else None)
-    act_cancel.setShortcut(QKeySequence("Shift+F5"))
+    view.act_plan.triggered.connect(show_plan_tab)  # from the menu or F5: show what runs
+    menu.addActions([view.act_plan, view.act_cancel])
     menu.addSeparator()
-    menu.addAction(view.act_fail_tool)
-    menu.addAction(view.act_fail_item)
-    menu.addAction("&Undo replan", view.undo_replan)
+    menu.addActions([view.act_fail_tool, view.act_fail_item, view.act_undo_replan])
     menu.addSeparator()
-    act_export = menu.addAction("&Export plan…", view.export_dialog)
-    act_export.setShortcut(QKeySequence("Ctrl+E"))
-    menu.addAction("Export product &graph as PNG…", view.export_graph_dialog)
+    menu.addActions([view.act_export, view.act_export_graph])
     menu.addSeparator()
     act_play = menu.addAction("Play / pause the &trajectory", servo.toggle)
     act_play.setShortcut(QKeySequence("Ctrl+Space"))

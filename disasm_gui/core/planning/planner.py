@@ -46,11 +46,14 @@ import dataclasses
 import gc
 import heapq
 import math
+import os
+import sys
 import time
 
 import numpy as np
 
 from .plan import Plan, PlanState
+from ..product.model import CLOSURE
 from ..product.moves import relevant_pairs as planning_pairs
 from ..progress import Cancelled
 from .rules import (
@@ -70,6 +73,22 @@ WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
 WEIGHTED_BUDGET = 20000  # ... expands at most this many states
 WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
 TOL = 1e-9
+MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of resident memory at which a search stops with its best plan
+MEMORY_EVERY = 512  # expansions between memory checks
+TIMING_FIELDS = ("states_expanded", "optimal", "lower_bound", "total_cost", "operations_cost",
+                 "tool_change_cost", "servo_cost", "removal_order", "steps")
+
+
+def resident_bytes() -> int:
+    """The resident memory of this process (Linux /proc; elsewhere the peak so far)."""
+    try:
+        with open("/proc/self/statm", "rb") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):
+        import resource
+
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return peak if sys.platform == "darwin" else peak * 1024
 
 
 def relevant(rules: Rules, target: int):
@@ -130,11 +149,15 @@ class Search:
     """One A* search for one target from one start state."""
 
     def __init__(self, rules: Rules, target: int, start, time_limit: float, state=None,
-                 max_expansions=None, on_incumbent=None):
+                 max_expansions=None, on_incumbent=None, deadline=None,
+                 memory_limit=MEMORY_LIMIT):
         self.rules = r = rules
         self.target = target
         self.start = start
-        self.deadline = time.monotonic() + float(time_limit)
+        self.deadline = time.monotonic() + float(time_limit) if deadline is None else deadline
+        self.memory_limit = memory_limit
+        self.stopped = None  # why the search stopped early: "time", "memory", "max_states", "cancelled"
+        self.timing_cut = False  # whether a clock or memory reading cut a phase short
         self.task = state
         self.max_expansions = max_expansions
         self.items, self.fasteners = relevant(r, target)
@@ -211,6 +234,10 @@ class Search:
         self.zero_row = np.zeros(n_cols)
         self.f_rows = {}
         self.u_rows = {}
+        self.uw_rows = {}
+        self.movers_memo = {}
+        self.chain_memo = {}
+        self.use_chains = any(c > 0.0 for c in r.change) and len(self.columns) > 1
         self.h_memo = {}
         self.vec_memo = {}
         self.required_memo = {}
@@ -234,19 +261,195 @@ class Search:
             row = self.f_rows[j] = self._row({t: b + s for t, (b, s) in self.rules.fcosts[j].items()})
         return row
 
+    def _can_separate(self, k: int, x: int) -> bool:
+        """Whether remove(x) can ever separate union k: x holds exactly one end, and not
+        only the closed end of a closure without route (while its closer is in the same
+        workpiece, x cannot come out; once it is not, the union is not open)."""
+        r = self.rules
+        p, q = r.uend[k]
+        pin, qin = r.inside[x] >> p & 1, r.inside[x] >> q & 1
+        if pin == qin:
+            return False
+        u = r.unions[k]
+        return not (qin and u.kind == CLOSURE and not u.route_labels())
+
+    def _movers_row(self, k: int, movers):
+        r = self.rules
+        lb = {}
+        for x in movers:
+            if self._can_separate(k, x):
+                for t, (b, s) in r.union_costs(k, x).items():
+                    if b + s < lb.get(t, INF):
+                        lb[t] = b + s
+        return self._row(lb)
+
     def _union_row(self, k: int):
+        """Least cost per tool column of separating union k, over every item that could."""
         row = self.u_rows.get(k)
         if row is None:
-            r = self.rules
-            p, q = r.uend[k]
-            lb = {}
-            for x in self.item_list:
-                if (r.inside[x] >> p & 1) != (r.inside[x] >> q & 1):
-                    for t, (b, s) in r.union_costs(k, x).items():
-                        if b + s < lb.get(t, INF):
-                            lb[t] = b + s
-            row = self.u_rows[k] = self._row(lb)
+            row = self.u_rows[k] = self._movers_row(k, self.item_list)
         return row
+
+    def _union_row_in(self, k: int, w: int):
+        """As ``_union_row`` for union k with both ends in workpiece w: only items below w
+        on the two ends' lines can still separate it."""
+        key = (k, w)
+        row = self.uw_rows.get(key)
+        if row is None:
+            r = self.rules
+            movers = []
+            for end in r.uend[k]:
+                for x in (end, *r.anc[end]):
+                    if x == w:
+                        break
+                    if self.items >> x & 1 and not r.item_excluded[x]:
+                        movers.append(x)
+            row = self.uw_rows[key] = self._movers_row(k, movers)
+        return row
+
+    def _movers_in(self, k: int, w: int) -> tuple:
+        """The items that can still separate union k when both ends are in workpiece w."""
+        key = (k, w)
+        got = self.movers_memo.get(key)
+        if got is None:
+            r = self.rules
+            movers = []
+            for end in r.uend[k]:
+                for x in (end, *r.anc[end]):
+                    if x == w:
+                        break
+                    if self.items >> x & 1 and not r.item_excluded[x] and self._can_separate(k, x):
+                        movers.append(x)
+            got = self.movers_memo[key] = tuple(movers)
+        return got
+
+    # --- tool changes every completion pays ------------------------------------------------
+    def _chain_graph(self, E: int):
+        """The operations every completion from E must do, with a tool each must use, in a
+        precedence order every completion respects (a DAG, topologically sorted):
+
+        - a fastener node per required fastener (its tool when it has only one);
+        - a removal node per landmark item y: the tools y's removal must use, one per union
+          only y can still separate that has only one usable tool for y;
+        - edges: a holding fastener of y before y's removal; a subassembly's removal before
+          its members' removals and before undoing fasteners that are its members; an item
+          that must carry a closer (or the far end of a stuck union) away before y.
+
+        Returns (nodes, preds): nodes[i] = (kind, index, tools) with kind "f" or "x" and
+        tools a tuple (empty: no tool known); preds[i] = node indices that come before i.
+        None when the precedences form a cycle (then no bound is taken from them)."""
+        got = self.chain_memo.get(E, False)
+        if got is not False:
+            return got
+        r = self.rules
+        fmask, _umask, L, _extra, _uvec = self.required(E)
+        node_of = {}
+        nodes = []
+        for j in bits(fmask):
+            tools = tuple(r.fcosts[j])
+            node_of[("f", j)] = len(nodes)
+            nodes.append(("f", j, tools if len(tools) == 1 else ()))
+        for y in bits(L):
+            w = r.workpiece_above(E, y)
+            forced = set()
+            for k, o in r.touching[y]:
+                if r.workpiece(E, o) != w:
+                    continue
+                if self._movers_in(k, w) == (y,):
+                    usable = r.union_costs(k, y)
+                    if len(usable) == 1:
+                        forced.update(usable)
+            node_of[("x", y)] = len(nodes)
+            nodes.append(("x", y, tuple(sorted(forced))))
+        preds = [[] for _ in nodes]
+        for y in bits(L):
+            i = node_of[("x", y)]
+            for j in bits(r.holding[y]):
+                if ("f", j) in node_of:
+                    preds[i].append(node_of[("f", j)])
+            p = r.parent[y]
+            if p != ROOT and ("x", p) in node_of:
+                preds[i].append(node_of[("x", p)])
+            w = r.workpiece_above(E, y)
+            ins = r.inside[y]
+            for b in r.inside_list[y]:
+                for a, z in self.must_split[b]:
+                    if not (ins >> a & 1) and r.workpiece(E, a) == w and ("x", z) in node_of:
+                        preds[i].append(node_of[("x", z)])
+            for o, z in self.stuck[y]:
+                if r.workpiece(E, o) == w and ("x", z) in node_of:
+                    preds[i].append(node_of[("x", z)])
+        for j in bits(fmask):
+            p = r.fparent[j]
+            if p != ROOT and ("x", p) in node_of:
+                preds[node_of[("f", j)]].append(node_of[("x", p)])
+        # topological order (depth first); a cycle means no bound from here
+        order, state = [], [0] * len(nodes)
+        for start in range(len(nodes)):
+            if state[start]:
+                continue
+            stack = [(start, 0)]
+            while stack:
+                v, i = stack.pop()
+                if i == 0:
+                    if state[v] == 2:
+                        continue
+                    state[v] = 1
+                if i < len(preds[v]):
+                    stack.append((v, i + 1))
+                    u = preds[v][i]
+                    if state[u] == 1:
+                        self.chain_memo[E] = None
+                        return None
+                    if state[u] == 0:
+                        stack.append((u, 0))
+                else:
+                    state[v] = 2
+                    order.append(v)
+        pos = {v: i for i, v in enumerate(order)}
+        got = (tuple(nodes[v] for v in order), tuple(tuple(pos[u] for u in preds[v]) for v in order))
+        self.chain_memo[E] = got
+        return got
+
+    def change_bound(self, E: int, Fr: int, m: int) -> float:
+        """A lower bound of the tool-change cost every completion from (E, Fr, m) pays: the
+        most expensive chain of operations in precedence order whose tools are known. Along
+        any such chain, consecutive operations with different tools need a change to the
+        later one's tool in between (the first one: from the mounted tool); a removal that
+        must use several tools mounts each of them (and, ending on the tool it came in
+        with, that one again). Interleaving other operations cannot remove those changes."""
+        graph = self._chain_graph(E)
+        if graph is None:
+            return 0.0
+        nodes, preds = graph
+        change = self.rules.change
+        best = []
+        top = 0.0
+        for i, (kind, index, tools) in enumerate(nodes):
+            into = {m: 0.0}
+            for p in preds[i]:
+                for a, v in best[p].items():
+                    if v > into.get(a, -1.0):
+                        into[a] = v
+            if kind == "f" and Fr >> index & 1:
+                tools = ()
+            if not tools:
+                best.append(into)
+                continue
+            out = dict(into)  # chains that skip this node
+            total = math.fsum(change[t] for t in tools)
+            for a, v in into.items():
+                enter = total - (change[a] if a in tools else 0.0)
+                for e in tools:
+                    c = enter
+                    if e == a and len(tools) > 1:
+                        c += change[a]  # started on a, must come back to it
+                    if v + c > out.get(e, -1.0):
+                        out[e] = v + c
+                        if v + c > top:
+                            top = v + c
+            best.append(out)
+        return top
 
     def landmarks(self, E: int):
         """(L, choices): L = the items every completion from E must still extract — the
@@ -332,7 +535,10 @@ class Search:
                         for of, ou in rows
                     )
                     extra.append((priced, span_f, span_u))
-            got = self.required_memo[E] = (fmask, umask, L, tuple(extra))
+            uvec = self.zero_row.copy()
+            for k in bits(umask):
+                uvec += self._union_row_in(k, r.workpiece(E, r.uend[k][0]))
+            got = self.required_memo[E] = (fmask, umask, L, tuple(extra), uvec)
         return got
 
     def _cheapest_fastener(self, j: int) -> float:
@@ -369,29 +575,31 @@ class Search:
         return total
 
     def heuristic(self, E: int, Fr: int, m: int) -> float:
-        fmask, umask, _L, extra = self.required(E)
+        fmask, _umask, _L, extra, uvec = self.required(E)
         if extra:
             key = (E, Fr)
             c = self.choice_memo.get(key)
             if c is None:
                 c = self.choice_memo[key] = self._choice_cost(extra, Fr)
-            return self._base_heuristic(fmask & ~Fr, umask, m) + c
-        return self._base_heuristic(fmask & ~Fr, umask, m)
+            return self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr) + c
+        return self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr)
 
-    def _base_heuristic(self, fmask: int, umask: int, m: int) -> float:
-        key = (fmask, umask, m)
+    def _base_heuristic(self, fmask: int, E: int, uvec, m: int, Fr: int = 0) -> float:
+        key = (fmask, E, m)
         h = self.h_memo.get(key)
         if h is None:
-            vkey = (fmask, umask)
-            vec = self.vec_memo.get(vkey)
+            vec = self.vec_memo.get(fmask)
             if vec is None:
                 vec = self.zero_row.copy()
                 for j in bits(fmask):
                     vec += self._fastener_row(j)
-                for k in bits(umask):
-                    vec += self._union_row(k)
-                self.vec_memo[vkey] = vec
-            h = float(np.min(vec + self.change_rows[m]))
+                self.vec_memo[fmask] = vec
+            ops = vec + uvec
+            h = float(np.min(ops + self.change_rows[m]))
+            if self.use_chains:
+                # operations at their cheapest tools plus the changes some chain forces
+                # (the last column holds every tool, so no change cost in it)
+                h = max(h, float(ops[-1]) + self.change_bound(E, Fr, m))
             self.h_memo[key] = h
         return h
 
@@ -424,7 +632,7 @@ class Search:
           still joins.
         """
         r = self.rules
-        fmask, _umask, L, _extra = self.required(E)
+        fmask, _umask, L, _extra, _uvec = self.required(E)
         if m >= 0:
             for j in bits(fmask & ~Fr):
                 costs = r.fcosts[j]
@@ -495,11 +703,15 @@ class Search:
         return got
 
     # --- search ------------------------------------------------------------------------------
-    def dive(self, E: int, Fr: int, m: int, g: float, actions: list):
-        """Greedy completion: always the successor with the least f = g + h."""
+    def dive(self, E: int, Fr: int, m: int, g: float, actions: list, bounded: bool = False):
+        """Greedy completion: always the successor with the least f = g + h. ``bounded``:
+        give up (None) at the deadline."""
         t = self.target
         actions = list(actions)
         while not (E >> t & 1):
+            if bounded and time.monotonic() > self.deadline:
+                self.timing_cut = True
+                return None
             best = None
             for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
                 f = g + cost + self.heuristic(nE, nFr, nm)
@@ -534,6 +746,20 @@ class Search:
         actions.reverse()
         return actions
 
+    def release(self):
+        """Drop the search tables (the memory goes back before the plan is returned)."""
+        for name in ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo",
+                     "vec_memo", "required_memo", "choice_memo", "uw_rows", "movers_memo",
+                     "chain_memo"):
+            setattr(self, name, {})
+
+    def _memory_full(self) -> bool:
+        if self.memory_limit is None or resident_bytes() < self.memory_limit:
+            return False
+        self.stopped = "memory"
+        self.timing_cut = True
+        return True
+
     def _stopped(self) -> bool:
         if self.max_expansions is not None and self.expanded >= self.max_expansions:
             return True
@@ -563,7 +789,12 @@ class Search:
                 return
             if self.max_expansions is not None and self.expanded >= self.max_expansions:
                 return
-            if time.monotonic() > until or (self.task is not None and self.task.cancelled):
+            if self.task is not None and self.task.cancelled:
+                return
+            if time.monotonic() > until:
+                self.timing_cut = True
+                return
+            if done % MEMORY_EVERY == 0 and done and self._memory_full():
                 return
             done += 1
             self.expanded += 1
@@ -589,7 +820,10 @@ class Search:
         self._offer(self.dive(E0, Fr0, m0, 0.0, []))
         if self.incumbent is None or self.incumbent[0] > h0 + TOL:
             span = max(0.0, self.deadline - time.monotonic())
-            self.weighted(WEIGHT, WEIGHTED_BUDGET, WEIGHTED_SHARE * span)
+            budget = WEIGHTED_BUDGET
+            if self.max_expansions is not None:
+                budget = min(budget, max(1, int(WEIGHTED_SHARE * self.max_expansions)))
+            self.weighted(WEIGHT, budget, WEIGHTED_SHARE * span)
         start_key = (E0, Fr0, m0)
         best_g = {start_key: 0.0}
         parents = {start_key: None}
@@ -611,16 +845,26 @@ class Search:
                 actions = self.path(key, parents)
                 self._offer((g, actions))
                 return g, actions, True, g
-            stop = self.max_expansions is not None and self.expanded >= self.max_expansions
-            # freeing the open list and the tables takes time too: stop early enough for it
-            stop = (stop or time.monotonic() + TEARDOWN_PER_ENTRY * len(heap) > self.deadline
-                    or (task is not None and task.cancelled))
+            stop = None
+            if self.max_expansions is not None and self.expanded >= self.max_expansions:
+                stop = "max_states"
+            elif task is not None and task.cancelled:
+                stop = "cancelled"
+            elif (time.monotonic() + TEARDOWN_PER_ENTRY * (len(heap) + len(best_g) + len(self.h_memo))
+                  > self.deadline):
+                # freeing the open list and the tables takes time too: stop early enough for it
+                stop = "time"
+            elif self.expanded % MEMORY_EVERY == 0 and self.expanded and self._memory_full():
+                stop = "memory"
             if task is not None and self.expanded % 1024 == 0 and self.expanded:
                 inc = self.incumbent[0] if self.incumbent else INF
                 frac = lower / inc if 0 < inc < INF else 0.0
                 task.progress(min(0.99, frac), f"{self.expanded} states; bound {lower:.3f}, best {inc:.3f}")
             if stop:
                 # f is the smallest f-value still open: no plan costs less
+                self.stopped = stop
+                if stop in ("time", "memory"):
+                    self.timing_cut = True
                 if self.incumbent is None:
                     if task is not None and task.cancelled:
                         raise Cancelled()
@@ -630,7 +874,7 @@ class Search:
                 return self.incumbent[0], self.incumbent[1], False, min(f, self.incumbent[0])
             self.expanded += 1
             if self.expanded % DIVE_EVERY == 0:
-                self._offer(self.dive(E, Fr, m, g, self.path(key, parents)))
+                self._offer(self.dive(E, Fr, m, g, self.path(key, parents), bounded=True))
             inc = self.incumbent[0] if self.incumbent is not None else INF
             for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
                 ng2 = g + cost
@@ -649,11 +893,19 @@ class Search:
         return self.incumbent[0], self.incumbent[1], True, self.incumbent[0]
 
 
+DEFAULT_TIME_LIMIT = 10.0  # s: the optimal search's default time limit (the CLI's and the app's)
+
+
 def plan_optimal(product, target: str, servo=None, start: PlanState | None = None,
-                 exclude_tools=(), exclude_items=(), time_limit: float = 10.0, state=None,
-                 max_expansions=None, offenders=None) -> Plan:
+                 exclude_tools=(), exclude_items=(), time_limit: float = DEFAULT_TIME_LIMIT, state=None,
+                 max_expansions=None, offenders=None, memory_limit=MEMORY_LIMIT) -> Plan:
     """The least-cost plan that extracts ``target`` (SPEC §2).
 
+    ``time_limit`` (s, counted from the call) and ``max_expansions`` (states expanded, a
+    reproducible limit) stop the search with its best plan, ``optimal: false`` and a lower
+    bound; so does ``memory_limit`` (bytes of resident memory, None: no limit). The plan
+    says which limit stopped it (``stopped_by``) and which of its fields depend on timing
+    (``timing_dependent``).
     ``servo``: {(item id, tool id): servo cost} (missing pairs cost 0; inf = unusable).
     ``offenders`` (SPEC §7): {(item id, tool id): {offender id: reason text}}; that tool
     cannot move that item (unfasten / separate) while an offender is present.
@@ -683,21 +935,29 @@ def plan_optimal(product, target: str, servo=None, start: PlanState | None = Non
                                        optimal=False, lower_bound=None)
             state.set_partial(best)
 
-    search = Search(rules, t, (E0, Fr0, m0), time_limit, state, max_expansions, partial)
+    search = Search(rules, t, (E0, Fr0, m0), time_limit, state, max_expansions, partial,
+                    deadline=began + float(time_limit), memory_limit=memory_limit)
     collecting = gc.isenabled()
     gc.disable()  # the search makes millions of small tuples and no cycles: skip the GC pauses
     try:
-        result = search.run()
+        with np.errstate(over="ignore", invalid="ignore"):  # overflowing bounds are inf: fine
+            result = search.run()
+        search.release()
     finally:
         if collecting:
             gc.enable()
-    if result is None:  # cannot happen after the reachability test; kept as a guard
-        raise UnreachableTarget(target, [f"no plan found for {target}"])
+    if result is None or not math.isfinite(result[0]):
+        # reachable (tested above), so every plan's cost sum overflows
+        raise UnreachableTarget(target, [
+            f"every plan for {target} costs more than the largest number this machine holds "
+            f"(the cost sum overflows); make the costs smaller"])
     cost, actions, proven, lower = result
     plan.steps = rules.make_steps(actions, m0)
     plan.optimal = bool(proven)
     plan.states_expanded = search.expanded
     plan.lower_bound = None if proven else float(lower)
+    plan.stopped_by = None if proven else search.stopped
+    plan.timing_dependent = ["elapsed_s"] + (list(TIMING_FIELDS) if search.timing_cut else [])
     plan.elapsed_s = time.monotonic() - began
     if state is not None:
         state.progress(1.0, "done")

@@ -27,6 +27,7 @@ from typing import Optional
 from ..product.model import Product
 from ..product.moves import all_pairs, relevant_pairs
 from . import offenders as geo
+from .robot import RobotError
 from . import servo as sv
 from . import tasks
 
@@ -127,7 +128,8 @@ def compute_trajectories(product: Product, pairs, state=None, cache: Optional[Tr
             if cache is not None and traj.failure != "time_limit":
                 cache.put(key, traj)
             for item_id, tool_id in todo[key][1]:
-                out[(item_id, tool_id)] = sv.relabel(traj, item_id, tool_id)
+                same = traj.item == item_id and traj.tool == tool_id
+                out[(item_id, tool_id)] = traj if same else sv.relabel(traj, item_id, tool_id)
     return out
 
 
@@ -184,13 +186,17 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
         return {}
     setting = tasks.resolve_setting(product, robots=cache)
     robot = setting.robot
-    if robot is None:
-        links = []
-    elif cache is not None:
-        links = cache.robot("links:" + tasks._digest(setting.key["robot"]), lambda: geo.robot_link_shapes(robot))
-    else:
-        links = geo.robot_link_shapes(robot)
-    obstacles = geo.product_obstacles(product, tasks.product_dir(product))
+    try:
+        if robot is not None and cache is not None:
+            links = cache.robot("links:" + tasks._digest(setting.key["robot"]), lambda: geo.robot_link_shapes(robot))
+        else:
+            links = geo.robot_link_shapes(robot)
+    except RobotError as exc:
+        raise tasks.ServoInputError(str(exc)) from None
+    try:
+        obstacles = geo.product_obstacles(product, tasks.product_dir(product))
+    except geo.ObstacleError as exc:
+        raise tasks.ServoInputError(str(exc)) from None
     T = float(product.geometry.tolerance)
     items = tasks.items_by_id(product)
     out = {}
@@ -226,32 +232,35 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
     return {pair: geo.offences_from(checks, order) for pair, (checks, order) in out.items()}
 
 
-def planning_tables(product: Product, pairs=None, state=None, cache: Optional[TrajectoryCache] = None) -> tuple:
+def planning_tables(product: Product, pairs=None, state=None, cache: Optional[TrajectoryCache] = None,
+                    deadline: Optional[float] = None, cut_short: Optional[list] = None) -> tuple:
     """(servo cost table, offenders table) for planning, from one batch of trajectories.
 
-    The servo table is ``servo_cost_table``'s; the offenders table maps (item, tool) ->
-    {offender id: reason text} for the pairs that have offenders (SPEC §7), {} when the
-    servo is off or the checks do not apply.
+    The servo table is ``servo_cost_table``'s (``deadline``, ``cut_short`` as there); the
+    offenders table maps (item, tool) -> {offender id: reason text} for the pairs that have
+    offenders (SPEC §7), {} when the servo is off or the checks do not apply.
     """
     if cache is None:  # one batch of trajectories serves both tables
         cache = TrajectoryCache()
-    table = servo_cost_table(product, pairs, state, cache)
+    table = servo_cost_table(product, pairs, state, cache, deadline, cut_short)
     if not product.servo.enabled or not geo.geometry_applies(product):
         return table, {}
     items = tasks.items_by_id(product)
     posed = [p for p in table if items[p[0]].pose is not None]
-    trajectories = compute_trajectories(product, posed, state, cache)
+    trajectories = compute_trajectories(product, posed, state, cache, deadline)
     offences = compute_offenders(product, trajectories, cache, state)
     return table, {pair: geo.reasons(offs) for pair, offs in offences.items() if offs}
 
 
 def run_one(product: Product, item_id: str, tool_id: str, cache: Optional[TrajectoryCache] = None,
-            deadline: Optional[float] = None) -> tuple:
+            deadline: Optional[float] = None, state=None) -> tuple:
     """(Trajectory, servo cost, [Offence]) of one pair, for ``disasm servo``.
 
     Raises tasks.ServoInputError for an unknown item or tool or an item without a pose.
     """
-    traj = compute_trajectories(product, [(item_id, tool_id)], cache=cache, deadline=deadline)[(item_id, tool_id)]
+    traj = compute_trajectories(product, [(item_id, tool_id)], state, cache, deadline).get((item_id, tool_id))
+    if traj is None:  # cancelled
+        return None, math.inf, []
     offences = compute_offenders(product, {(item_id, tool_id): traj}, cache).get((item_id, tool_id), [])
     return traj, sv.servo_cost(traj, product.servo), offences
 
@@ -265,6 +274,26 @@ def one_to_json(traj, cost, offences) -> dict:
 
 def one_text(traj, cost, offences) -> str:
     return "\n".join([sv.summary_text(traj, cost)] + geo.offences_text(offences))
+
+
+def planning_tables_for(product: Product, pairs_for, state=None, cache: Optional[TrajectoryCache] = None,
+                        deadline: Optional[float] = None, cut_short: Optional[list] = None) -> tuple:
+    """(servo table, offenders table) for the pairs ``pairs_for(offenders)`` names, grown
+    until it names no new pair: offenders make more items relevant to a plan (planning's
+    ``relevant_pairs(..., offenders=...)`` is the usual ``pairs_for``; it stays in planning,
+    which this package does not import)."""
+    if cache is None:
+        cache = TrajectoryCache()
+    pairs = list(dict.fromkeys(pairs_for(None)))
+    while True:
+        table, offenders = planning_tables(product, pairs, state, cache, deadline, cut_short)
+        if state is not None and state.cancelled:
+            return table, offenders
+        known = set(pairs)
+        more = [p for p in pairs_for(offenders or None) if p not in known]
+        if not more:
+            return table, offenders
+        pairs.extend(dict.fromkeys(more))
 
 
 # --------------------------------------------------------------------------------------

@@ -47,6 +47,7 @@ import pinocchio as pin
 from ..product.model import Camera, ServoSettings
 from ..progress import TaskState
 from . import camera as cam
+from . import kernel
 from .robot import chain_kinematics
 from .tasks import ServoTask
 
@@ -64,6 +65,7 @@ FAILURES = {
     "no_start": "the free camera has no start pose",
     "rank_deficient": "the interaction matrix cannot have rank 6 (fewer than 3 feature points)",
     "time_limit": "cut short by the time limit",
+    "sample_limit": "cut short: a servo run keeps a bounded number of samples in memory",
 }
 
 # The hot path calls numpy's batched LAPACK gufuncs directly: np.linalg.det/inv add checks and
@@ -101,6 +103,16 @@ _CONDITION_LIMIT = 1e12
 # from this many running trajectories on, the arm's kinematics are computed with numpy for all of
 # them at once (robot.chain_kinematics, checked against Pinocchio); below, Pinocchio is faster
 _CHAIN_BATCH = 2
+
+# the samples (rows of pixels, ω, pose, q, velocity: ~300 bytes each) one simulate call keeps;
+# trajectories still running when they are used up stop with failure ``sample_limit``
+SAMPLE_BUDGET = 1_000_000
+
+# at most this many trajectories are stepped together (see simulate)
+_MAX_BATCH = 512
+
+# the compiled kernel runs each trajectory this many steps at a time (see _run_group_kernel)
+_KERNEL_CHUNK = 4096
 
 
 # --------------------------------------------------------------------------------------
@@ -219,12 +231,30 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
         groups.setdefault(_group_key(task), []).append(i)
     done = [0]
     total = max(len(tasks), 1)
-    for members in groups.values():
-        if state is not None and state.cancelled:
-            break
-        out = _run_group([tasks[i] for i in members], state, done, total, deadline)
-        for i, traj in zip(members, out):
-            results[i] = traj
+    budget = [SAMPLE_BUDGET]  # samples the trajectories may still keep
+    for group in groups.values():
+        first = tasks[group[0]]
+        if first.robot is not None and first.robot.chain is not None and kernel.available():
+            # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
+            # Gram matrix on the way) go through the numpy loop below
+            try:
+                out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline, budget)
+            except kernel.NumbaError as exc:  # numba could not compile the kernel here
+                kernel.disable(str(exc))
+                out = [None] * len(group)
+            for i, traj in zip(group, out):
+                results[i] = traj
+            if state is not None and state.cancelled:
+                break
+            group = [i for i, traj in zip(group, out) if traj is None]
+        # a group is stepped in chunks: arrays of a few hundred trajectories stay in the cache
+        for c in range(0, len(group), _MAX_BATCH):
+            if state is not None and state.cancelled:
+                break
+            members = group[c : c + _MAX_BATCH]
+            out = _run_group([tasks[i] for i in members], state, done, total, deadline, budget)
+            for i, traj in zip(members, out):
+                results[i] = traj
     return results
 
 
@@ -419,7 +449,8 @@ def _pinocchio_kinematics(robot, data, q: np.ndarray) -> tuple:
     return np.matmul(wMj, robot.jMc), J
 
 
-def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[float] = None) -> list:
+def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[float] = None,
+               budget: Optional[list] = None) -> list:
     """Step the trajectories of one group (same robot, camera, settings, point count) together."""
     B = len(tasks)
     first = tasks[0]
@@ -502,9 +533,11 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
                     break
                 if k % 16 == 0:
                     state.progress(done[0] / total, f"servo step {k}, {b} running")
-            if deadline is not None and time.monotonic() >= deadline:
+            over = budget is not None and budget[0] < b
+            if over or (deadline is not None and time.monotonic() >= deadline):
+                end = _cut_short("sample_limit" if over else "time_limit", k)
                 for i in run.idx:
-                    ends[i] = ("time_limit", f"cut short by the time limit after {k} control steps", k)
+                    ends[i] = end
                 done[0] += b
                 break
             batch = b > 1
@@ -567,6 +600,8 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
                 samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose, wr=omega_r, q=q)
             else:
                 samples.add(run.idx, xy=a[..., :2], wv=omega_v, pose=pose)
+            if budget is not None:
+                budget[0] -= b
             # 5-7. stop rules
             e = a[..., :2] - run.s_star  # (b, N, 2) normalized feature error
             err = np.matmul(e * e, f2sq).max(1)  # worst squared pixel error per trajectory
@@ -621,6 +656,127 @@ def _run_group(tasks: list, state, done: list, total: int, deadline: Optional[fl
     if state is not None:
         state.progress(done[0] / total, "servo")
     return _assemble(tasks, results, ends, robot, N, settings, camera, uv_star, samples, steps)
+
+
+def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Optional[float],
+                      budget: list) -> list:
+    """The trajectories of one arm group through the compiled kernel (kernel.py); None for
+    those it hands back to the numpy loop, and, when ``state`` is cancelled, for the rest.
+
+    Each trajectory runs up to _KERNEL_CHUNK steps at a time, in rounds over those still
+    running, so a deadline or a cancel is seen within one chunk and a slow trajectory does
+    not starve the others of the time there is."""
+    first = tasks[0]
+    camera, settings, robot = first.camera, first.settings, first.robot
+    f2 = np.array([camera.fx, camera.fy])
+    mode = settings.interaction
+    k_r, k_v = float(settings.k_r), float(settings.k_v)
+    buf = kernel.Buffers(first.points_w.shape[0], robot.n, min(int(settings.max_iterations) + 1, _KERNEL_CHUNK))
+
+    def stopped():
+        return (state is not None and state.cancelled) or (deadline is not None and time.monotonic() >= deadline)
+
+    results = [None] * len(tasks)
+    running = []  # (index, kernel.Run, desired pixels)
+    chunk = buf.wv.shape[0]
+    P = np.stack([t.points_w for t in tasks])  # (B, N, 3)
+    pc_star = cam.to_camera_frame(np.stack([t.goal for t in tasks]), P)
+    Z_star = pc_star[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy_star = pc_star[..., :2] / Z_star[..., None]
+    uv_star = xy_star * f2 + (camera.cx, camera.cy)
+    L_star = _fast_interaction(xy_star, Z_star) if mode != "current" else [None] * len(tasks)
+    L_star_pinv = np.linalg.pinv(L_star) if mode == "desired" else [None] * len(tasks)
+    shared = kernel.Shared(kernel.MODES[mode], settings, camera, robot.chain, robot.lower, robot.upper,
+                           _CONDITION_LIMIT)
+    for i, task in enumerate(tasks):
+        problem = _start_problem(task, Z_star[i], uv_star[i], camera)
+        if problem is not None:
+            results[i] = _empty_trajectory(task, problem[0], problem[1], uv_star[i], True)
+            done[0] += 1
+            continue
+        run = kernel.Run(task.start, P[i], xy_star[i], L_star[i], L_star_pinv[i], shared)
+        running.append((i, run, uv_star[i]))
+    over = False
+    while running and not stopped() and not over:
+        still = []
+        for n_done, (i, run, uv_star) in enumerate(running):
+            over = budget[0] < chunk
+            if over or stopped():
+                still.extend(running[n_done:])
+                break
+            if state is not None and n_done % 16 == 0:
+                state.progress(done[0] / total, f"servo: {len(running) - n_done} trajectories running")
+            status = run.advance(buf)
+            if run.parts:
+                budget[0] -= run.parts[-1][1].shape[0]
+            if status == kernel.RUNNING:
+                still.append((i, run, uv_star))
+            elif status != kernel.FALLBACK:  # (a FALLBACK stays None: the numpy loop runs it)
+                code = kernel.CODES[status]
+                msg = _kernel_message(code, run.k, run.info, robot, camera)
+                results[i] = _kernel_trajectory(tasks[i], run, code, msg, uv_star, k_r, k_v)
+                done[0] += 1
+        running = still
+    if state is None or not state.cancelled:
+        for i, run, uv_star in running:  # cut short by the deadline or the sample budget
+            code, msg, _ = _cut_short("sample_limit" if over else "time_limit", run.k)
+            results[i] = _kernel_trajectory(tasks[i], run, code, msg, uv_star, k_r, k_v)
+            done[0] += 1
+    if state is not None:
+        state.progress(done[0] / total, "servo")
+    return results
+
+
+def _cut_short(code: str, k: int) -> tuple:
+    """The end (code, message, iterations) of a trajectory stopped by the deadline or the budget."""
+    if code == "time_limit":
+        return code, f"cut short by the time limit after {k} control steps", k
+    return code, f"{SAMPLE_BUDGET:,} samples kept in all, used up after {k} control steps", k
+
+
+def _kernel_trajectory(task, run, code, msg, uv_star, k_r: float, k_v: float) -> Trajectory:
+    rows = run.rows() if run.parts else None
+    if rows is None:
+        return _empty_trajectory(task, code, msg, uv_star, True)
+    wv, wr = rows["wv"], rows["wr"]
+    omega = k_r * wr + k_v * wv
+    return Trajectory(
+        item=task.item,
+        tool=task.tool,
+        converged=code is None,
+        failure=code,
+        failure_message=f"{FAILURES[code]}: {msg}" if code else "",
+        iterations=int(run.k),
+        c_r=float(omega.min()) if omega.size else None,
+        omega=omega,
+        omega_r=wr,
+        omega_v=wv,
+        features_px=rows["uv"],
+        desired_px=uv_star,
+        q=rows["q"],
+        camera_velocity=rows["v"],
+        camera_poses=rows["pose"],
+        free_camera=False,
+    )
+
+
+def _kernel_message(code, k, info, robot, camera) -> str:
+    """The details of a failure the kernel reported, worded as the numpy loop words them."""
+    if code == "behind_camera":
+        return f"feature {int(info[0])} at Z = {info[1]:.4g} m at step {k}"
+    if code == "left_image":
+        return (f"feature {int(info[0])} at ({info[1]:.1f}, {info[2]:.1f}) px is outside the "
+                f"{camera.width}×{camera.height} image at step {k}")
+    if code == "joint_limit":
+        a = int(info[0])
+        return (f"joint {robot.joint_names[a]} at {info[1]:.4f} rad is outside "
+                f"[{robot.lower[a]:.4f}, {robot.upper[a]:.4f}] at step {k}")
+    if code == "singular":
+        return f"ω_r = {info[1]:.3g} < 1e-9 at step {k}"
+    if code == "max_iterations":
+        return f"not converged after {k} control steps"
+    return ""
 
 
 def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):
