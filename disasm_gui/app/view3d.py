@@ -215,9 +215,26 @@ if gl is not None:
             self.paint_ms = deque(maxlen=500)
             self.paint_times = deque(maxlen=500)
 
+        fitted = False  # the camera was last set by View3D.fit: refit on resize
+        on_resize = None
+
         def mousePressEvent(self, ev):
             self._press = ev.position().toPoint()
             super().mousePressEvent(ev)
+
+        def mouseMoveEvent(self, ev):
+            if ev.buttons():
+                self.fitted = False  # the user orbits or pans: keep their view
+            super().mouseMoveEvent(ev)
+
+        def wheelEvent(self, ev):
+            self.fitted = False
+            super().wheelEvent(ev)
+
+        def resizeGL(self, w, h):
+            super().resizeGL(w, h)
+            if self.fitted and self.on_resize is not None:
+                self.on_resize()
 
         def mouseReleaseEvent(self, ev):
             super().mouseReleaseEvent(ev)
@@ -288,6 +305,7 @@ class View3D(QWidget):
         self.message = None
         self.view = _GLView(self._clicked, self)
         self.view.setBackgroundColor(BACKGROUND)
+        self.view.on_resize = self.fit
         self.view.opts["fov"] = 40
         layout.addWidget(self.view, 1)
         self._make_bar()
@@ -341,7 +359,7 @@ class View3D(QWidget):
 
     def _make_static_items(self):
         grid = gl.GLGridItem(color=(150, 150, 160, 110))
-        grid.setSize(2.0, 2.0)
+        grid.setSize(1.6, 1.6)
         grid.setSpacing(0.1, 0.1)
         self.view.addItem(grid)
         self.grid = grid
@@ -640,6 +658,8 @@ class View3D(QWidget):
         return P.min(axis=0), P.max(axis=0)
 
     def fit(self) -> None:
+        """Everything drawn (``bounds``) in the view, from the current direction. The view
+        keeps fitting itself when it is resized until the user orbits, pans or zooms."""
         if not self.available:
             return
         lo, hi = self.bounds()
@@ -649,7 +669,8 @@ class View3D(QWidget):
         h_over_w = max(self.view.height(), 1) / max(self.view.width(), 1)
         half = math.atan(math.tan(fov / 2) * min(1.0, h_over_w))
         self.view.setCameraPosition(pos=QVector3D(*[float(c) for c in centre]),
-                                    distance=1.1 * radius / math.sin(half))
+                                    distance=1.02 * radius / math.sin(half))
+        self.view.fitted = True
 
     def set_view(self, name: str) -> None:
         """A standard view: top, front, side or iso (then fitted)."""
