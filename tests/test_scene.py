@@ -247,3 +247,31 @@ def test_items_without_a_shape_are_drawn_as_their_feature_polygon():
     W = pts @ m.pose[:3, :3].T + m.pose[:3, 3]
     np.testing.assert_allclose(m.lo, W.min(0))
     assert set(item_markers(product, skip={"ram1"})) == set(markers) - {"ram1"}
+
+
+def test_product_meshes_are_the_shapes_in_their_item_frames_at_their_poses():
+    from disasm_gui.core.geometry.meshes import read_mesh
+    from disasm_gui.core.servo.scene import product_meshes
+
+    pump = Path(__file__).resolve().parents[1] / "products" / "gear_pump.yaml"
+    product = load_product(pump)
+    meshes = product_meshes(product)
+    shaped = [x for x in product.components + product.fasteners if x.shape is not None and x.pose is not None]
+    assert list(meshes) == [x.id for x in shaped] and len(meshes) >= 10
+    cover = meshes["cover"]
+    np.testing.assert_allclose(cover.V.max(0) - cover.V.min(0), (0.09, 0.09, 0.02), atol=1e-12)
+    T = product.component("cover").pose.matrix()
+    np.testing.assert_allclose(cover.pose, T)
+    W = cover.V @ T[:3, :3].T + T[:3, 3]
+    np.testing.assert_allclose(cover.lo, W.min(0))
+    np.testing.assert_allclose(cover.hi, W.max(0))
+    # yaw -90°: the box's world extents are its item extents (x and y swapped, equal here)
+    np.testing.assert_allclose(cover.hi - cover.lo, (0.09, 0.09, 0.02), atol=1e-6)  # yaw -1.5708, not -pi/2
+    screw = meshes["screw1"]
+    assert screw.kind == "fastener"
+    r = np.hypot(screw.V[:, 0], screw.V[:, 1])
+    assert r.max() == pytest.approx(0.002) and np.ptp(screw.V[:, 2]) == pytest.approx(0.03)
+    body = product.component("body")
+    V, F = read_mesh(pump.parent / body.shape.mesh, body.shape.scale)
+    np.testing.assert_allclose(meshes["body"].V, V)
+    np.testing.assert_array_equal(meshes["body"].F, F)

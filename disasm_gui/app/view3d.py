@@ -386,8 +386,6 @@ class View3D(QWidget):
             return
         try:
             self.meshes = sc.product_meshes(product, base_dir)
-        except ImportError:  # the geometry package's tessellation is not there
-            self.meshes = {}
         except Exception as exc:  # an unreadable mesh: the validation reports it with its place
             self._note(f"product shapes not drawn: {exc}")
             self.meshes = {}

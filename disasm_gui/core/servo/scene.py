@@ -22,6 +22,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..geometry.shapes import triangles  # the one tessellation of SPEC §6 shapes
 from ..product.hierarchy import build_hierarchy
 from ..product.model import DEFAULT_EXTRACT, Camera, Product
 from . import camera as cam
@@ -166,8 +167,6 @@ def _product_dir(product: Product, base_dir) -> Optional[str]:
 def product_meshes(product: Product, base_dir=None) -> dict:
     """id → ItemMesh for every component and fastener with a shape and a pose (file order,
     components first). Raises what ``triangles`` raises for an unreadable mesh (MeshError)."""
-    from ..geometry.shapes import triangles  # the one tessellation of SPEC §6 shapes
-
     base = _product_dir(product, base_dir)
     out = {}
     for kind, group in (("component", product.components), ("fastener", product.fasteners)):
