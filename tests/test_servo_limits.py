@@ -3,6 +3,7 @@ fewer than 3 feature points fail ``rank_deficient``; past a deadline the running
 stop with ``time_limit`` and what they sampled; the CLI's --time-limit bounds plan, servo, costs."""
 
 import json
+import re
 import shutil
 import subprocess
 import sys
