@@ -16,37 +16,40 @@ tools:
 # its shaft, which is what closes it; the body leaves downwards (it stays on the table).
 # To fit these shapes the shafts, key, seal, bushings and O-ring were moved from their
 # earlier schematic poses (by 1.5 to 5 cm), the cover and gears kept theirs.
+# Feature points (SPEC §7: the camera must see them past every other shape): each part's are
+# a square on its item +z face, 0.6 of its width and depth (a cylinder's 0.5 of its radius
+# each way); a screw's on its head.
 components:
-  - {id: cover, name: Pump cover, pose: {xyz: [0.49, 0.11, 0.14], rpy: [0, 0, -1.5708]},
+  - {id: cover, features: [[-0.027, -0.027, 0.01], [0.027, -0.027, 0.01], [0.027, 0.027, 0.01], [-0.027, 0.027, 0.01]], name: Pump cover, pose: {xyz: [0.49, 0.11, 0.14], rpy: [0, 0, -1.5708]},
      shape: {box: [0.09, 0.09, 0.02]}}
-  - {id: o_ring, name: Cover O-ring, pose: {xyz: [0.455, 0.115, 0.0825], rpy: [0, 0, -1.5708]},
+  - {id: o_ring, features: [[-0.0035, -0.0035, 0.0025], [0.0035, -0.0035, 0.0025], [0.0035, 0.0035, 0.0025], [-0.0035, 0.0035, 0.0025]], name: Cover O-ring, pose: {xyz: [0.455, 0.115, 0.0825], rpy: [0, 0, -1.5708]},
      shape: {cylinder: {radius: 0.007, length: 0.005}}}
-  - {id: drive_gear, name: Drive gear, pose: {xyz: [0.49, 0.09, 0.11], rpy: [0, 0, -1.5708]},
+  - {id: drive_gear, features: [[-0.01, -0.01, 0.005], [0.01, -0.01, 0.005], [0.01, 0.01, 0.005], [-0.01, 0.01, 0.005]], name: Drive gear, pose: {xyz: [0.49, 0.09, 0.11], rpy: [0, 0, -1.5708]},
      shape: {cylinder: {radius: 0.02, length: 0.01}}}
-  - {id: driven_gear, name: Driven gear, pose: {xyz: [0.49, 0.13, 0.11], rpy: [0, 0, -1.5708]},
+  - {id: driven_gear, features: [[-0.01, -0.01, 0.005], [0.01, -0.01, 0.005], [0.01, 0.01, 0.005], [-0.01, 0.01, 0.005]], name: Driven gear, pose: {xyz: [0.49, 0.13, 0.11], rpy: [0, 0, -1.5708]},
      shape: {cylinder: {radius: 0.02, length: 0.01}}}
-  - {id: drive_shaft, name: Drive shaft, pose: {xyz: [0.49, 0.09, 0.0925], rpy: [0, 0, -1.5708]},
+  - {id: drive_shaft, features: [[-0.003, -0.003, 0.0125], [0.003, -0.003, 0.0125], [0.003, 0.003, 0.0125], [-0.003, 0.003, 0.0125]], name: Drive shaft, pose: {xyz: [0.49, 0.09, 0.0925], rpy: [0, 0, -1.5708]},
      shape: {cylinder: {radius: 0.006, length: 0.025}}, extract: {out: [1, 0, 0]}}
-  - {id: driven_shaft, name: Driven shaft, pose: {xyz: [0.49, 0.13, 0.0925], rpy: [0, 0, -1.5708]},
+  - {id: driven_shaft, features: [[-0.003, -0.003, 0.0125], [0.003, -0.003, 0.0125], [0.003, 0.003, 0.0125], [-0.003, 0.003, 0.0125]], name: Driven shaft, pose: {xyz: [0.49, 0.13, 0.0925], rpy: [0, 0, -1.5708]},
      shape: {cylinder: {radius: 0.006, length: 0.025}}, extract: {out: [-1, 0, 0]}}
-  - {id: key, name: Shaft key, pose: {xyz: [0.499, 0.09, 0.0985], rpy: [0, 0, -1.5708]},
+  - {id: key, features: [[-0.0012, -0.0018, 0.0065], [0.0012, -0.0018, 0.0065], [0.0012, 0.0018, 0.0065], [-0.0012, 0.0018, 0.0065]], name: Shaft key, pose: {xyz: [0.499, 0.09, 0.0985], rpy: [0, 0, -1.5708]},
      shape: {box: [0.004, 0.006, 0.013]}, extract: {out: [0, 1, 0]}}
-  - {id: shaft_seal, name: Shaft seal, pose: {xyz: [0.49, 0.0985, 0.085], rpy: [0, 0, -1.5708]},
+  - {id: shaft_seal, features: [[-0.0015, -0.0018, 0.005], [0.0015, -0.0018, 0.005], [0.0015, 0.0018, 0.005], [-0.0015, 0.0018, 0.005]], name: Shaft seal, pose: {xyz: [0.49, 0.0985, 0.085], rpy: [0, 0, -1.5708]},
      shape: {box: [0.005, 0.006, 0.01]}, extract: {out: [0, -1, 0]}}
-  - {id: bushing1, name: Drive bushing, pose: {xyz: [0.474, 0.09, 0.085], rpy: [0, 0, -1.5708]},
+  - {id: bushing1, features: [[-0.0018, -0.0024, 0.005], [0.0018, -0.0024, 0.005], [0.0018, 0.0024, 0.005], [-0.0018, 0.0024, 0.005]], name: Drive bushing, pose: {xyz: [0.474, 0.09, 0.085], rpy: [0, 0, -1.5708]},
      shape: {box: [0.006, 0.008, 0.01]}, extract: {out: [0, 1, 0]}}
-  - {id: bushing2, name: Driven bushing, pose: {xyz: [0.474, 0.13, 0.085], rpy: [0, 0, -1.5708]},
+  - {id: bushing2, features: [[-0.0018, -0.0024, 0.005], [0.0018, -0.0024, 0.005], [0.0018, 0.0024, 0.005], [-0.0018, 0.0024, 0.005]], name: Driven bushing, pose: {xyz: [0.474, 0.13, 0.085], rpy: [0, 0, -1.5708]},
      shape: {box: [0.006, 0.008, 0.01]}, extract: {out: [0, 1, 0]}}
   - {id: body, name: Pump body, pose: {xyz: [0.49, 0.11, 0.08], rpy: [0, 0, -1.5708]},
      shape: {mesh: meshes/gear_pump_body.stl, scale: 0.001}, extract: {down: [0, 0, -1]}}
 fasteners:
-  - {id: screw1, name: Cover screw 1, fastens: [cover, body], costs: {screwdriver: 1.0},
+  - {id: screw1, features: [[-0.001, -0.001, 0.015], [0.001, -0.001, 0.015], [0.001, 0.001, 0.015], [-0.001, 0.001, 0.015]], name: Cover screw 1, fastens: [cover, body], costs: {screwdriver: 1.0},
      pose: {xyz: [0.46, 0.08, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
-  - {id: screw2, name: Cover screw 2, fastens: [cover, body], costs: {screwdriver: 1.0},
+  - {id: screw2, features: [[-0.001, -0.001, 0.015], [0.001, -0.001, 0.015], [0.001, 0.001, 0.015], [-0.001, 0.001, 0.015]], name: Cover screw 2, fastens: [cover, body], costs: {screwdriver: 1.0},
      pose: {xyz: [0.52, 0.08, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
-  - {id: screw3, name: Cover screw 3, fastens: [cover, body], costs: {screwdriver: 1.0},
+  - {id: screw3, features: [[-0.001, -0.001, 0.015], [0.001, -0.001, 0.015], [0.001, 0.001, 0.015], [-0.001, 0.001, 0.015]], name: Cover screw 3, fastens: [cover, body], costs: {screwdriver: 1.0},
      pose: {xyz: [0.46, 0.14, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
-  - {id: screw4, name: Cover screw 4, fastens: [cover, body], costs: {screwdriver: 1.0},
+  - {id: screw4, features: [[-0.001, -0.001, 0.015], [0.001, -0.001, 0.015], [0.001, 0.001, 0.015], [-0.001, 0.001, 0.015]], name: Cover screw 4, fastens: [cover, body], costs: {screwdriver: 1.0},
      pose: {xyz: [0.52, 0.14, 0.14], rpy: [0, 0, -1.5708]}, shape: {cylinder: {radius: 0.002, length: 0.03}}}
 subassemblies:
   - {id: drive_asm, name: Drive shaft assembly, members: [drive_shaft, drive_gear, key],
