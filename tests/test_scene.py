@@ -77,8 +77,10 @@ def test_frustum_corners_project_onto_the_image_corners_at_the_chosen_depth(ram1
         Z = cam.to_camera_frame(scene.camera_poses[k], scene.frustums[k])[:, 2]
         np.testing.assert_allclose(Z, 0.2, atol=1e-12)
     np.testing.assert_allclose(cam.project(c, task.goal, scene.goal_frustum), want, atol=1e-7)
-    # the default depth: the features' depth at the goal = the gripper's standoff (0.3 m)
-    assert trajectory_scene(traj, task).depth == pytest.approx(0.3, abs=1e-9)
+    # the default depth: the features' mean depth at the goal = the gripper's standoff (0.3 m)
+    # less the height of the features above the item origin (they lie on its top face)
+    z_features = product.component("ram1").feature_points()[:, 2].mean()
+    assert trajectory_scene(traj, task).depth == pytest.approx(0.3 - z_features, abs=1e-9)
 
 
 def test_frustum_by_hand_for_an_identity_camera():

@@ -173,7 +173,7 @@ def _check_steps_against_pinv(task, traj):
     """Every recorded step: v = −λ pinv(L) e from the recorded features and poses (np.linalg.pinv),
     and for the arm q_{k+1} − q_k = dt · pinv(J_c(q_k)) v_k. The tolerance is rounding: the
     features are recomputed here from the joint angles, so e (which shrinks to ~1e-4) carries
-    ~1e-16 differences that L⁺ amplifies to ~1e-14."""
+    ~1e-16 differences that L⁺ amplifies to ~1e-14 (~1e-12 for few-mm feature squares)."""
     s = task.settings
     xs, ys, _ = _features(task.goal, task.points_w)
     s_star = np.column_stack([xs, ys]).reshape(-1)
@@ -189,7 +189,9 @@ def _check_steps_against_pinv(task, traj):
             L = 0.5 * (L + L_star)
         e = np.column_stack([x, y]).reshape(-1) - s_star
         v = -s.gain * np.linalg.pinv(L) @ e
-        np.testing.assert_allclose(traj.camera_velocity[k], v, rtol=1e-9, atol=1e-12)
+        # atol: L⁺ amplifies the ~1e-16 differences in e by cond(L), larger for the few-mm
+        # feature squares of the bundled parts (~1e-12 on velocities of ~1e-6)
+        np.testing.assert_allclose(traj.camera_velocity[k], v, rtol=1e-9, atol=1e-11)
         if task.robot is not None:
             J = task.robot.camera_jacobian(traj.q[k])
             qdot = np.linalg.pinv(J) @ traj.camera_velocity[k]

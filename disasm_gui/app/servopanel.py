@@ -53,6 +53,7 @@ class ServoPanel(QWidget):
         self.traj = None
         self.cost = None
         self.offences = []  # SPEC §7 offenders of the trajectory shown (core servo.offenders.Offence)
+        self.offences_known = False  # whether the caller gave them (the 3D view computes them if not)
         self.k = 0
         self.speed = 1.0
         self._carry = 0.0
@@ -196,7 +197,7 @@ class ServoPanel(QWidget):
         """A line above the plots (computing..., no pose...) without dropping the trajectory."""
         self.summary.setText(message)
 
-    def show_trajectory(self, traj, cost=None, product=None, offences=()) -> None:
+    def show_trajectory(self, traj, cost=None, product=None, offences=None) -> None:
         """Load a trajectory (a core servo.Trajectory) and its SPEC §7 offences (a list of
         core servo.offenders.Offence) and show its first sample."""
         if product is not None and product is not self.product:
@@ -205,6 +206,7 @@ class ServoPanel(QWidget):
         self.traj = traj
         self.cost = cost
         self.offences = list(offences or ())
+        self.offences_known = offences is not None  # None: the caller did not check
         self.k = 0
         self._carry = 0.0
         self._set_combo(self.item_combo, traj.item)

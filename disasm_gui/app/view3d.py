@@ -490,8 +490,9 @@ class View3D(QWidget):
         for g in self._ghosts:
             g.setVisible(bool(on))
 
-    def set_trajectory(self, traj, task=None) -> None:
-        """Show a servo trajectory (``task``: its ServoTask; made from the product if None)."""
+    def set_trajectory(self, traj, task=None, offences=None) -> None:
+        """Show a servo trajectory (``task``: its ServoTask; made from the product if None;
+        ``offences``: its SPEC §7 offences when the caller has them, else computed here)."""
         if not self.available:
             return
         self.clear_trajectory()
@@ -519,7 +520,11 @@ class View3D(QWidget):
             geometry = self.geometry
         self.scene = sc.trajectory_scene(traj, task, geometry)
         self._build_trajectory_items(geometry)
-        self.set_offenders(self._offenders_of(traj))
+        if offences is not None:
+            self.offence_text = "; ".join(o.reason() for o in offences)
+            self.set_offenders({o.item for o in offences})
+        else:
+            self.set_offenders(self._offenders_of(traj))
         self.set_sample(0)
 
     def _offenders_of(self, traj) -> set:
@@ -772,7 +777,8 @@ def follow_playback(view: View3D, servo_panel) -> None:
         if view.traj is not traj:
             if servo_panel.product is not None and servo_panel.product is not view.product:
                 view.set_product(servo_panel.product, view.base_dir)
-            view.set_trajectory(traj)
+            known = getattr(servo_panel, "offences_known", False)
+            view.set_trajectory(traj, offences=servo_panel.offences if known else None)
         view.set_sample(k)
 
     servo_panel.frameChanged.connect(on_frame)
