@@ -15,7 +15,7 @@ from disasm_gui.app.undo import Editor
 from disasm_gui.core.servo import servo as core_servo
 from disasm_gui.core.servo import tasks as servo_tasks
 from disasm_gui.core.product.commands import SetFastenerCost, SetPose
-from disasm_gui.core.servo.costs import servo_cost_table
+from disasm_gui.core.servo.costs import planning_tables_for, servo_cost_table
 from disasm_gui.core.document import Document
 from disasm_gui.core.product.generate import generate_product
 from disasm_gui.core.product.model import Pose
@@ -59,9 +59,24 @@ def plan_and_wait(qtbot, view, target, timeout=30000):
 
 
 def core_plans(product, target):
-    """The two plans as the core makes them (servo table with its own, fresh computation)."""
-    table = servo_cost_table(product, relevant_pairs(product, target))
-    return table, plan_optimal(product, target, servo=table), plan_paper(product, target, servo=table)
+    """The two plans as the core makes them (servo table and SPEC §7 offenders with their own,
+    fresh computation)."""
+    table, offenders = planning_tables_for(product, lambda found: relevant_pairs(product, target, offenders=found))
+    return (table, plan_optimal(product, target, servo=table, offenders=offenders),
+            plan_paper(product, target, servo=table, offenders=offenders))
+
+
+def no_geometry_copy(tmp_path):
+    """The desktop PC with ``servo.geometry: false`` (its meshes beside it): plans that ignore
+    SPEC §7, where the RAM has two routes, for the tests of replanning mechanics."""
+    import shutil
+
+    text = DESKTOP.read_text().replace("servo: {enabled: true,", "servo: {enabled: true, geometry: false,")
+    assert "geometry: false" in text
+    path = tmp_path / "desktop_pc.yaml"
+    path.write_text(text)
+    shutil.copytree(DESKTOP.parent / "meshes", tmp_path / "meshes")
+    return path
 
 
 def same_steps(a, b):
@@ -91,8 +106,8 @@ def test_a_plan_runs_in_the_background_and_matches_the_core_planners(qtbot, make
     d = paper.total_cost - optimal.total_cost
     assert f"{d:+.3f}" in view.difference.text()
     # the removal order is what the tree and the graph are given
-    assert {k: v[0] for k, v in view.highlight().items() if v[0]} == {"top_panel": 1, "ram1": 2}
-    assert view.graph.order == {"top_panel": 1, "ram1": 2}
+    assert {k: v[0] for k, v in view.highlight().items() if v[0]} == {"side_cover": 1, "ram1": 2}
+    assert view.graph.order == {"side_cover": 1, "ram1": 2}
 
 
 def test_servo_costs_can_be_left_out(qtbot, make_view):
@@ -148,8 +163,10 @@ def test_failure_prefix_keeps_whole_operations():
     assert [failure_prefix(plan, i) for i in range(9)] == [0, 1, 2, 2, 2, 2, 6, 6, 6]
 
 
-def test_a_seized_screw_replans_the_rest_as_the_core_says(qtbot, make_view):
-    view = make_view()
+def test_a_seized_screw_replans_the_rest_as_the_core_says(qtbot, make_view, tmp_path):
+    # without SPEC §7 (with it the side cover hides the RAM and a seized side screw leaves no plan)
+    path = no_geometry_copy(tmp_path)
+    view = make_view(Document.open(path))
     plan_and_wait(qtbot, view, "ram1")
     before = view.plan("optimal")
     screw = before.steps[0].item
@@ -160,7 +177,7 @@ def test_a_seized_screw_replans_the_rest_as_the_core_says(qtbot, make_view):
         view.mark_failed("item")
     after = view.plan("optimal")
     # the core: from the state before step 1 (nothing done), without that screw
-    product = load_product(DESKTOP)
+    product = load_product(path)
     table, _o, _p = core_plans(product, "ram1")
     expected = plan_optimal(product, "ram1", servo=table, start=PlanState(), exclude_items=(screw,))
     same_steps(after.steps, expected.steps)
@@ -180,16 +197,17 @@ def test_a_broken_tool_mid_removal_replans_from_before_the_removal(qtbot, make_v
     view = make_view()
     plan_and_wait(qtbot, view, "ram1")
     before = view.plan("optimal")
-    view.select_step("optimal", 3)  # separate top_panel -> ram1 with the gripper
+    view.select_step("optimal", 3)  # separate side_cover -> motherboard with the gripper
     task = view.mark_failed("tool")
     view.controller.worker.wait(30)
     # the core: from the state after steps 1-2, without the gripper, the RAM cannot come out
     product = load_product(DESKTOP)
     table, _o, _p = core_plans(product, "ram1")
     start = state_after(before.start, before.steps[:2])
-    assert start == PlanState(frozenset(), frozenset({"top_screw1", "top_screw2"}), "screwdriver")
+    assert start == PlanState(frozenset(), frozenset({"side_screw1", "side_screw2"}), "screwdriver")
+    _t, offenders = planning_tables_for(product, lambda found: relevant_pairs(product, "ram1", offenders=found))
     with pytest.raises(UnreachableTarget) as core:
-        plan_optimal(product, "ram1", servo=table, start=start, exclude_tools=("gripper",))
+        plan_optimal(product, "ram1", servo=table, start=start, exclude_tools=("gripper",), offenders=offenders)
     assert task.outcome == "failed" and isinstance(task.error, UnreachableTarget)
     assert task.error.reasons == core.value.reasons
     assert "cannot be extracted any more" in view.status.text()
@@ -225,17 +243,17 @@ def test_selecting_a_step_loads_its_trajectory(qtbot, make_view):
     plan_and_wait(qtbot, view, "ram1")
     selected = []
     view.itemSelected.connect(selected.append)
-    view.select_step("optimal", 2)  # separate top_panel with the gripper
+    view.select_step("optimal", 2)  # separate side_cover with the gripper
     qtbot.waitUntil(lambda: view.servo_panel.traj is not None, timeout=10000)
     traj = view.servo_panel.traj
-    assert (traj.item, traj.tool) == ("top_panel", "gripper") and selected == ["top_panel"]
-    direct = core_servo.run_servo(servo_tasks.make_task(load_product(DESKTOP), "top_panel", "gripper"))
+    assert (traj.item, traj.tool) == ("side_cover", "gripper") and selected == ["side_cover"]
+    direct = core_servo.run_servo(servo_tasks.make_task(load_product(DESKTOP), "side_cover", "gripper"))
     np.testing.assert_allclose(traj.features_px, direct.features_px)
-    assert view.graph.selected == "top_panel"
+    assert view.graph.selected == "side_cover"
     # an extract step plays the move with the tool its separations left mounted
-    view.select_step("optimal", 5)
+    view.select_step("optimal", 7)
     qtbot.waitUntil(lambda: view.controller.worker.task("trajectory").outcome is not None, timeout=10000)
-    assert (view.servo_panel.traj.item, view.servo_panel.traj.tool) == ("top_panel", "gripper")
+    assert (view.servo_panel.traj.item, view.servo_panel.traj.tool) == ("side_cover", "gripper")
     # playback advances
     view.servo_panel.set_speed(8.0)
     view.servo_panel.play()
@@ -274,19 +292,22 @@ def test_export_refuses_a_plan_the_schema_rejects(qtbot, make_view, tmp_path):
 def test_a_cost_edit_replans_without_recomputing_trajectories(qtbot, make_view, monkeypatch):
     view = make_view()
     plan_and_wait(qtbot, view, "ram1")
-    assert view.plan("optimal").removal_order == ["top_panel", "ram1"]
+    assert view.plan("optimal").removal_order == ["side_cover", "ram1"]
     simulated = []
     real = core_servo.simulate
     monkeypatch.setattr(core_servo, "simulate", lambda tasks, *a, **k: simulated.extend(
         (t.item, t.tool) for t in tasks) or real(tasks, *a, **k))
     cached = len(view.controller.cache)
     with qtbot.waitSignal(view.planned, timeout=30000):
-        view.editor.push(SetFastenerCost("top_screw1", "screwdriver", 80.0))  # debounced replan
+        view.editor.push(SetFastenerCost("side_screw1", "screwdriver", 80.0))  # debounced replan
     assert simulated == [] and len(view.controller.cache) == cached
     product = view.editor.product.copy()
     table, optimal, _p = core_plans(product, "ram1")
     same_steps(view.plan("optimal").steps, optimal.steps)
-    assert view.plan("optimal").removal_order == ["side_cover", "ram1"]  # the top route is dear now
+    # SPEC §7: the side cover hides the RAM from every side, so a dear side screw changes the
+    # cost, not the order
+    assert view.plan("optimal").removal_order == ["side_cover", "ram1"]
+    assert view.plan("optimal").total_cost == pytest.approx(optimal.total_cost)
 
 
 def test_a_pose_edit_recomputes_only_that_items_trajectories(qtbot, make_view, monkeypatch):
@@ -349,7 +370,9 @@ def test_phase_maps_progress_into_its_range():
 
 def test_in_the_window_an_engineer_plans_the_ram_plays_replans_and_exports(qtbot, make_window, tmp_path):
     """The issue's 'done when', through the main window on products/desktop_pc.yaml."""
-    window = make_window(DESKTOP, plan_panels=True, servo_costs=True)
+    # (without SPEC §7 here: with it the side cover hides the RAM, no failure leaves another
+    # route, and this walk-through replans onto the other route)
+    window = make_window(no_geometry_copy(tmp_path), plan_panels=True, servo_costs=True)
     panels = window.plan_panels
     view, servo = panels.view, panels.servo
     window.select("ram1")  # the tree selection gives the target
@@ -434,11 +457,11 @@ def test_the_product_graph_draws_the_product_and_numbers_the_removal_order(qtbot
 
 
 @pytest.mark.parametrize("name", ["optimal", "paper"])
-def test_plan_steps_models_pass_qtmodeltester(qtbot, make_view, qtmodeltester, name):
+def test_plan_steps_models_pass_qtmodeltester(qtbot, make_view, qtmodeltester, name, tmp_path):
     """A steps table model, with a plan, through a failed-step replan (struck-through rows)
     and with no plan, passes pytest-qt's model tester (one tester per model: it follows one
-    model's changes)."""
-    view = make_view()
+    model's changes). (Without SPEC §7: there the RAM has a second route to replan onto.)"""
+    view = make_view(Document.open(no_geometry_copy(tmp_path)))
     plan_and_wait(qtbot, view, "ram1")
     model = view.panes[name].model
     assert model.rowCount() == len(view.plan(name).steps)

@@ -65,5 +65,5 @@ def notes_text(lines: list) -> str:
     """The notes under a plan table ('' when there are none)."""
     if not lines:
         return ""
-    return "\n".join(["why this order (SPEC §7: what the camera must see past, what the arm must miss):"]
+    return "\n".join(["offenders (SPEC §7: what the camera must see past, what the arm must miss):"]
                      + [f"  {line}" for line in lines])
