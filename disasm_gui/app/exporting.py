@@ -111,12 +111,13 @@ def export_plan(plan, path) -> dict:
     return doc
 
 
-def export_trajectory(traj, cost, path) -> dict:
+def export_trajectory(traj, cost, path, offences=()) -> dict:
     """Write a servo trajectory as its disasm-servo/1 JSON (SPEC §5): the CLI's document
-    (core servo.trajectory_to_json), written as the CLI writes it; returns the document."""
-    from ..core.servo.servo import trajectory_to_json
+    (core costs.one_to_json, with its SPEC §7 ``offenders``), written as the CLI writes it;
+    returns the document."""
+    from ..core.servo.costs import one_to_json
 
-    doc = trajectory_to_json(traj, cost)
+    doc = one_to_json(traj, cost, list(offences or ()))
     write_text_atomic(json.dumps(doc, indent=2, allow_nan=False) + "\n", path)
     return doc
 

@@ -408,7 +408,7 @@ class ServoPanel(QWidget):
         ``disasm servo --json`` writes for the same item and tool; returns the document."""
         from .exporting import export_trajectory
 
-        return export_trajectory(self.traj, self.cost, path)
+        return export_trajectory(self.traj, self.cost, path, self.offences)
 
     def export_json_dialog(self):
         path = self._ask("Export the trajectory", f"{self._stem()}.json", "Servo JSON (*.json)")
