@@ -221,7 +221,8 @@ def test_kernel_equals_numpy_loop(monkeypatch, name, product):
         for f in ("q", "camera_poses", "features_px", "omega_r"):
             np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=0, atol=1e-9)
         np.testing.assert_allclose(a.omega_v, b.omega_v, rtol=1e-8, atol=1e-14)
-        np.testing.assert_allclose(a.camera_velocity, b.camera_velocity, rtol=1e-8, atol=1e-12)
+        # atol: rounding amplified by cond(L), larger for the bundled parts' few-mm feature squares
+        np.testing.assert_allclose(a.camera_velocity, b.camera_velocity, rtol=1e-8, atol=1e-11)
     if name == "max_iterations 60":
         assert "max_iterations" in codes
     if name == "near a joint limit":
