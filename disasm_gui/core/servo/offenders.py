@@ -568,20 +568,27 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
     names = [s.link for s in links] + [CAMERA]
     los = np.array([s.lo for s in links] + [_CAMERA_LO])
     his = np.array([s.hi for s in links] + [_CAMERA_HI])
-    wlo, whi = _world_boxes(sweep.shape_poses, los, his)  # (K, L+1, 3)
+    # each shape's world box per sample from its bounding sphere (centre R·c + t, radius |e|):
+    # looser than the rotated box, and cheap
+    c = (los + his) / 2
+    r = np.linalg.norm(his - los, axis=1)[None, :, None] / 2
+    P = sweep.shape_poses
+    wc = P[..., :3, 3] + P[..., :3, 0] * c[None, :, 0:1] + P[..., :3, 1] * c[None, :, 1:2] + P[..., :3, 2] * c[None, :, 2:3]
+    wlo, whi = wc - r, wc + r  # (K, L+1, 3)
     olo, ohi = _world_boxes(np.array([o.pose for o in obstacles]),
                             np.array([o.lo for o in obstacles]), np.array([o.hi for o in obstacles]))  # (M, 3)
     # shapes that never come near an obstacle over the whole sweep are out at once
     glo, ghi = wlo.min(0), whi.max(0)  # (L+1, 3)
     pair_ok = np.all((glo[:, None] <= ohi[None]) & (ghi[:, None] >= olo[None]), axis=-1)  # (L+1, M)
     cand_m, cand_k, cand_i = [], [], []
-    for i, m in zip(*np.nonzero(pair_ok)):
-        lo_i, hi_i = wlo[:, i], whi[:, i]
-        ov = ((lo_i[:, 0] <= ohi[m, 0]) & (hi_i[:, 0] >= olo[m, 0]) & (lo_i[:, 1] <= ohi[m, 1])
-              & (hi_i[:, 1] >= olo[m, 1]) & (lo_i[:, 2] <= ohi[m, 2]) & (hi_i[:, 2] >= olo[m, 2]))
-        ks = np.flatnonzero(ov & allowed[sweep.traj, m])
+    allowed_k = allowed[sweep.traj]  # (K, M)
+    for i in np.flatnonzero(pair_ok.any(1)):
+        ms = np.flatnonzero(pair_ok[i])
+        lo_i, hi_i = wlo[:, i, None, :], whi[:, i, None, :]  # (K, 1, 3)
+        ov = np.all((lo_i <= ohi[ms][None]) & (hi_i >= olo[ms][None]), axis=-1) & allowed_k[:, ms]  # (K, M_i)
+        ks, js = np.nonzero(ov)
         if ks.size:
-            cand_m.append(np.full(ks.size, m))
+            cand_m.append(ms[js])
             cand_k.append(ks)
             cand_i.append(np.full(ks.size, i))
     out = {}
