@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional
 
+from ..product.hierarchy import build_hierarchy
 from ..product.model import Product
 from ..product.moves import all_pairs, relevant_pairs
 from . import offenders as geo
@@ -199,12 +200,13 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
         raise tasks.ServoInputError(str(exc)) from None
     T = float(product.geometry.tolerance)
     items = tasks.items_by_id(product)
+    hierarchy = build_hierarchy(product)
     out = {}
     todo = []  # (pair, trajectory key, traj, points, obstacles to check)
     for (item_id, tool_id), traj in trajectories.items():
         item, tool = tasks.lookup(product, items, item_id, tool_id)
         tkey = tasks.trajectory_key(setting, item, tool)
-        moving = geo.moving_ids(product, item_id)
+        moving = geo.moving_ids(product, item_id, hierarchy)
         mine = [o for o in obstacles if o.id not in moving]
         checks = {}
         missing = []

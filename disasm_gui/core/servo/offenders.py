@@ -219,9 +219,11 @@ def robot_link_shapes(robot) -> list:
 # the checks
 
 
-def moving_ids(product: Product, item_id: str) -> set:
-    """X and everything below X: what moves with X and is therefore no obstacle to it."""
-    return {item_id} | set(build_hierarchy(product).descendants(item_id))
+def moving_ids(product: Product, item_id: str, hierarchy=None) -> set:
+    """X and everything below X: what moves with X and is therefore no obstacle to it
+    (``hierarchy``: the product's, when the caller has it)."""
+    h = hierarchy if hierarchy is not None else build_hierarchy(product)
+    return {item_id} | set(h.descendants(item_id))
 
 
 def _tf(T: np.ndarray):
