@@ -37,11 +37,16 @@ def plural(n: int, one: str, many: str = None) -> str:
 
 
 def did_you_mean(name, known) -> str:
-    """' (did you mean 'ram1'?)' for the nearest known id, or ''."""
+    """' (did you mean 'ram1'?)' for the nearest known id (ties: each, in file order), or ''."""
     import difflib
 
-    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
-    return f" (did you mean '{printable(close[0])}'?)" if close else ""
+    known = [str(k) for k in known]
+    close = difflib.get_close_matches(str(name), known, n=5, cutoff=0.6)
+    if not close:
+        return ""
+    ratio = {k: difflib.SequenceMatcher(None, str(name), k).ratio() for k in close}
+    best = [k for k in known if k in ratio and ratio[k] == max(ratio.values())]  # ties in file order
+    return " (did you mean " + " or ".join(f"'{printable(k)}'" for k in best[:3]) + "?)"
 
 
 def printable(text) -> str:
@@ -59,7 +64,9 @@ def check_ids(product, items=(), tools=(), what="item", kinds=None):
                                                                  "subassembly": "subassemblies"}[kind])]
     for x in items:
         if x not in known:
-            raise UsageError(f"{what} '{printable(x)}': no {' or '.join(kinds)} with that id" + did_you_mean(x, known))
+            kind_words = ", ".join(kinds[:-1]) + " or " + kinds[-1] if len(kinds) > 1 else kinds[0]
+            hint = did_you_mean(x, known).replace(" (did you mean", "; did you mean").rstrip(")")
+            raise UsageError(f"unknown {what} '{printable(x)}': no {kind_words} has that id{hint}")
     tool_ids = [t.id for t in product.tools]
     for t in tools:
         if t not in tool_ids:
@@ -280,7 +287,7 @@ def cmd_plan(args) -> int:
     if args.time_limit is not None and not args.time_limit > 0:
         raise UsageError(f"--time-limit must be a positive number of seconds, not {args.time_limit}")
     check_ids(product, [args.target], what="target", kinds=("component", "subassembly"))
-    check_ids(product, args.exclude_item, args.exclude_tool, what="--exclude-item")
+    check_ids(product, args.exclude_item, args.exclude_tool, what="excluded item")
     check_output(args.json)
     deadline = _deadline(args)  # one limit for the servo phase and the search together
     if args.max_states is not None and args.max_states < 1:
@@ -422,6 +429,8 @@ def cmd_infer(args) -> int:
     product = load_or_report(args.file)
     if product is None:
         return EXIT_USAGE
+    check_output(args.json)
+    check_output(args.write)
     try:
         result = inference.infer(product, tolerance=args.tolerance)
     except (MeshError, ValueError) as exc:  # validation reports these first; belt and braces
@@ -460,15 +469,16 @@ def cmd_import(args) -> int:
     src = Path(args.assembly)
     out = Path(args.out) if args.out else Path.cwd() / (src.stem + ".yaml")
     if out.exists() and not args.force:
-        raise UsageError(f"{out} exists: give another --out, or --force to replace it")
+        raise UsageError(f"{printable(out)} exists: give another --out, or --force to replace it")
     words = tuple(w.strip() for w in args.fastener_words.split(",") if w.strip()) if args.fastener_words is not None \
         else importing.FASTENER_WORDS
     costs = dict(args.cost) if args.cost else None
+    check_output(out)  # before the work
     try:
         product, result = importing.import_assembly(src, out, words, args.up, costs, args.tolerance)
     except importing.AssemblyError as exc:
         raise UsageError(str(exc)) from None
-    save_product(product, out)
+    save_product(product, out, keep_layout=False)  # a new product: --force replaces, not edits
     problems = check_file(out)
     print(f"wrote {out}: {len(product.components)} components, {len(product.fasteners)} fasteners, "
           f"{len(product.subassemblies)} subassemblies, {len(product.unions)} unions "
@@ -612,9 +622,45 @@ def _restore_sigint() -> None:
         pass
 
 
+# The C extensions a command needs, imported first with Ctrl+C held back: numpy interrupted
+# half-way through its import is left broken (a later use crashes the process), so these
+# imports finish and the interrupt is acted on right after.
+NATIVE_IMPORTS = {
+    "matrices": ("numpy",),
+    "plan": ("numpy", "pinocchio", "coal"),
+    "servo": ("numpy", "pinocchio", "coal"),
+    "costs": ("numpy", "pinocchio", "coal"),
+    "infer": ("numpy", "coal"),
+    "import": ("numpy", "coal"),
+}
+
+
+def _import_native(names) -> None:
+    import importlib
+    import signal
+
+    held = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
+    except ValueError:  # not the main thread: nothing to hold back
+        previous = None
+    try:
+        for name in names:
+            try:
+                importlib.import_module(name)
+            except ImportError:
+                pass  # the command's own import says what is missing
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    if held:
+        raise KeyboardInterrupt
+
+
 def _run(args) -> int:
     from .core.product.problems import ProductError
 
+    _import_native(NATIVE_IMPORTS.get(args.command, ()))
     try:
         return args.func(args)
     except UsageError as exc:

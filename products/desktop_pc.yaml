@@ -164,6 +164,10 @@ unions:
 robot: {urdf: ur5, tip_frame: tool0, home: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0],
         hand_eye: {xyz: [0, 0, 0.05], rpy: [0, 0, 0]}}
 camera: {fx: 800, fy: 800, cx: 320, cy: 240, width: 640, height: 480}
+# SPEC §7 is on (servo.geometry, default true): with the feature points on the parts' top
+# faces and the screws' heads (see above) the camera's lines of sight say what must come off
+# first: the side cover hides the RAM, so the RAM comes out after it, not through the top
+# panel (which the servo cost alone prefers; `geometry: false` gives that plan back).
 servo: {enabled: true, gain: 1.0, dt: 0.04, max_iterations: 1000, tolerance: 0.5,
         interaction: current, k_r: 0.5, k_v: 0.5, weight: 0.05}
 planner: {initial_tool: null}

@@ -68,8 +68,9 @@ def install_actions(w) -> None:
     w.act_add_union = make_action(w, "Add &union…", w.add_union_dialog, "Ctrl+Shift+U",
                                   "Add a contact or a closure between two components (or double-click a cell "
                                   "of a U matrix)", "union")
-    w.act_duplicate = make_action(w, "D&uplicate", w.duplicate_selected, "Ctrl+D", "Duplicate the selected item",
-                                  context=tree_ctx)
+    # Ctrl+Shift+D: Ctrl+D is one of the platform's Delete keys on X11 (QKeySequence.Delete)
+    w.act_duplicate = make_action(w, "D&uplicate", w.duplicate_selected, "Ctrl+Shift+D",
+                                  "Duplicate the selected item", context=tree_ctx)
     w.act_rename = make_action(w, "&Rename", w.rename_selected, "F2", "Edit the selected item's id", context=tree_ctx)
     w.act_delete = make_action(w, "&Delete", w.delete_selected, QKeySequence.Delete,
                                "Delete the selected items", context=tree_ctx)
@@ -79,6 +80,9 @@ def install_actions(w) -> None:
     w.act_shortcuts = make_action(w, "&Keyboard shortcuts", lambda: ShortcutsDialog(w).exec(), QKeySequence.HelpContents,
                                   "Every command with its keys")
     w.act_about = make_action(w, "&About", lambda: about(w))
+    from .geometryactions import install_geometry_actions
+
+    install_geometry_actions(w)
     for act in (w.act_duplicate, w.act_rename, w.act_delete):
         w.tree.addAction(act)
 
@@ -100,6 +104,8 @@ def install_menus(w) -> None:
     w.recent_menu = file_menu.addMenu("Open &Recent")
     w.recent_menu.aboutToShow.connect(w._fill_recent_menu)
     file_menu.addSeparator()
+    file_menu.addActions([w.act_import, w.act_import_folder])
+    file_menu.addSeparator()
     file_menu.addActions([w.act_save, w.act_save_as])
     file_menu.addSeparator()
     file_menu.addAction(w.act_quit)
@@ -110,6 +116,8 @@ def install_menus(w) -> None:
     edit.addAction(w.act_add_union)
     edit.addSeparator()
     edit.addActions(item_actions(w))
+    edit.addSeparator()
+    edit.addAction(w.act_infer)
     w.view_menu = mb.addMenu("&View")
     w.view_menu.addAction(w.tree_dock.toggleViewAction())
     w.view_menu.addAction(w.inspector_dock.toggleViewAction())

@@ -23,25 +23,35 @@ the closer's line: nothing else can split the two workpieces in time. The operat
 are the holding fasteners of L not yet removed and the unions crossing the border of an
 item of L whose two ends are still in one workpiece (they must end up in different ones,
 and workpieces only split by separating such a union); each costs at least its cheapest
-cost with a tool of a set S (a union with the smallest servo cost of any item that could
-move it), plus the change costs of S's tools other than the mounted one, minimised over
-S. When several routes are open for a closed component, at least one route's closers
-must go: the cheapest route's extra operations are added, for route choices whose
-operations do not overlap.
+cost with a tool of a set S (a union: over the items that can still separate it — those
+below the ends' common workpiece on the two ends' lines, never the closed side of a
+closure without route), plus the change costs of S's tools other than the mounted one,
+minimised over S. When several routes are open for a closed component, at least one
+route's closers must go: the cheapest route's extra operations are added, for route
+choices whose operations do not overlap. With change costs, a second bound: the
+operations at their cheapest tools plus the changes forced along the dearest chain of
+operations that every completion does in a fixed order with a known tool
+(``change_bound``); the heuristic is the larger of the two.
 
 Pruning that keeps an optimal plan (``forced``): a required fastener whose cheapest tool
-is mounted is unfastened at once; a landmark item with no union left to separate is
-extracted at once.
+is mounted (any tool, when no change costs anything) is unfastened at once; a landmark
+item with no union left to separate is extracted at once. When no change costs
+anything, states do not remember the mounted tool.
 
-Anytime: a greedy dive and a short weighted A* (f = g + 5h) give a first plan; the A*
-then prunes with it. When the search cannot finish within the time limit (or is
-cancelled) the best plan so far comes back with ``optimal: false`` and the smallest
-f-value left open as a lower bound. ``states_expanded`` counts the states expanded by
-the weighted and the exact A* (greedy dives not counted).
+Anytime: a greedy dive and a short weighted A* (f = g + 5h) give a first plan; with
+change costs, first the plan with changes made free (a quarter of the time), whose
+order is then given its cheapest tools (``retool``, done to every incumbent) and whose
+cost bounds the real optimum from below. The A* then prunes with the incumbent. When
+the search cannot finish within the time limit, the expansion budget or the memory
+limit (or is cancelled) the best plan so far comes back with ``optimal: false``, the
+limit that stopped it, and the smallest f-value left open as a lower bound.
+``states_expanded`` counts the states expanded by the weighted and the exact A* and
+the free-changes search (greedy dives not counted).
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import gc
 import heapq
@@ -58,6 +68,7 @@ from ..product.moves import relevant_pairs as planning_pairs
 from ..progress import Cancelled
 from .rules import (
     INF,
+    _mask,
     ROOT,
     Rules,
     UnreachableTarget,
@@ -72,6 +83,8 @@ TEARDOWN_PER_ENTRY = 7e-7  # s to free one open-list entry with its table rows (
 WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
 WEIGHTED_BUDGET = 20000  # ... expands at most this many states
 WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
+REPORT_EVERY = 0.25  # s between progress reports to a task state
+FREE_SHARE = 0.25  # with tool changes on, the free-changes plan first gets this share
 TOL = 1e-9
 MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of resident memory at which a search stops with its best plan
 MEMORY_EVERY = 512  # expansions between memory checks
@@ -132,6 +145,59 @@ def relevant(rules: Rules, target: int):
     return items, fasteners
 
 
+def retool(rules: Rules, actions, start):
+    """The cheapest tools and separation orders for a fixed sequence of unfasten / remove
+    actions from ``start`` (E, Fr, mounted tool): a shortest path over the mounted tool
+    after each action. Returns (cost, actions) or None when the sequence is not valid."""
+    E, Fr, m0 = start
+    change = rules.change
+    layers = []  # per action: {tool after it: (cost, tool before it, action)}
+    costs = {m0: 0.0}
+    for act in actions:
+        nxt = {}
+        if act[0] == "unfasten":
+            j = act[1]
+            usable = rules.fastener_tools(j, E, Fr)
+            if Fr >> j & 1 or not usable or not rules.is_free(E, rules.fparent[j]):
+                return None
+            for m, c in costs.items():
+                for t, (b, sv) in usable.items():
+                    v = c + b + sv + (change[t] if t != m else 0.0)
+                    if v < nxt.get(t, (INF,))[0]:
+                        nxt[t] = (v, m, ("unfasten", j, t))
+            Fr |= 1 << j
+        else:
+            x = act[1]
+            if rules.holding[x] & ~Fr:
+                return None
+            blocked = rules.blocked_tools(x, E, Fr)
+            opened, _why = rules.removal(x, E, Fr, blocked)
+            if opened is None:
+                return None
+            options = [{t: b + sv for t, (b, sv) in rules.union_costs(k, x).items()
+                        if not blocked >> t & 1} for k in opened]
+            for m, c in costs.items():
+                for e, (v, order) in best_separations(options, m, change).items():
+                    if c + v < nxt.get(e, (INF,))[0]:
+                        nxt[e] = (c + v, m, ("remove", x, tuple((opened[i], t) for i, t in order)))
+            E |= 1 << x
+        if not nxt:
+            return None
+        layers.append(nxt)
+        costs = {t: v[0] for t, v in nxt.items()}
+    if not layers:
+        return 0.0, []
+    end = min(costs, key=lambda t: costs[t])
+    total = costs[end]
+    out = []
+    for layer in reversed(layers):
+        _v, before, act = layer[end]
+        out.append(act)
+        end = before
+    out.reverse()
+    return total, out
+
+
 def relevant_pairs(product, target: str, exclude_tools=(), exclude_items=(), offenders=None) -> list:
     """The (item id, tool id) servo pairs planning for ``target`` can use: the product's
     planning pairs (``product.moves.relevant_pairs``) of the items and fasteners that can matter.
@@ -158,6 +224,7 @@ class Search:
         self.memory_limit = memory_limit
         self.stopped = None  # why the search stopped early: "time", "memory", "max_states", "cancelled"
         self.timing_cut = False  # whether a clock or memory reading cut a phase short
+        self.last_report = time.monotonic()
         self.task = state
         self.max_expansions = max_expansions
         self.items, self.fasteners = relevant(r, target)
@@ -237,7 +304,12 @@ class Search:
         self.uw_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
+        self.choice_span = {}
+        self.f_cheapest = {}
+        self.pair_rows = {}
         self.use_chains = any(c > 0.0 for c in r.change) and len(self.columns) > 1
+        # no tool change costs anything: states need not remember the mounted tool
+        self.free_changes = all(c == 0.0 for c in r.change)
         self.h_memo = {}
         self.vec_memo = {}
         self.required_memo = {}
@@ -335,8 +407,10 @@ class Search:
           its members' removals and before undoing fasteners that are its members; an item
           that must carry a closer (or the far end of a stuck union) away before y.
 
-        Returns (nodes, preds): nodes[i] = (kind, index, tools) with kind "f" or "x" and
-        tools a tuple (empty: no tool known); preds[i] = node indices that come before i.
+        Returns (nodes, preds): nodes[i] = (kind, index, some, forced) with kind "f" or
+        "x", ``some`` the mask of tools one of which it must use (0: none known) and
+        ``forced`` the mask of tools a removal must each use; preds[i] = node indices
+        that come before i.
         None when the precedences form a cycle (then no bound is taken from them)."""
         got = self.chain_memo.get(E, False)
         if got is not False:
@@ -346,21 +420,21 @@ class Search:
         node_of = {}
         nodes = []
         for j in bits(fmask):
-            tools = tuple(r.fcosts[j])
             node_of[("f", j)] = len(nodes)
-            nodes.append(("f", j, tools if len(tools) == 1 else ()))
+            nodes.append(("f", j, _mask(r.fcosts[j]), 0))
         for y in bits(L):
             w = r.workpiece_above(E, y)
-            forced = set()
+            forced = some = 0
             for k, o in r.touching[y]:
                 if r.workpiece(E, o) != w:
                     continue
                 if self._movers_in(k, w) == (y,):
-                    usable = r.union_costs(k, y)
-                    if len(usable) == 1:
-                        forced.update(usable)
+                    usable = _mask(r.union_costs(k, y))
+                    some |= usable
+                    if usable & (usable - 1) == 0:
+                        forced |= usable
             node_of[("x", y)] = len(nodes)
-            nodes.append(("x", y, tuple(sorted(forced))))
+            nodes.append(("x", y, some, forced))
         preds = [[] for _ in nodes]
         for y in bits(L):
             i = node_of[("x", y)]
@@ -412,42 +486,48 @@ class Search:
         return got
 
     def change_bound(self, E: int, Fr: int, m: int) -> float:
-        """A lower bound of the tool-change cost every completion from (E, Fr, m) pays: the
-        most expensive chain of operations in precedence order whose tools are known. Along
-        any such chain, consecutive operations with different tools need a change to the
-        later one's tool in between (the first one: from the mounted tool); a removal that
-        must use several tools mounts each of them (and, ending on the tool it came in
-        with, that one again). Interleaving other operations cannot remove those changes."""
+        """A lower bound of the tool-change cost every completion from (E, Fr, m) pays,
+        from the dearest chain of operations in precedence order (``_chain_graph``).
+        Along a chain, the DP keeps the set of tools the last operation may have used
+        (the mounted tool at the start): an operation that must use one of its tools pays
+        the cheapest of their change costs unless the set meets them; a removal that must
+        use several tools (``forced``) mounts each of them, less the dearest one that may
+        be on already. Interleaving other operations cannot remove those changes, so
+        every chain's count is a lower bound and so is the largest."""
         graph = self._chain_graph(E)
         if graph is None:
             return 0.0
         nodes, preds = graph
         change = self.rules.change
-        best = []
+        start = 0 if m < 0 else 1 << m
+        best = []  # per node: {mask of the tools the last one may be: the dearest chain's bound}
         top = 0.0
-        for i, (kind, index, tools) in enumerate(nodes):
-            into = {m: 0.0}
+        for i, (kind, index, some, forced) in enumerate(nodes):
+            into = {start: 0.0}
             for p in preds[i]:
-                for a, v in best[p].items():
-                    if v > into.get(a, -1.0):
-                        into[a] = v
-            if kind == "f" and Fr >> index & 1:
-                tools = ()
-            if not tools:
+                for S, v in best[p].items():
+                    if v > into.get(S, -1.0):
+                        into[S] = v
+            if not some or (kind == "f" and Fr >> index & 1):
                 best.append(into)
                 continue
             out = dict(into)  # chains that skip this node
-            total = math.fsum(change[t] for t in tools)
-            for a, v in into.items():
-                enter = total - (change[a] if a in tools else 0.0)
-                for e in tools:
-                    c = enter
-                    if e == a and len(tools) > 1:
-                        c += change[a]  # started on a, must come back to it
-                    if v + c > out.get(e, -1.0):
-                        out[e] = v + c
-                        if v + c > top:
-                            top = v + c
+            if forced:
+                total = math.fsum(change[t] for t in bits(forced))
+            else:
+                cheapest = min(change[t] for t in bits(some))
+            for S, v in into.items():
+                if forced:
+                    # every forced tool is mounted here; one of them may be on already
+                    kept = [change[t] for t in bits(S & forced)]
+                    c = total - (max(kept) if kept else 0.0)
+                else:
+                    # one of the node's tools: a change unless the last tool may be one
+                    c = 0.0 if S & some else cheapest
+                if v + c > out.get(some, -1.0):
+                    out[some] = v + c
+                    if v + c > top:
+                        top = v + c
             best.append(out)
         return top
 
@@ -535,11 +615,67 @@ class Search:
                         for of, ou in rows
                     )
                     extra.append((priced, span_f, span_u))
-            uvec = self.zero_row.copy()
-            for k in bits(umask):
-                uvec += self._union_row_in(k, r.workpiece(E, r.uend[k][0]))
+            span = span_u = 0  # the operations the route choices look at
+            for _priced, span_f, su in extra:
+                span |= span_f
+                span_u |= su
+            uvec = self._unions_vector(E, umask, L, span_u)
+            self.choice_span[E] = span
             got = self.required_memo[E] = (fmask, umask, L, tuple(extra), uvec)
         return got
+
+    def _pair_row(self, k: int, x: int):
+        key = (k, x)
+        row = self.pair_rows.get(key)
+        if row is None:
+            row = self.pair_rows[key] = self._row(
+                {t: b + s for t, (b, s) in self.rules.union_costs(k, x).items()})
+        return row
+
+    def _unions_vector(self, E: int, umask: int, L: int, span_u: int):
+        """Per tool column, a lower bound of separating the unions in ``umask``.
+
+        Each union is separated by one of the items that can still do it. An item x
+        outside the landmarks L is extracted only for that, and then every union crossing
+        its border that still joins its workpiece (and is not counted otherwise: not in
+        ``umask``, not in a route choice's ``span_u``) must be separated too, at its
+        cheapest. That extra cost S(x) is shared: each such union's cost is divided among
+        the outside items needing it, and S(x) among the unions x could separate. So
+        Σ_k min_x [cost(k, x) + S(x)/n_x (x outside L)] never counts an operation twice."""
+        r = self.rules
+        movers = []
+        uses = {}
+        for k in bits(umask):
+            ms = self._movers_in(k, r.workpiece(E, r.uend[k][0]))
+            movers.append((k, ms))
+            for x in ms:
+                if not L >> x & 1:
+                    uses[x] = uses.get(x, 0) + 1
+        need = {}
+        count = {}
+        for x in uses:
+            w = r.workpiece_above(E, x)
+            ks = [k2 for k2, o in r.touching[x]
+                  if not (umask >> k2 & 1) and not (span_u >> k2 & 1) and r.workpiece(E, o) == w]
+            need[x] = ks
+            for k2 in ks:
+                count[k2] = count.get(k2, 0) + 1
+        share = {}
+        for x, ks in need.items():
+            extra = self.zero_row.copy()
+            for k2 in ks:
+                extra += self._union_row(k2) / count[k2]
+            share[x] = extra / uses[x]
+        uvec = self.zero_row.copy()
+        for k, ms in movers:
+            best = None
+            for x in ms:
+                row = self._pair_row(k, x)
+                if x in share:
+                    row = row + share[x]
+                best = row if best is None else np.minimum(best, row)
+            uvec += best if best is not None else INF
+        return uvec
 
     def _cheapest_fastener(self, j: int) -> float:
         return float(self._fastener_row(j)[-1])
@@ -577,7 +713,7 @@ class Search:
     def heuristic(self, E: int, Fr: int, m: int) -> float:
         fmask, _umask, _L, extra, uvec = self.required(E)
         if extra:
-            key = (E, Fr)
+            key = (E, Fr & self.choice_span[E])
             c = self.choice_memo.get(key)
             if c is None:
                 c = self.choice_memo[key] = self._choice_cost(extra, Fr)
@@ -626,14 +762,27 @@ class Search:
         """A step some optimal completion from (E, Fr, m) starts with, or None.
 
         - A fastener every completion must remove, enabled, whose cheapest tool is the
-          mounted one: doing it now costs no change and nothing later costs more.
+          mounted one (or any tool, when no tool change costs anything): doing it now
+          costs no change and nothing later costs more.
         - An item every completion must extract, enabled, with no union left to separate:
           it costs nothing, mounts nothing and splits no workpiece that a union or closure
           still joins.
+        - With free tool changes: an item every completion must extract, enabled, that is
+          the only item able to separate each of its open unions (``_only_mover``).
         """
         r = self.rules
         fmask, _umask, L, _extra, _uvec = self.required(E)
-        if m >= 0:
+        if self.free_changes:
+            # no change costs at all: the mounted tool never matters, so a required fastener
+            # enabled with its cheapest tool goes first (monotone: it disables nothing)
+            for j in bits(fmask & ~Fr):
+                costs = r.fcosts[j]
+                if costs and r.is_free(E, r.fparent[j]):
+                    t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+                    if not r.fastener_blocked(j, E, Fr) >> t & 1:
+                        b, s = costs[t]
+                        return (b + s, E, Fr | (1 << j), -1, ("unfasten", j, t))
+        elif m >= 0:
             for j in bits(fmask & ~Fr):
                 costs = r.fcosts[j]
                 if (m in costs and r.is_free(E, r.fparent[j])
@@ -647,7 +796,19 @@ class Search:
             got = self._removal_options(y, E)
             if got is not None and not got[0]:
                 return (0.0, E | (1 << y), Fr, m, ("remove", y, ()))
+            if (got is not None and self.free_changes and not r.item_offenders[y]
+                    and self._only_mover(y, E, got[0])):
+                order = tuple((k, min(opt, key=lambda t: (opt[t], t))) for k, opt in zip(*got))
+                cost = math.fsum(got[1][i][t] for i, (_k, t) in enumerate(order))
+                return (cost, E | (1 << y), Fr, -1, ("remove", y, order))
         return None
+
+    def _only_mover(self, y: int, E: int, opened) -> bool:
+        """Whether y is the only item that can ever separate each of its open unions: its
+        removal then costs the same whenever it happens (with free tool changes and no
+        offenders), and doing it now disables nothing, so some optimal plan does it now."""
+        w = self.rules.workpiece_above(E, y)
+        return all(self._movers_in(k, w) == (y,) for k in opened)
 
     def successors(self, E: int, Fr: int, m: int):
         """(cost, E', Fr', m', action) for every enabled step in the relevant part."""
@@ -662,6 +823,20 @@ class Search:
             if Fr >> j & 1:
                 continue
             nFr = Fr | (1 << j)
+            if self.free_changes:  # one successor: the cheapest tool; the state keeps no tool
+                if r.fastener_offenders[j]:
+                    usable = r.fastener_tools(j, E, Fr)
+                    if usable:
+                        t = min(usable, key=lambda u: (usable[u][0] + usable[u][1], u))
+                        out.append((usable[t][0] + usable[t][1], E, nFr, -1, ("unfasten", j, t)))
+                else:
+                    got = self.f_cheapest.get(j)
+                    if got is None:
+                        costs = r.fcosts[j]
+                        t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+                        got = self.f_cheapest[j] = (costs[t][0] + costs[t][1], ("unfasten", j, t))
+                    out.append((got[0], E, nFr, -1, got[1]))
+                continue
             for t, (b, s) in r.fastener_tools(j, E, Fr).items():
                 cost = b + s + (change[t] if t != m else 0.0)
                 out.append((cost, E, nFr, t, ("unfasten", j, t)))
@@ -677,6 +852,10 @@ class Search:
                     for e, (cost, order) in seps.items()
                 )
             nE = E | (1 << x)
+            if self.free_changes:
+                cost, order = min(((c, o) for _e, c, o in seps), key=lambda co: co[0])
+                out.append((cost, nE, Fr, -1, ("remove", x, order)))
+                continue
             for e, cost, order in seps:
                 out.append((cost, nE, Fr, e, ("remove", x, order)))
         return out
@@ -728,6 +907,10 @@ class Search:
         if result is None:
             return False
         cost, actions = result
+        if not self.free_changes and (self.incumbent is None or cost < self.incumbent[0] - TOL):
+            better = retool(self.rules, actions, self.start)  # same order, best tools
+            if better is not None and better[0] < cost - TOL:
+                cost, actions = better
         if self.incumbent is None or cost < self.incumbent[0] - TOL:
             self.incumbent = (cost, actions)
             if self.on_incumbent is not None:
@@ -746,12 +929,27 @@ class Search:
         actions.reverse()
         return actions
 
+    MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
+             "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo",
+             "choice_span", "pair_rows")
+
+    def _entries(self) -> int:
+        """Entries in the search's memo tables (what freeing them costs)."""
+        return (len(self.h_memo) + len(self.choice_memo) + 4 * len(self.required_memo)
+                + 2 * len(self.enabled_memo) + len(self.removal_memo) + 2 * len(self.chain_memo))
+
     def release(self):
         """Drop the search tables (the memory goes back before the plan is returned)."""
-        for name in ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo",
-                     "vec_memo", "required_memo", "choice_memo", "uw_rows", "movers_memo",
-                     "chain_memo"):
+        for name in self.MEMOS:
             setattr(self, name, {})
+
+    def _report_due(self) -> bool:
+        """Progress goes to the task state about every REPORT_EVERY seconds."""
+        now = time.monotonic()
+        if now - self.last_report < REPORT_EVERY:
+            return False
+        self.last_report = now
+        return True
 
     def _memory_full(self) -> bool:
         if self.memory_limit is None or resident_bytes() < self.memory_limit:
@@ -776,7 +974,8 @@ class Search:
         start_key = (E0, Fr0, m0)
         best_g = {start_key: 0.0}
         parents = {start_key: None}
-        heap = [(weight * self.heuristic(E0, Fr0, m0), 0.0, 0, start_key)]
+        h_start = self.heuristic(E0, Fr0, m0)
+        heap = [(weight * h_start, 0.0, 0, start_key)]
         seq = 1
         done = 0
         while heap and done < budget:
@@ -796,6 +995,10 @@ class Search:
                 return
             if done % MEMORY_EVERY == 0 and done and self._memory_full():
                 return
+            if self.task is not None and self.incumbent is not None and self._report_due():
+                inc = self.incumbent[0]
+                frac = h_start / inc if 0 < inc < INF else 0.0
+                self.task.progress(min(0.99, frac), f"{self.expanded} states; bound {h_start:.3f}, best {inc:.3f}")
             done += 1
             self.expanded += 1
             inc = self.incumbent[0] if self.incumbent is not None else INF
@@ -812,12 +1015,49 @@ class Search:
                 heapq.heappush(heap, (ng + weight * h, ng, seq, nkey))
                 seq += 1
 
+    def _free_first(self):
+        """With tool changes on: plan first as if changes were free (an easier search:
+        the states forget the tool), then give that plan's order its best tools with
+        the real change costs. Its cost, proven or bounded, also bounds the real optimum
+        from below (changes only add)."""
+        free_rules = copy.copy(self.rules)
+        free_rules.change = [0.0] * len(self.rules.change)
+        now = time.monotonic()
+        budget = None
+        if self.max_expansions is not None:
+            budget = max(1, int(FREE_SHARE * self.max_expansions))
+        def found(cost, actions):  # the free plans, retooled, are the main search's too
+            self._offer(retool(self.rules, actions, self.start))
+
+        sub = Search(free_rules, self.target, self.start, 0.0, self.task, budget, found,
+                     deadline=now + FREE_SHARE * max(0.0, self.deadline - now),
+                     memory_limit=self.memory_limit)
+        try:
+            result = sub.run()
+        except Cancelled:
+            result = None
+        self.expanded += sub.expanded
+        self.timing_cut = self.timing_cut or sub.timing_cut
+        sub.release()
+        if result is None:
+            return
+        cost, actions, proven, lower = result
+        self.free_lower = cost if proven else lower
+        better = retool(self.rules, actions, self.start)
+        if better is not None:
+            self._offer(better)
+
     def run(self):
         """Returns (cost, actions, optimal, lower bound)."""
         E0, Fr0, m0 = self.start
         t = self.target
         h0 = self.heuristic(E0, Fr0, m0)
         self._offer(self.dive(E0, Fr0, m0, 0.0, []))
+        self.free_lower = 0.0
+        if not self.free_changes and (self.incumbent is None or self.incumbent[0] > h0 + TOL):
+            self._free_first()
+        if self.incumbent is not None and self.incumbent[0] <= max(h0, self.free_lower) + TOL:
+            return self.incumbent[0], self.incumbent[1], True, self.incumbent[0]
         if self.incumbent is None or self.incumbent[0] > h0 + TOL:
             span = max(0.0, self.deadline - time.monotonic())
             budget = WEIGHTED_BUDGET
@@ -838,7 +1078,7 @@ class Search:
             if g > best_g.get(key, INF) + TOL:
                 continue  # stale entry
             lower = max(lower, f)
-            if self.incumbent is not None and f >= self.incumbent[0] - TOL:
+            if self.incumbent is not None and max(f, self.free_lower) >= self.incumbent[0] - TOL:
                 # nothing left open can beat the incumbent
                 return self.incumbent[0], self.incumbent[1], True, self.incumbent[0]
             if E >> t & 1:
@@ -850,13 +1090,13 @@ class Search:
                 stop = "max_states"
             elif task is not None and task.cancelled:
                 stop = "cancelled"
-            elif (time.monotonic() + TEARDOWN_PER_ENTRY * (len(heap) + len(best_g) + len(self.h_memo))
+            elif (time.monotonic() + TEARDOWN_PER_ENTRY * (len(heap) + 2 * len(best_g) + self._entries())
                   > self.deadline):
                 # freeing the open list and the tables takes time too: stop early enough for it
                 stop = "time"
             elif self.expanded % MEMORY_EVERY == 0 and self.expanded and self._memory_full():
                 stop = "memory"
-            if task is not None and self.expanded % 1024 == 0 and self.expanded:
+            if task is not None and self._report_due():
                 inc = self.incumbent[0] if self.incumbent else INF
                 frac = lower / inc if 0 < inc < INF else 0.0
                 task.progress(min(0.99, frac), f"{self.expanded} states; bound {lower:.3f}, best {inc:.3f}")
@@ -871,7 +1111,8 @@ class Search:
                     self._offer(self.dive(E, Fr, m, g, self.path(key, parents)))
                 if self.incumbent is None:
                     raise Cancelled()
-                return self.incumbent[0], self.incumbent[1], False, min(f, self.incumbent[0])
+                bound = max(f, self.free_lower)
+                return self.incumbent[0], self.incumbent[1], False, min(bound, self.incumbent[0])
             self.expanded += 1
             if self.expanded % DIVE_EVERY == 0:
                 self._offer(self.dive(E, Fr, m, g, self.path(key, parents), bounded=True))

@@ -112,7 +112,11 @@ class _Reader:
             return None
         for key in value:
             if key not in allowed:
-                self.problem(_join(path, key), f"unknown key '{key}' in {what} (allowed: {', '.join(allowed)})")
+                import difflib
+
+                close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+                hint = f"did you mean '{close[0]}'? " if close else ""
+                self.problem(_join(path, key), f"unknown key '{key}' in {what} ({hint}allowed: {', '.join(allowed)})")
         return value
 
     def sequence(self, value, path, what):
@@ -752,10 +756,11 @@ def _dump_block(value) -> str:
                      default_flow_style=False)
 
 
-def _form_of(text, base_dir=None):
+def _form_of(text, base_dir=None, unknown=None):
     """(``product_to_dict`` of what ``text`` reads as, its node tree), or (None, None) when
     it does not read as a product whose every list entry became a model object (the
-    writer then dumps afresh)."""
+    writer then dumps afresh). ``unknown`` (a list) receives the paths of keys the product
+    does not know (a misspelt key): a save removes them, as the product cannot hold them."""
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
@@ -765,9 +770,11 @@ def _form_of(text, base_dir=None):
         data, problems = yamlnodes.plain_data(root)
         if not isinstance(data, dict) or problems:
             return None, None
-        product, _structural, index = product_from_data(data, None, base_dir)
+        product, structural, index = product_from_data(data, None, base_dir)
         if product is None:
             return None, None
+        if unknown is not None:
+            unknown += [p.path for p in structural if p.message.startswith("unknown key '")]
         for section, kept in index.items():
             entries = data.get(section)
             if len(kept) != (len(entries) if isinstance(entries, list) else 0):
@@ -796,17 +803,19 @@ def product_text(product: Product, base: str = None, base_dir=None) -> str:
 
 def _product_text(product, base, base_dir):
     if base is not None:
-        old, root = _form_of(base, base_dir)
+        unknown = []
+        old, root = _form_of(base, base_dir, unknown)
         if old is not None:
             new = product_to_dict(product)
-            if old == new:
+            if old == new and not unknown:
                 return base
             from . import yamlpatch
 
-            patched = yamlpatch.patch_text(base, root, old, new, _dump_block)
+            patched = yamlpatch.patch_text(base, root, old, new, _dump_block, remove=unknown)
             if patched is not None:
                 text, structural = patched
-                if not structural or _form_of(text, base_dir)[0] == new:
+                again = []
+                if not structural or (_form_of(text, base_dir, again)[0] == new and not again):
                     return text
     return dump_product_text(product)
 
@@ -825,11 +834,11 @@ def _base_text(path, product):
     return None, None
 
 
-def save_product(product: Product, path) -> None:
+def save_product(product: Product, path, keep_layout: bool = True) -> None:
     """Save safely (``files.write_text``: atomic, symlink followed, mode kept) as an edit of
-    the file on disk (``product_text``). Raises ProductError (the file untouched) when it
-    cannot be written."""
-    base, base_dir = _base_text(path, product)
+    the file on disk (``product_text``; ``keep_layout=False``: a fresh dump). Raises
+    ProductError (the file untouched) when it cannot be written."""
+    base, base_dir = _base_text(path, product) if keep_layout else (None, None)
     text = product_text(product, base, base_dir)
     try:
         atomic_write_text(path, text)
