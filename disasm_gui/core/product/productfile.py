@@ -760,7 +760,8 @@ def _form_of(text, base_dir=None, unknown=None):
     """(``product_to_dict`` of what ``text`` reads as, its node tree), or (None, None) when
     it does not read as a product whose every list entry became a model object (the
     writer then dumps afresh). ``unknown`` (a list) receives the paths of keys the product
-    does not know (a misspelt key): a save removes them, as the product cannot hold them."""
+    does not know (a misspelt key): a save keeps them as the user wrote them (they stay
+    problems of the file, located, until the user fixes them)."""
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
@@ -807,15 +808,15 @@ def _product_text(product, base, base_dir):
         old, root = _form_of(base, base_dir, unknown)
         if old is not None:
             new = product_to_dict(product)
-            if old == new and not unknown:
+            if old == new:
                 return base
             from . import yamlpatch
 
-            patched = yamlpatch.patch_text(base, root, old, new, _dump_block, remove=unknown)
+            patched = yamlpatch.patch_text(base, root, old, new, _dump_block)
             if patched is not None:
                 text, structural = patched
                 again = []
-                if not structural or (_form_of(text, base_dir, again)[0] == new and not again):
+                if not structural or (_form_of(text, base_dir, again)[0] == new and again == unknown):
                     return text
     return dump_product_text(product)
 

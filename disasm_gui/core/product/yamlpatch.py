@@ -200,6 +200,12 @@ class _Patcher:
                 for item, o, n in zip(items, old, new):
                     self.value(item, o, n)
                 return
+        if node.flow_style and not all(isinstance(x, dict) for x in old + new):
+            # a flow list of values (points, numbers) that changes length: rewrite it whole,
+            # in flow style (entry-wise edits of its last item and its neighbour would overlap)
+            self.structural = True
+            self.replace(node, flow_text(new))
+            return
         matcher = difflib.SequenceMatcher(None, [_entry_key(e) for e in old], [_entry_key(e) for e in new],
                                           autojunk=False)
         for op, i1, i2, j1, j2 in matcher.get_opcodes():
