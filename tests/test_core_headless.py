@@ -1,6 +1,5 @@
 """The core never imports Qt: import every core module with PySide6 blocked."""
 
-import pkgutil
 import subprocess
 import sys
 from pathlib import Path

@@ -11,7 +11,7 @@ import pytest
 import trimesh
 
 from disasm_gui.cli import main
-from disasm_gui.core.geometry import importing, inference
+from disasm_gui.core.geometry import inference
 from disasm_gui.core.geometry.importing import AssemblyError, import_assembly, read_assembly
 from disasm_gui.core.loading import check_file, load_product
 

@@ -2,7 +2,6 @@
 problems; a zero joint axis is refused; a start state that breaks a closure is refused;
 loading raises only ProductError whatever the file holds (issues 12 and 16)."""
 
-import copy
 import math
 from pathlib import Path
 

@@ -10,11 +10,10 @@ import pinocchio as pin
 import pytest
 
 from disasm_gui.core.product.model import (
-    FREE_CAMERA, Component, Fastener, Pose, Product, Robot, Shape, Subassembly, Tool, Union,
+    FREE_CAMERA, Component, Pose, Product, Robot, Shape, Subassembly, Tool, Union,
 )
 from disasm_gui.core.servo import costs
 from disasm_gui.core.servo import offenders as geo
-from disasm_gui.core.servo import tasks as servo_tasks
 
 ROOT = Path(__file__).resolve().parents[1]
 T = 0.001

@@ -1,6 +1,5 @@
 """Loading and saving product files: round trip, atomic save, unreadable input."""
 
-import os
 from pathlib import Path
 
 import pytest

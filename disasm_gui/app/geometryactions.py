@@ -13,7 +13,6 @@ from PySide6.QtWidgets import (
 )
 
 from ..core.geometry import importing, inference
-from ..core.geometry.meshes import MeshError
 from ..core.product.commands import AddInferred
 from .actions import make_action
 

@@ -40,18 +40,6 @@ class Recovery:
         return files.read_bytes(self.text_path, MAX_FILE_BYTES, "autosave")
 
 
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OSError):
-        return True
-    return True
-
-
 class RecoveryStore:
     def __init__(self, directory):
         self.directory = Path(directory)
@@ -132,6 +120,6 @@ class RecoveryStore:
                 rec = Recovery(text_path, meta_path, meta.get("original"), float(meta["written"]), int(meta["pid"]))
             except (OSError, ValueError, KeyError, TypeError):
                 continue
-            if text_path.is_file() and not _alive(rec.pid):
+            if text_path.is_file() and not files.pid_alive(rec.pid):
                 out.append(rec)
         return sorted(out, key=lambda r: -r.written)

@@ -7,12 +7,11 @@ import signal
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 from disasm_gui.app.main import offer_recovery
 from disasm_gui.app.recovery import RecoveryStore
 from disasm_gui.core.product.paths import products_dir
-from disasm_gui.core.product.productfile import load_product, product_to_dict
+from disasm_gui.core.product.productfile import load_product
 
 MINIMAL = (products_dir() / "minimal.yaml").read_text()
 

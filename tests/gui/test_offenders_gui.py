@@ -4,7 +4,6 @@ the plan view plans with offenders and hands them to the panel, the tree frames 
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from disasm_gui.app.planview import PlanView
 from disasm_gui.app.servopanel import ServoPanel

@@ -15,7 +15,7 @@ from disasm_gui.app.undo import Editor
 from disasm_gui.core.servo import servo as core_servo
 from disasm_gui.core.servo import tasks as servo_tasks
 from disasm_gui.core.product.commands import SetFastenerCost, SetPose
-from disasm_gui.core.servo.costs import planning_tables_for, servo_cost_table
+from disasm_gui.core.servo.costs import planning_tables_for
 from disasm_gui.core.document import Document
 from disasm_gui.core.product.generate import generate_product
 from disasm_gui.core.product.model import Pose

@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 from PySide6.QtCore import Qt
 
-from disasm_gui.app.problemspanel import ProblemsModel, field_widget, problem_target
+from disasm_gui.app.problemspanel import ProblemsModel, problem_target
 from disasm_gui.core.document import Document
 from disasm_gui.core.product import commands as cmd
 from disasm_gui.core.product.paths import products_dir

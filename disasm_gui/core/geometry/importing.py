@@ -37,10 +37,10 @@ from typing import Optional
 import numpy as np
 
 from ..product.model import (
-    Component, Fastener, Pose, Product, Shape, Subassembly, Tool, Union, DEFAULT_EXTRACT,
+    Component, Fastener, Pose, Product, Shape, Subassembly, Tool, DEFAULT_EXTRACT,
 )
 from . import inference
-from .meshes import MESH_SUFFIXES, MeshError, connected_bodies
+from .meshes import MeshError, connected_bodies
 
 FASTENER_WORDS = ("screw", "bolt", "nut", "rivet", "clip", "pin")
 FEATURE_INSET = 0.2  # features sit this fraction of the face's size in from its corners

@@ -28,7 +28,6 @@ import os
 import re
 import stat
 import sys
-from pathlib import Path
 
 TMP_SUFFIX = ".disasm-tmp"
 _TMP_RE = re.compile(r"^\.(?P<name>.+)\.(?P<pid>\d+)" + re.escape(TMP_SUFFIX) + r"$")
@@ -103,7 +102,8 @@ def umask() -> int:
     return old
 
 
-def _pid_alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """Whether a process with this id runs (this one counts; one we may not signal counts too)."""
     if pid == os.getpid():
         return True
     try:
@@ -124,7 +124,7 @@ def clean_stale_temporaries(directory) -> list:
         return removed
     for name in names:
         m = _TMP_RE.match(name)
-        if m is None or _pid_alive(int(m.group("pid"))):
+        if m is None or pid_alive(int(m.group("pid"))):
             continue
         path = os.path.join(directory, name)
         try:
