@@ -21,8 +21,9 @@ def shaped_desktop():
     """The desktop PC with box shapes on the chassis, the motherboard and the RAM modules,
     and no pose on the other items (so no marker of theirs covers these)."""
     p = load_product(DESKTOP)
-    boxes = {"chassis": (0.40, 0.18, 0.01), "motherboard": (0.24, 0.24, 0.004), "ram1": (0.133, 0.008, 0.03),
-             "ram2": (0.133, 0.008, 0.03)}
+    # RAM modules of their real size, long along world x (item y): side by side, 2 cm apart
+    boxes = {"chassis": (0.40, 0.18, 0.01), "motherboard": (0.24, 0.24, 0.004), "ram1": (0.008, 0.133, 0.03),
+             "ram2": (0.008, 0.133, 0.03)}
     for it in p.components + p.fasteners:
         if it.id in boxes:
             it.shape = Shape(kind="box", size=boxes[it.id])
