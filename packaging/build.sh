@@ -16,10 +16,10 @@ export PIP_DISABLE_PIP_VERSION_CHECK=1
 
 start=$(date +%s)
 
-version=$(sed -n 's/^version = "\(.*\)"$/\1/p' pyproject.toml)
+version=$(sed -n 's/^__version__ = "\(.*\)"$/\1/p' disasm_gui/__init__.py)
 if ! grep -q "<release version=\"$version\"" packaging/io.github.disasm_gui.metainfo.xml; then
     echo "build: packaging/io.github.disasm_gui.metainfo.xml has no <release version=\"$version\">" \
-         "(the version in pyproject.toml); add the release there" >&2
+         "(the version in disasm_gui/__init__.py); add the release there" >&2
     exit 1
 fi
 

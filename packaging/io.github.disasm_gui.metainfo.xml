@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- AppStream metadata of the desktop app (https://www.freedesktop.org/software/appstream/docs/).
      Installed by install-launcher.sh into ~/.local/share/metainfo/. Keep <release> in step
-     with the version in pyproject.toml: packaging/build.sh checks it. -->
+     with the version in disasm_gui/__init__.py: packaging/build.sh checks it. -->
 <component type="desktop-application">
   <id>io.github.disasm_gui</id>
   <metadata_license>CC0-1.0</metadata_license>

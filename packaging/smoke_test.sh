@@ -6,7 +6,7 @@
 # The programs run from outside the source tree with a bare environment (no virtual
 # environment, no PYTHONPATH, HOME in build/smoke/), so they can only use what the bundle
 # holds. Checks:
-#   1. `disasm --version` and `disasm-gui --version` print the version of pyproject.toml,
+#   1. `disasm --version` and `disasm-gui --version` print the version of disasm_gui/__init__.py,
 #      and the bundle holds the package metadata that version comes from;
 #   2. `disasm plan` on a bundled product (products/desktop_pc.yaml, servo costs on, so the
 #      frozen Pinocchio loads the bundled UR5) writes a disasm-plan/1 plan as valid JSON;
@@ -22,7 +22,7 @@ bundle=${bundle:-$(pwd)/dist/disasm-gui}
     echo "smoke: FAIL: no disasm and disasm-gui programs in $bundle (run packaging/build.sh)" >&2
     exit 1
 }
-version=$(sed -n 's/^version = "\(.*\)"$/\1/p' pyproject.toml)
+version=$(sed -n 's/^__version__ = "\(.*\)"$/\1/p' disasm_gui/__init__.py)
 work=$(pwd)/build/smoke
 rm -rf "$work" && mkdir -p "$work"
 checker=$(pwd)/packaging/check_png.py
