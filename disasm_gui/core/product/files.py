@@ -151,13 +151,7 @@ def check_writable(path) -> None:
     no permission), so that a command fails before it does its work."""
     if str(path) == "-":
         return
-    target = resolve_target(path)
-    try:
-        st = os.stat(target)
-    except FileNotFoundError:
-        st = None
-    except OSError as exc:
-        raise OutputError(path, _why(exc)) from None
+    target, st = _target_stat(path)
     if st is not None:
         if stat.S_ISDIR(st.st_mode):
             raise OutputError(path, "it is a folder")
@@ -171,18 +165,24 @@ def check_writable(path) -> None:
         raise OutputError(path, f"the folder '{os.path.dirname(os.fspath(path)) or '.'}' is not writable")
 
 
+def _target_stat(path):
+    """(the file a write to ``path`` lands in, its os.stat or None when it does not exist);
+    OutputError when it cannot be looked at."""
+    target = resolve_target(path)
+    try:
+        return target, os.stat(target)
+    except FileNotFoundError:
+        return target, None
+    except OSError as exc:
+        raise OutputError(path, _why(exc)) from None
+
+
 def write_bytes(path, data: bytes) -> None:
     """Write ``data`` to ``path`` as the module docstring says."""
     if str(path) == "-":
         _write_stdout(data)
         return
-    target = resolve_target(path)
-    try:
-        st = os.stat(target)
-    except FileNotFoundError:
-        st = None
-    except OSError as exc:
-        raise OutputError(path, _why(exc)) from None
+    target, st = _target_stat(path)
     if st is not None and stat.S_ISDIR(st.st_mode):
         raise OutputError(path, "it is a folder")
     if st is not None and not stat.S_ISREG(st.st_mode):

@@ -153,15 +153,41 @@ def _fill_membership(mx: Matrices, ix: _Indices, product: Product):
                 mx.A_assemblies[ix.s[x], col] = 1
 
 
+def _labels_if_unchanged(mx: Matrices, product: Product):
+    """The product's (component, fastener, subassembly, tool) ids when they are still the
+    rows and columns of ``mx`` and none repeats (repeated ids share a row: only a full
+    computation knows which wins); None otherwise."""
+    labels = (product.component_ids(), product.fastener_ids(), product.subassembly_ids(), product.tool_ids())
+    if labels != (mx.components, mx.fasteners, mx.subassemblies, mx.tools):
+        return None
+    if any(len(set(x)) != len(x) for x in labels):
+        return None
+    return labels
+
+
+def _refill_union_cells(mx: Matrices, ix, product: Product, table, only) -> None:
+    """Clear the union cells ``only`` (both orders) of U_closure, U_contact, U and every C^t,
+    and fill them again from the product's unions and the servo cost ``table``."""
+    for name in ("U_closure", "U_contact"):
+        arr = getattr(mx, name)
+        for cell in only:
+            arr[cell] = 0.0
+    for t in mx.tools:
+        for cell in only:
+            mx.C_base[t][cell] = 0.0
+            mx.C[t][cell] = 0.0
+    _fill_unions(mx, ix, product, table, only)
+    for cell in only:
+        mx.U[cell] = mx.U_closure[cell] + mx.U_contact[cell]
+
+
 def update_servo(mx: Matrices, product: Product, old_table, new_table):
     """Bring ``mx`` up to date in place for a new servo cost table (the product as it was);
     returns the changed cells as update_matrices does, or None (compute them again) when
     the labels moved or too much changed for a partial refill to pay."""
     old_table, new_table = old_table or {}, new_table or {}
-    labels = (product.component_ids(), product.fastener_ids(), product.subassembly_ids(), product.tool_ids())
-    if labels != (mx.components, mx.fasteners, mx.subassemblies, mx.tools):
-        return None
-    if any(len(set(x)) != len(x) for x in labels):
+    labels = _labels_if_unchanged(mx, product)
+    if labels is None:
         return None
     changed = {k for k in set(old_table) | set(new_table) if old_table.get(k, 0.0) != new_table.get(k, 0.0)}
     if len(changed) > max(64, len(labels[0]) // 4):
@@ -176,15 +202,7 @@ def update_servo(mx: Matrices, product: Product, old_table, new_table):
                 only.update(((j, k), (k, j)))
     cells = {}
     if only:
-        for name in ("U_closure", "U_contact"):
-            arr = getattr(mx, name)
-            for cell in only:
-                arr[cell] = 0.0
-        for t in mx.tools:
-            for cell in only:
-                mx.C_base[t][cell] = 0.0
-                mx.C[t][cell] = 0.0
-        _fill_unions(mx, ix, product, new_table, only)
+        _refill_union_cells(mx, ix, product, new_table, only)
         cells["C"] = [(r, c, r, c) for r, c in sorted(only)]
     for f in product.fasteners:
         if f.id in movers and f.id in ix.f:
@@ -206,11 +224,9 @@ def update_matrices(mx: Matrices, product: Product, servo_table, touches):
     changed cells, {matrix name ("C" for every C^t): [(row0, col0, row1, col1), ...]}, or
     None when the edit is not one this can follow (compute the matrices again then).
     The numbers are exactly those compute_matrices gives."""
-    labels = (product.component_ids(), product.fastener_ids(), product.subassembly_ids(), product.tool_ids())
-    if labels != (mx.components, mx.fasteners, mx.subassemblies, mx.tools):
+    labels = _labels_if_unchanged(mx, product)
+    if labels is None:
         return None
-    if any(len(set(x)) != len(x) for x in labels):
-        return None  # repeated ids share a row: only a full computation knows which wins
     settings = (product.robot, product.camera, product.servo, product.planner, product)
     ix = _Indices(mx)
     pairs, fasteners, membership = set(), [], False
@@ -241,17 +257,7 @@ def update_matrices(mx: Matrices, product: Product, servo_table, touches):
     cells = {}
     if pairs:
         only = {(j, k) for j, k in pairs} | {(k, j) for j, k in pairs}
-        for name in ("U_closure", "U_contact"):
-            arr = getattr(mx, name)
-            for cell in only:
-                arr[cell] = 0.0
-        for t in mx.tools:
-            for cell in only:
-                mx.C_base[t][cell] = 0.0
-                mx.C[t][cell] = 0.0
-        _fill_unions(mx, ix, product, servo_table or {}, only)
-        for cell in only:
-            mx.U[cell] = mx.U_closure[cell] + mx.U_contact[cell]
+        _refill_union_cells(mx, ix, product, servo_table or {}, only)
         rects = [(r, c, r, c) for r, c in sorted(only)]
         for name in ("U_closure", "U_contact", "U", "C"):
             cells[name] = rects
