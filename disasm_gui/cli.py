@@ -609,6 +609,29 @@ def main(argv=None) -> int:
         return EXIT_USAGE
 
 
+def program() -> None:
+    """The ``disasm`` program: ``main`` with the command line, then exit with its status."""
+    try:
+        status = main()
+    except KeyboardInterrupt:  # in the instant between main's own guard and the next line
+        status = 130
+    _ignore_late_sigint()
+    sys.exit(status)
+
+
+def _ignore_late_sigint() -> None:
+    """The exit status is decided: a Ctrl+C from now on has nothing left to interrupt. Python
+    puts the default handler back while it shuts down (atexit callbacks, module teardown),
+    and a Ctrl+C then would kill the process (status -2) or print a traceback; ignored, the
+    process ends with the status main returned."""
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        pass
+
+
 def _restore_sigint() -> None:
     """From here on Ctrl+C is Python's KeyboardInterrupt again (``disasm_gui`` set a
     start-up handler that exits at once, for the imports before this guard)."""
@@ -684,4 +707,4 @@ def _silence_stdout() -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    program()

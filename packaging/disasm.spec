@@ -2,7 +2,7 @@
 """PyInstaller spec of the disasm-gui desktop bundle (one folder, two programs).
 
     dist/disasm-gui/disasm-gui    the Qt app (disasm_gui.app.main:main)
-    dist/disasm-gui/disasm        the command line (disasm_gui.cli:main)
+    dist/disasm-gui/disasm        the command line (disasm_gui.cli:program)
     dist/disasm-gui/_internal/    Python, the libraries, resources/ and products/
 
 Both programs share one COLLECT, so the libraries are in the folder once. Build it with
