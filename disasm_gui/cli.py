@@ -647,14 +647,16 @@ def _restore_sigint() -> None:
 
 # The C extensions a command needs, imported first with Ctrl+C held back: numpy interrupted
 # half-way through its import is left broken (a later use crashes the process), so these
-# imports finish and the interrupt is acted on right after.
+# imports finish and the interrupt is acted on right after. numba (LLVM, the servo kernel)
+# is one of them: a Ctrl+C during its import ended the process with status -2; so is trimesh
+# (the mesh checks of loading), which keeps an interrupted optional import as a broken stub.
 NATIVE_IMPORTS = {
     "matrices": ("numpy",),
-    "plan": ("numpy", "pinocchio", "coal"),
-    "servo": ("numpy", "pinocchio", "coal"),
-    "costs": ("numpy", "pinocchio", "coal"),
-    "infer": ("numpy", "coal"),
-    "import": ("numpy", "coal"),
+    "plan": ("numpy", "pinocchio", "coal", "trimesh", "numba"),
+    "servo": ("numpy", "pinocchio", "coal", "trimesh", "numba"),
+    "costs": ("numpy", "pinocchio", "coal", "trimesh", "numba"),
+    "infer": ("numpy", "coal", "trimesh"),
+    "import": ("numpy", "coal", "trimesh"),
 }
 
 
