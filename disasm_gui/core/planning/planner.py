@@ -28,10 +28,10 @@ below the ends' common workpiece on the two ends' lines, never the closed side o
 closure without route), plus the change costs of S's tools other than the mounted one,
 minimised over S. When several routes are open for a closed component, at least one
 route's closers must go: the cheapest route's extra operations are added, for route
-choices whose operations do not overlap. With change costs, a second bound: the
-operations at their cheapest tools plus the changes forced along the dearest chain of
-operations that every completion does in a fixed order with a known tool
-(``change_bound``); the heuristic is the larger of the two.
+choices whose operations do not overlap. With change costs, a second bound on the
+changes: those forced along the dearest chain of operations that every completion does
+in a fixed order with a known tool (``change_bound``; a route choice counts the chains
+through whichever route is taken); per S the larger of the two change bounds is added.
 
 Pruning that keeps an optimal plan (``forced``): a required fastener whose cheapest tool
 is mounted (any tool, when no change costs anything) is unfastened at once; a landmark
@@ -211,6 +211,35 @@ def relevant_pairs(product, target: str, exclude_tools=(), exclude_items=(), off
     return [pair for pair in planning_pairs(product) if pair[0] in keep]
 
 
+def _merged(best: list, row) -> dict:
+    """The chains ending at or before any of the nodes ``row``: {last tools: dearest value}."""
+    out = {}
+    for v in row:
+        for S, value in best[v].items():
+            if value > out.get(S, -1.0):
+                out[S] = value
+    return out
+
+
+def _either(rows: tuple) -> dict:
+    """Chains one of which is done whichever option is taken (``change_bound``): for each
+    value v up to the least option's dearest, the union over the options of the tools
+    their chains worth at least v may end with."""
+    if not rows or any(not row for row in rows):
+        return {}
+    ceiling = min(max(row.values()) for row in rows)
+    out = {}
+    for v in sorted({value for row in rows for value in row.values() if value <= ceiling}):
+        S = 0
+        for row in rows:
+            for mask, value in row.items():
+                if value >= v:
+                    S |= mask
+        if v > out.get(S, -1.0):
+            out[S] = v
+    return out
+
+
 class Search:
     """One A* search for one target from one start state."""
 
@@ -304,6 +333,7 @@ class Search:
         self.uw_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
+        self.choices_memo = {}
         self.choice_span = {}
         self.f_cheapest = {}
         self.pair_rows = {}
@@ -405,36 +435,33 @@ class Search:
           only y can still separate that has only one usable tool for y;
         - edges: a holding fastener of y before y's removal; a subassembly's removal before
           its members' removals and before undoing fasteners that are its members; an item
-          that must carry a closer (or the far end of a stuck union) away before y.
+          that must carry a closer (or the far end of a stuck union) away before y;
+        - a choice node per route choice of a landmark y (at least one route's closers
+          must go before y), before y's removal: its options are the removal nodes of each
+          option's items, *conditional* nodes (done only when that option is taken), each
+          after its holding fasteners (conditional fastener nodes when not required) and
+          its parent's removal (conditional when the parent is not a landmark).
 
-        Returns (nodes, preds): nodes[i] = (kind, index, some, forced) with kind "f" or
-        "x", ``some`` the mask of tools one of which it must use (0: none known) and
-        ``forced`` the mask of tools a removal must each use; preds[i] = node indices
-        that come before i.
+        Returns (nodes, preds, options): nodes[i] = (kind, index, some, forced, required)
+        with kind "f", "x" or "c", ``some`` the mask of tools one of which it must use (0:
+        none known), ``forced`` the mask of tools a removal must each use and
+        ``required`` whether every completion does it; preds[i] = node indices that come
+        before i; options[i] = per option of a choice node, the node indices of its items.
         None when the precedences form a cycle (then no bound is taken from them)."""
         got = self.chain_memo.get(E, False)
         if got is not False:
             return got
         r = self.rules
         fmask, _umask, L, _extra, _uvec = self.required(E)
+        choices = self.choices_memo.get(E, ())
         node_of = {}
         nodes = []
         for j in bits(fmask):
             node_of[("f", j)] = len(nodes)
-            nodes.append(("f", j, _mask(r.fcosts[j]), 0))
+            nodes.append(("f", j, _mask(r.fcosts[j]), 0, True))
         for y in bits(L):
-            w = r.workpiece_above(E, y)
-            forced = some = 0
-            for k, o in r.touching[y]:
-                if r.workpiece(E, o) != w:
-                    continue
-                if self._movers_in(k, w) == (y,):
-                    usable = _mask(r.union_costs(k, y))
-                    some |= usable
-                    if usable & (usable - 1) == 0:
-                        forced |= usable
             node_of[("x", y)] = len(nodes)
-            nodes.append(("x", y, some, forced))
+            nodes.append(("x", y, *self._removal_tools(E, y), True))
         preds = [[] for _ in nodes]
         for y in bits(L):
             i = node_of[("x", y)]
@@ -457,6 +484,43 @@ class Search:
             p = r.fparent[j]
             if p != ROOT and ("x", p) in node_of:
                 preds[node_of[("f", j)]].append(node_of[("x", p)])
+        options = {}
+
+        def conditional_removal(z):
+            """The node of z's removal: a landmark's, or a conditional one (with its parent's
+            removal and its holding fasteners before it)."""
+            if ("x", z) in node_of:
+                return node_of[("x", z)]
+            i = node_of[("x", z)] = len(nodes)
+            nodes.append(("x", z, *self._removal_tools(E, z), False))
+            preds.append([])
+            before = []
+            p = r.parent[z]
+            if p != ROOT and not E >> p & 1:
+                before.append(conditional_removal(p))
+            for j in bits(r.holding[z]):
+                before.append(conditional_fastener(j))
+            preds[i].extend(before)
+            return i
+
+        def conditional_fastener(j):
+            if ("f", j) in node_of:
+                return node_of[("f", j)]
+            i = node_of[("f", j)] = len(nodes)
+            nodes.append(("f", j, _mask(r.fcosts[j]), 0, False))
+            preds.append([])
+            p = r.fparent[j]
+            if p != ROOT and not E >> p & 1:
+                preds[i].append(conditional_removal(p))
+            return i
+
+        for y, choice in choices:
+            rows = tuple(tuple(conditional_removal(z) for z in dict.fromkeys(option)) for option in choice)
+            i = len(nodes)
+            nodes.append(("c", y, 0, 0, True))
+            preds.append(sorted({v for row in rows for v in row}))
+            options[i] = rows
+            preds[node_of[("x", y)]].append(i)
         # topological order (depth first); a cycle means no bound from here
         order, state = [], [0] * len(nodes)
         for start in range(len(nodes)):
@@ -481,9 +545,26 @@ class Search:
                     state[v] = 2
                     order.append(v)
         pos = {v: i for i, v in enumerate(order)}
-        got = (tuple(nodes[v] for v in order), tuple(tuple(pos[u] for u in preds[v]) for v in order))
+        got = (tuple(nodes[v] for v in order), tuple(tuple(pos[u] for u in preds[v]) for v in order),
+               {pos[v]: tuple(tuple(pos[u] for u in row) for row in rows) for v, rows in options.items()})
         self.chain_memo[E] = got
         return got
+
+    def _removal_tools(self, E: int, y: int) -> tuple:
+        """(some, forced) of y's removal from E: the tools of the unions only y can still
+        separate (one of them is used), and those of them with a single usable tool."""
+        r = self.rules
+        w = r.workpiece_above(E, y)
+        forced = some = 0
+        for k, o in r.touching[y]:
+            if r.workpiece(E, o) != w:
+                continue
+            if self._movers_in(k, w) == (y,):
+                usable = _mask(r.union_costs(k, y))
+                some |= usable
+                if usable & (usable - 1) == 0:
+                    forced |= usable
+        return some, forced
 
     def change_bound(self, E: int, Fr: int, m: int) -> float:
         """A lower bound of the tool-change cost every completion from (E, Fr, m) pays,
@@ -493,16 +574,25 @@ class Search:
         the cheapest of their change costs unless the set meets them; a removal that must
         use several tools (``forced``) mounts each of them, less the dearest one that may
         be on already. Interleaving other operations cannot remove those changes, so
-        every chain's count is a lower bound and so is the largest."""
+        every chain's count is a lower bound and so is the largest. A conditional node's
+        chains count only through a choice: for each value v, the tools the last operation
+        may be are the union, over the options, of those of each option's chains worth at
+        least v: whichever option is taken, such a chain is done."""
         graph = self._chain_graph(E)
         if graph is None:
             return 0.0
-        nodes, preds = graph
+        nodes, preds, options = graph
         change = self.rules.change
         start = 0 if m < 0 else 1 << m
         best = []  # per node: {mask of the tools the last one may be: the dearest chain's bound}
         top = 0.0
-        for i, (kind, index, some, forced) in enumerate(nodes):
+        for i, (kind, index, some, forced, required) in enumerate(nodes):
+            if kind == "c":
+                out = _either(tuple(_merged(best, row) for row in options[i]))
+                for v in out.values():
+                    top = max(top, v)
+                best.append(out)
+                continue
             into = {start: 0.0}
             for p in preds[i]:
                 for S, v in best[p].items():
@@ -526,7 +616,7 @@ class Search:
                     c = 0.0 if S & some else cheapest
                 if v + c > out.get(some, -1.0):
                     out[some] = v + c
-                    if v + c > top:
+                    if required and v + c > top:
                         top = v + c
             best.append(out)
         return top
@@ -592,6 +682,7 @@ class Search:
         if got is None:
             r = self.rules
             L, choices = self.landmarks(E)
+            self.choices_memo[E] = choices
             fmask, umask = self._ops_of(E, bits(L))
             extra = []
             for _y, options in choices:
@@ -731,11 +822,13 @@ class Search:
                     vec += self._fastener_row(j)
                 self.vec_memo[fmask] = vec
             ops = vec + uvec
-            h = float(np.min(ops + self.change_rows[m]))
             if self.use_chains:
-                # operations at their cheapest tools plus the changes some chain forces
-                # (the last column holds every tool, so no change cost in it)
-                h = max(h, float(ops[-1]) + self.change_bound(E, Fr, m))
+                # a completion using the tools S pays at least ops[S] for its operations and,
+                # for its changes, both those of S's tools other than the mounted one and the
+                # changes some chain forces (``change_bound``, whatever the tools)
+                h = float(np.min(ops + np.maximum(self.change_rows[m], self.change_bound(E, Fr, m))))
+            else:
+                h = float(np.min(ops + self.change_rows[m]))
             self.h_memo[key] = h
         return h
 
@@ -930,7 +1023,7 @@ class Search:
         return actions
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
-             "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo",
+             "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo", "choices_memo",
              "choice_span", "pair_rows")
 
     def _entries(self) -> int:
