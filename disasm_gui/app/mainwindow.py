@@ -247,7 +247,14 @@ class MainWindow(QMainWindow):
         self._drop_autosave()
         add_recent(self.settings, self.document.path)
         self._update_title()
-        self.statusBar().showMessage(f"Saved {self.document.path}", 5000)
+        moved = self.document.relocated
+        if moved:
+            self.statusBar().showMessage(
+                f"Saved {self.document.path}; {len(moved)} file name(s) rewritten to point from its folder "
+                f"(" + ", ".join(f"{where}: {new}" for where, _old, new in moved[:3])
+                + (", …" if len(moved) > 3 else "") + ")", 15000)
+        else:
+            self.statusBar().showMessage(f"Saved {self.document.path}", 5000)
         return True
 
     def maybe_save(self) -> bool:

@@ -26,7 +26,7 @@ from .product.matrices import Matrices, compute_matrices, update_matrices, updat
 from .product.model import Product
 from .product.problems import Problem
 from .loading import CHECKS, load_product, read_product
-from .product import files, productfile
+from .product import files, paths, productfile
 from .product.productfile import save_product
 
 
@@ -56,6 +56,7 @@ class Document:
         self.stack = CommandStack(self.product, validate)
         self.stack.add_listener(self._on_stack)
         self.servo_table = {}
+        self.relocated = []  # (where, old, new) file names the last save rewrote (paths.relocate)
         self._trajectories = None
         self._matrices = None
         self._listeners = []
@@ -100,7 +101,18 @@ class Document:
         target = str(path) if path is not None else self.path
         if target is None:
             raise ValueError("the document has no file yet: give a path")
-        save_product(self.product, target)
+        # saved into another folder, the relative file names (URDF, calibration, meshes)
+        # are rewritten to name the same files from there; undone if the save fails
+        old_dir = Path(self.path).parent if self.path else Path.cwd()
+        moved = paths.relocate(self.product, old_dir, Path(target).parent)
+        try:
+            save_product(self.product, target)
+        except BaseException:
+            refs = {where: put for where, _get, put in paths.file_references(self.product)}
+            for where, old, _new in moved:
+                refs[where](old)
+            raise
+        self.relocated = moved
         self.path = target
         self.product.source = target
         self.stack.revalidate()  # a URDF given by file name is looked for next to the product

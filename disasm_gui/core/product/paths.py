@@ -50,3 +50,57 @@ def find_urdf(name: str, base_dir=None):
     if not path.is_absolute() and base_dir is not None:
         path = Path(base_dir) / path
     return path if path.is_file() else None
+
+
+def file_references(product) -> list:
+    """(where, getter, setter) for each file the product names relative to its own file:
+    the robot's URDF when it is a path (not a bundled name), the camera's calibration file
+    and every mesh shape."""
+    out = []
+    robot = product.robot
+    if getattr(robot, "type", "arm") == "arm" and robot.urdf:
+        name = robot.urdf
+        bundled = "/" not in name and "\\" not in name and not name.endswith(".urdf")
+        if not bundled:
+            out.append(("robot.urdf", lambda: robot.urdf, lambda v: setattr(robot, "urdf", v)))
+    camera = product.camera
+    if camera.calibration:
+        out.append(("camera.calibration", lambda: camera.calibration,
+                    lambda v: setattr(camera, "calibration", v)))
+    for group, items in (("components", product.components), ("fasteners", product.fasteners)):
+        for i, item in enumerate(items):
+            shape = getattr(item, "shape", None)
+            if shape is not None and shape.kind == "mesh" and shape.mesh:
+                out.append((f"{group}[{i}].shape.mesh", (lambda s=shape: s.mesh),
+                            (lambda v, s=shape: setattr(s, "mesh", v))))
+    return out
+
+
+def relocate(product, old_dir, new_dir) -> list:
+    """Rewrite the product's relative file names (``file_references``) for a product file
+    moving from folder ``old_dir`` to ``new_dir`` (a Save As elsewhere), so that they name
+    the same files: a name is rewritten only when it finds a file from ``old_dir`` and does
+    not from ``new_dir`` (copied along with the product, it stays as it is). The new name
+    is relative to ``new_dir`` ("/" separators), or absolute where no relative one exists
+    (another drive). Returns [(where, old name, new name)]."""
+    import os
+
+    old_dir, new_dir = Path(old_dir).resolve(), Path(new_dir).resolve()
+    if old_dir == new_dir:
+        return []
+    changed = []
+    for where, get, put in file_references(product):
+        name = get()
+        if Path(name).is_absolute():
+            continue
+        was, now = old_dir / name, new_dir / name
+        if not was.is_file() or now.is_file():
+            continue
+        target = was.resolve()
+        try:
+            new_name = Path(os.path.relpath(target, new_dir)).as_posix()
+        except ValueError:  # another drive
+            new_name = str(target)
+        put(new_name)
+        changed.append((where, name, new_name))
+    return changed
