@@ -717,6 +717,30 @@ def test_bound_with_tool_change_chains_is_admissible_from_random_states(seed):
             assert search.change_bound(E, Fr, m) >= 0.0
 
 
+@pytest.mark.parametrize("seed", range(8220, 8260))
+def test_bound_stays_admissible_when_one_search_meets_many_states(seed):
+    """The heuristic's memo tables (keyed by what each bound looks at: the conditional
+    fasteners of route options among them) never hand one state's value to another: one
+    Search evaluates random states in random order, each checked against brute force."""
+    rng = random.Random(seed)
+    product = generate_modular_product(rng.randint(7, 9), seed, n_tools=rng.randint(2, 4))
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    rules = Rules(product, servo)
+    for target in rng.sample(targets(product), min(2, len(targets(product)))):
+        search = Search(rules, rules.target_index(target), rules.state_bits(None), 10.0)
+        for i in range(10):
+            start = random_start(product, rng, rng.randint(0, 5))
+            if target in start.extracted:
+                continue
+            E, Fr, m = rules.state_bits(start)
+            h = search.heuristic(E, Fr, m)
+            if i < 3:
+                want = brute_force_cost(product, target, servo, (start.extracted, start.removed, start.tool))
+                assert want is None or h <= want + 1e-9
+            fresh = Search(rules, rules.target_index(target), (E, Fr, m), 10.0)
+            assert h == pytest.approx(fresh.heuristic(E, Fr, m), abs=1e-12)
+
+
 @pytest.mark.parametrize("seed", range(8300, 8380))
 def test_free_tool_changes_equal_brute_force(seed):
     """With every change cost 0 the planner forgets the mounted tool and takes required

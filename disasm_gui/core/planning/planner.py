@@ -334,6 +334,7 @@ class Search:
         self.movers_memo = {}
         self.chain_memo = {}
         self.choices_memo = {}
+        self.chain_fasteners = {}
         self.choice_span = {}
         self.f_cheapest = {}
         self.pair_rows = {}
@@ -548,6 +549,20 @@ class Search:
         got = (tuple(nodes[v] for v in order), tuple(tuple(pos[u] for u in preds[v]) for v in order),
                {pos[v]: tuple(tuple(pos[u] for u in row) for row in rows) for v, rows in options.items()})
         self.chain_memo[E] = got
+        return got
+
+    def _chain_fasteners(self, E: int) -> int:
+        """The mask of the conditional fastener nodes of ``_chain_graph(E)``: whether they
+        are removed changes ``change_bound`` (the required ones are in the heuristic's key)."""
+        got = self.chain_fasteners.get(E)
+        if got is None:
+            graph = self._chain_graph(E)
+            got = 0
+            if graph is not None:
+                for kind, index, _some, _forced, required in graph[0]:
+                    if kind == "f" and not required:
+                        got |= 1 << index
+            self.chain_fasteners[E] = got
         return got
 
     def _removal_tools(self, E: int, y: int) -> tuple:
@@ -813,6 +828,8 @@ class Search:
 
     def _base_heuristic(self, fmask: int, E: int, uvec, m: int, Fr: int = 0) -> float:
         key = (fmask, E, m)
+        if self.use_chains:  # the chains also look at the conditional fasteners (route options')
+            key = (fmask, E, m, Fr & self._chain_fasteners(E))
         h = self.h_memo.get(key)
         if h is None:
             vec = self.vec_memo.get(fmask)
@@ -1024,6 +1041,7 @@ class Search:
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo", "choices_memo",
+             "chain_fasteners",
              "choice_span", "pair_rows")
 
     def _entries(self) -> int:
