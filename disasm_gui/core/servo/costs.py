@@ -201,24 +201,33 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
     T = float(product.geometry.tolerance)
     items = tasks.items_by_id(product)
     hierarchy = build_hierarchy(product)
+    tools = tasks.tools_by_id(product)
     out = {}
     todo = []  # (pair, trajectory key, traj, points, obstacles to check)
+    per_item = {}  # item id -> (obstacles, their ids, world feature points)
     for (item_id, tool_id), traj in trajectories.items():
-        item, tool = tasks.lookup(product, items, item_id, tool_id)
+        item, tool = tasks.lookup(product, items, item_id, tool_id, tools)
+        if item_id not in per_item:
+            moving = geo.moving_ids(product, item_id, hierarchy)
+            mine = [o for o in obstacles if o.id not in moving]
+            per_item[item_id] = (mine, [o.id for o in mine], tasks.world_points(item))
+        mine, ids, points = per_item[item_id]
+        if cache is None:
+            out[(item_id, tool_id)] = ({}, ids)
+            todo.append(((item_id, tool_id), None, traj, points, mine))
+            continue
         tkey = tasks.trajectory_key(setting, item, tool)
-        moving = geo.moving_ids(product, item_id, hierarchy)
-        mine = [o for o in obstacles if o.id not in moving]
         checks = {}
         missing = []
         for o in mine:
-            hit = cache.get_check((tkey, o.key, T)) if cache is not None else None
+            hit = cache.get_check((tkey, o.key, T))
             if hit is None:
                 missing.append(o)
             else:
                 checks[o.id] = hit
-        out[(item_id, tool_id)] = (checks, [o.id for o in mine])
+        out[(item_id, tool_id)] = (checks, ids)
         if missing:
-            todo.append(((item_id, tool_id), tkey, traj, tasks.make_task_for(setting, item, tool).points_w, missing))
+            todo.append(((item_id, tool_id), tkey, traj, points, missing))
     for start in range(0, len(todo), 64):  # blocks: bounded memory, a cancel point between them
         if state is not None and state.cancelled:
             for pair, *_ in todo[start:]:

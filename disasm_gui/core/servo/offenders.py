@@ -45,6 +45,7 @@ from ..geometry.meshes import MeshError
 from ..geometry.shapes import coal_pieces, mesh_path
 from ..product.hierarchy import build_hierarchy
 from ..product.model import MESH, Product
+from . import checkkernel
 from .robotgeometry import joint_poses, robot_geometry
 
 CAMERA = "camera"  # the link name of the camera's box in messages and JSON
@@ -138,6 +139,7 @@ class Obstacle:
     hi: np.ndarray
     box: bool  # one box: the separating-axis depths are exact, no Coal call needed
     key: str  # hash of what the checks against it depend on (shape and pose)
+    parts: tuple = ()  # its pieces as _Part, for the checks (made once, by product_obstacles)
 
 
 class ObstacleError(ValueError):
@@ -186,7 +188,9 @@ def product_obstacles(product: Product, base_dir=None) -> list:
         key = _digest([shape.kind, list(shape.size), shape.radius, shape.length, shape.mesh, shape.scale,
                        _mesh_stamp(shape, base_dir), list(item.pose.xyz), list(item.pose.rpy)])
         box = len(pieces) == 1 and isinstance(pieces[0], coal.Box)
-        out.append(Obstacle(item.id, pieces, item.pose.matrix(), lo, hi, box, key))
+        pose = item.pose.matrix()
+        parts = tuple(_part_of(piece, pose, b[0], b[1]) for piece, b in zip(pieces, boxes))
+        out.append(Obstacle(item.id, pieces, pose, lo, hi, box, key, parts))
     return out
 
 
@@ -270,26 +274,38 @@ def _slab(A, B, lo, hi):
 
 @dataclass
 class Sweep:
-    """The moving geometry of J trajectories, their K recorded samples end to end."""
+    """The moving geometry of J trajectories, their K recorded samples end to end.
+
+    The numpy checks take every shape's pose at every sample (``shape_poses``); the compiled
+    ones (checkkernel.py) only each shape's bounding-sphere centre (``centres``), and the
+    few poses Coal needs are recomputed from ``q``."""
 
     camera_centres: np.ndarray  # (K, 3)
     traj: np.ndarray  # (K,) trajectory index j of each sample
     sample: np.ndarray  # (K,) sample index within its trajectory
     points: np.ndarray  # (J, N, 3) feature points of each trajectory's item (padded)
     valid: np.ndarray  # (J, N) which of them are real
-    shape_poses: np.ndarray  # (K, L+1, 4, 4): robot link shapes then the camera box, world
+    shape_poses: Optional[np.ndarray]  # (K, L+1, 4, 4): robot link shapes then the camera box, world
+    centres: Optional[np.ndarray] = None  # (K, L+1, 3): their bounding-sphere centres (compiled checks)
+    camera_poses: Optional[np.ndarray] = None  # (K, 4, 4)
+    q: Optional[np.ndarray] = None  # (K, n) the arm's joint vectors (None: a free camera)
+    robot: object = None
+    starts: Optional[np.ndarray] = None  # (J + 1,) where each trajectory's samples begin (and the end)
 
 
-def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
-    """The sweep of computed trajectories with their items' world feature points (N_j, 3)."""
+def sweep_of(trajectories: list, points: list, links: list, robot, compiled: Optional[bool] = None) -> Sweep:
+    """The sweep of computed trajectories with their items' world feature points (N_j, 3).
+
+    ``compiled``: make it for the compiled checks (checkkernel.py), or for the numpy ones;
+    None: the compiled ones when numba loads and the kernel models the robot's joints."""
     J = len(trajectories)
     counts = [int(np.asarray(t.camera_poses).reshape(-1, 4, 4).shape[0]) for t in trajectories]
     poses = np.concatenate([np.asarray(t.camera_poses, dtype=float).reshape(-1, 4, 4) for t in trajectories]
                            + [np.zeros((0, 4, 4))])
     K = poses.shape[0]
     traj = np.repeat(np.arange(J), counts)
-    starts = np.concatenate(([0], np.cumsum(counts)[:-1])) if J else np.zeros(0, int)
-    sample = np.arange(K) - np.repeat(starts, counts)
+    starts = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
+    sample = np.arange(K) - np.repeat(starts[:-1], counts)
     n_max = max([np.asarray(p).reshape(-1, 3).shape[0] for p in points] + [1])
     P = np.zeros((J, n_max, 3))
     valid = np.zeros((J, n_max), bool)
@@ -298,14 +314,30 @@ def sweep_of(trajectories: list, points: list, links: list, robot) -> Sweep:
         P[j, : p.shape[0]] = p
         valid[j, : p.shape[0]] = True
     L = len(links)
-    shape_poses = np.empty((K, L + 1, 4, 4))
+    Q = None
     if L and K:
         Q = np.concatenate([np.asarray(t.q, dtype=float).reshape(-1, robot.n) for t in trajectories])
+    model = None
+    if compiled is not False and checkkernel.load():
+        model = checkkernel.joint_model(robot) if L else ()
+    if compiled is True and model is None:
+        raise ValueError("the compiled checks cannot be used here (numba or the robot's joints)")
+    if model is not None:
+        centres = np.empty((K, L + 1, 3))
+        if L and K:
+            joints = np.array([s.joint for s in links], dtype=np.int64)
+            # each shape's bounding-sphere centre in its joint's frame
+            local = np.array([s.placement[:3, :3] @ ((s.lo + s.hi) / 2) + s.placement[:3, 3] for s in links])
+            centres[:, :L] = checkkernel.shape_centres(model, Q, joints, local)
+        centres[:, L] = poses[:, :3, 3]
+        return Sweep(poses[:, :3, 3].copy(), traj, sample, P, valid, None, centres, poses, Q, robot, starts)
+    shape_poses = np.empty((K, L + 1, 4, 4))
+    if L and K:
         oMi = joint_poses(robot, Q)
         for i, s in enumerate(links):  # (K·4, 4) @ (4, 4): one 2-D product per shape
             shape_poses[:, i] = (oMi[:, s.joint].reshape(-1, 4) @ s.placement).reshape(K, 4, 4)
     shape_poses[:, L] = poses
-    return Sweep(poses[:, :3, 3].copy(), traj, sample, P, valid, shape_poses)
+    return Sweep(poses[:, :3, 3].copy(), traj, sample, P, valid, shape_poses, None, poses, Q, robot, starts)
 
 
 _CAMERA_GEOMETRY = coal.Box(*CAMERA_BOX)
@@ -331,8 +363,8 @@ def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> li
                 obstacles.append(o)
     parts, owner = [], []
     for m, o in enumerate(obstacles):
-        for piece in o.pieces:
-            parts.append(_part(o, piece))
+        for part in o.parts or tuple(_part(o, piece) for piece in o.pieces):
+            parts.append(part)
             owner.append(m)
     owner = np.array(owner, dtype=int)
     J = len(wanted)
@@ -341,8 +373,12 @@ def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> li
         allowed[j, [index[o.id] for o in group]] = True
     occ, col = {}, {}
     if parts and sweep.camera_centres.shape[0]:
-        for source, target in ((_occlusions(sweep, parts, allowed[:, owner], T), occ),
-                               (_collisions(sweep, links, parts, allowed[:, owner], T), col)):
+        if sweep.centres is not None:
+            found = (_occlusions_compiled(sweep, parts, allowed[:, owner], T),
+                     _collisions_compiled(sweep, links, parts, allowed[:, owner], T))
+        else:
+            found = (_occlusions(sweep, parts, allowed[:, owner], T), _collisions(sweep, links, parts, allowed[:, owner], T))
+        for source, target in zip(found, (occ, col)):
             for (j, p), hit in source.items():
                 key = (j, int(owner[p]))
                 if key not in target or hit < target[key]:
@@ -371,13 +407,19 @@ class _Part:
 
 def _part(ob: Obstacle, piece) -> _Part:
     lo, hi = _local_box(piece)
+    return _part_of(piece, ob.pose, lo, hi)
+
+
+def _part_of(piece, pose, lo, hi) -> _Part:
     exact = isinstance(piece, coal.Box)
     if not exact and type(piece).__name__.startswith("Convex"):
         pts = np.array(piece.points(), dtype=float).reshape(-1, 3)
-        on_faces = np.isclose(pts, lo, atol=1e-12) | np.isclose(pts, hi, atol=1e-12)
-        corners = {tuple(np.isclose(p, hi, atol=1e-12)) for p in pts}
-        exact = bool(on_faces.all()) and len(corners) == 8
-    return _Part((piece,), ob.pose, lo, hi, exact)
+        # np.isclose(pts, lo or hi, atol=1e-12) (rtol 1e-5), written out: it is much slower
+        at_lo = np.abs(pts - lo) <= 1e-12 + 1e-5 * np.abs(lo)
+        at_hi = np.abs(pts - hi) <= 1e-12 + 1e-5 * np.abs(hi)
+        corners = {tuple(row) for row in at_hi.tolist()}
+        exact = bool((at_lo | at_hi).all()) and len(corners) == 8
+    return _Part((piece,), pose, lo, hi, exact)
 
 
 def _world_boxes(poses, lo, hi):
@@ -606,18 +648,66 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
         if _obstacle_penetration(geoms[i], sweep.shape_poses[k, i], ob) > T:
             out[key] = (int(sweep.sample[k]), int(i))
     return out
-    possible = np.all((wlo[kk] <= ohi[mm][:, None]) & (whi[kk] >= olo[mm][:, None]), axis=-1)  # (P, L+1)
-    rows = np.flatnonzero(possible.any(1))
-    order = rows[np.lexsort((kk[rows], mm[rows], sweep.traj[kk[rows]]))]
-    for r in order:
-        key = (int(sweep.traj[kk[r]]), int(mm[r]))
+
+
+def _part_arrays(parts: list) -> tuple:
+    lo = np.array([o.lo for o in parts])
+    hi = np.array([o.hi for o in parts])
+    poses = np.array([o.pose for o in parts])
+    return lo, hi, poses
+
+
+def _occlusions_compiled(sweep: Sweep, parts: list, allowed: np.ndarray, T: float) -> dict:
+    """``_occlusions`` by the compiled loops (checkkernel.occlusions): the same culls and
+    depths sample by sample; Coal confirms the lines of sight deeper than T into the box of
+    a part that is not its box, in (sample, feature) order, until the first confirmed."""
+    lo, hi, poses = _part_arrays(parts)
+    R, t = poses[:, :3, :3], poses[:, :3, 3]
+    c0 = (lo + hi) / 2
+    centre_w = (R @ c0[:, :, None])[:, :, 0] + t
+    radius = np.linalg.norm(hi - lo, axis=1) / 2
+    wlo, whi = _world_boxes(poses, lo, hi)
+    is_box = np.array([o.box for o in parts])
+    C = sweep.camera_centres
+    hits, rows = checkkernel.occlusions(C, sweep.starts, sweep.points, sweep.valid, allowed, R, t, c0, (hi - lo) / 2,
+                                        centre_w, radius, wlo, whi, is_box, T)
+    out = {}
+    for j, m in zip(*np.nonzero(hits[:, :, 0] >= 0)):
+        out[(int(j), int(m))] = (int(hits[j, m, 0]), int(hits[j, m, 1]))
+    for j, m, k, n in rows.tolist():
+        if (j, m) in out:
+            continue
+        if _segment_penetration(C[k], sweep.points[j, n], parts[m]) > T:
+            out[(j, m)] = (int(sweep.sample[k]), n)
+    return out
+
+
+def _collisions_compiled(sweep: Sweep, links: list, parts: list, allowed: np.ndarray, T: float) -> dict:
+    """``_collisions`` by the compiled loops (checkkernel.collision_candidates): the same
+    bounding-sphere cull sample by sample; Coal decides the candidates in (trajectory,
+    part, sample, shape) order, the first penetration > T of a pair being its hit."""
+    geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
+    los = np.array([s.lo for s in links] + [_CAMERA_LO])
+    his = np.array([s.hi for s in links] + [_CAMERA_HI])
+    radii = np.linalg.norm(his - los, axis=1) / 2
+    lo, hi, poses = _part_arrays(parts)
+    olo, ohi = _world_boxes(poses, lo, hi)
+    rows = checkkernel.collision_candidates(sweep.centres, radii, sweep.starts, allowed, olo, ohi)
+    out = {}
+    joints = {}  # sample -> joint poses, for the shapes Coal looks at
+    L = len(links)
+    for m, k, i in rows.tolist():
+        key = (int(sweep.traj[k]), m)
         if key in out:
             continue
-        ob, k = obstacles[mm[r]], kk[r]
-        for i in np.flatnonzero(possible[r]):
-            if _obstacle_penetration(geoms[i], sweep.shape_poses[k, i], ob) > T:
-                out[key] = Collision(int(sweep.sample[k]), names[i])
-                break
+        if i == L:
+            pose = sweep.camera_poses[k]
+        else:
+            if k not in joints:
+                joints[k] = joint_poses(sweep.robot, sweep.q[k: k + 1])[0]
+            pose = joints[k][links[i].joint] @ links[i].placement
+        if _obstacle_penetration(geoms[i], pose, parts[m]) > T:
+            out[key] = (int(sweep.sample[k]), i)
     return out
 
 

@@ -191,17 +191,23 @@ def trajectory_key(setting: Setting, item, tool) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def make_task_for(setting: Setting, item, tool) -> ServoTask:
-    """The servo problem of moving ``item`` (with a pose) with ``tool`` under ``setting``."""
-    wMx = item.pose.matrix()
+def world_points(item, wMx: Optional[np.ndarray] = None) -> np.ndarray:
+    """The feature points (N, 3) of ``item`` (with a pose) in the world frame."""
+    if wMx is None:
+        wMx = item.pose.matrix()
     points = item.feature_points()
     if points.shape[0] == 0:
         raise ServoInputError(f"item '{item.id}' has no feature points")
-    points_w = points @ wMx[:3, :3].T + wMx[:3, 3]
+    return points @ wMx[:3, :3].T + wMx[:3, 3]
+
+
+def make_task_for(setting: Setting, item, tool) -> ServoTask:
+    """The servo problem of moving ``item`` (with a pose) with ``tool`` under ``setting``."""
+    wMx = item.pose.matrix()
     return ServoTask(
         item=item.id,
         tool=tool.id,
-        points_w=points_w,
+        points_w=world_points(item, wMx),
         goal=goal_pose(wMx, float(tool.standoff), float(tool.yaw)),
         camera=setting.camera,
         settings=setting.settings,
