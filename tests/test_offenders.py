@@ -12,11 +12,22 @@ import pytest
 from disasm_gui.core.product.model import (
     FREE_CAMERA, Component, Pose, Product, Robot, Shape, Subassembly, Tool, Union,
 )
-from disasm_gui.core.servo import costs
+from disasm_gui.core.servo import checkkernel, costs
 from disasm_gui.core.servo import offenders as geo
 
 ROOT = Path(__file__).resolve().parents[1]
 T = 0.001
+
+
+@pytest.fixture(params=["compiled", "numpy"])
+def checks(request, monkeypatch):
+    """The checks by the compiled loops (checkkernel.py) or by the numpy fallback: every
+    test taking this fixture holds for both."""
+    if request.param == "compiled":
+        assert checkkernel.load()
+    else:
+        monkeypatch.setattr(checkkernel, "load", lambda: False)
+    return request.param
 
 
 # --------------------------------------------------------------------------------------
@@ -107,7 +118,7 @@ def _points(product, item_id="part"):
     return item.feature_points() @ M[:3, :3].T + M[:3, 3]
 
 
-def test_a_cover_over_the_part_occludes_it_from_the_first_sample():
+def test_a_cover_over_the_part_occludes_it_from_the_first_sample(checks):
     size = (0.3, 0.3, 0.004)
     product = _free_camera_product([("cover", (0.5, 0.0, 0.1), Shape("box", size=size))])
     trajs, offs = _run(product)
@@ -124,7 +135,7 @@ def test_a_cover_over_the_part_occludes_it_from_the_first_sample():
     assert geo.reasons([o]) == {"cover": "the camera's view of feature 0 is blocked by cover from sample 0"}
 
 
-def test_a_part_beside_the_camera_path_is_no_offender():
+def test_a_part_beside_the_camera_path_is_no_offender(checks):
     size = (0.05, 0.05, 0.4)
     product = _free_camera_product([("tower", (0.75, -0.1, 0.2), Shape("box", size=size))])
     trajs, offs = _run(product)
@@ -136,7 +147,7 @@ def test_a_part_beside_the_camera_path_is_no_offender():
     assert offs[("part", "gripper")] == []
 
 
-def test_a_feature_hidden_only_at_the_goal():
+def test_a_feature_hidden_only_at_the_goal(checks):
     # a 6 mm cube on the goal's line of sight to feature 2, a fifth of the way down
     goal = np.array([0.5, 0.0, 0.3])
     p2 = np.array([0.5 + 0.02, 0.02, 0.0])
@@ -158,7 +169,7 @@ def test_a_feature_hidden_only_at_the_goal():
     assert (o.item, o.occludes.sample, o.occludes.feature) == ("bead", *expected)
 
 
-def test_shapes_inside_the_moving_item_are_no_obstacles_and_geometry_can_be_turned_off():
+def test_shapes_inside_the_moving_item_are_no_obstacles_and_geometry_can_be_turned_off(checks):
     size = (0.3, 0.3, 0.004)
     product = _free_camera_product([("cover", (0.5, 0.0, 0.1), Shape("box", size=size))])
     product.subassemblies.append(Subassembly("asm", members=["part", "cover"], pose=Pose((0.5, 0.0, 0.0))))
@@ -170,7 +181,7 @@ def test_shapes_inside_the_moving_item_are_no_obstacles_and_geometry_can_be_turn
     assert costs.compute_offenders(product, trajs) == {}
 
 
-def test_the_camera_box_collides():
+def test_the_camera_box_collides(checks):
     # a post reaching up to the goal camera's height
     size = (0.03, 0.03, 0.4)
     product = _free_camera_product([("post", (0.5 + 0.035, 0.0, 0.3), Shape("box", size=size))])
@@ -219,7 +230,7 @@ def _forearm_boxes(urdf_path, q_samples):
     return out
 
 
-def test_the_forearm_sweeps_a_tall_part_at_a_known_sample(tmp_path):
+def test_the_forearm_sweeps_a_tall_part_at_a_known_sample(tmp_path, checks):
     urdf = _ur5_with_forearm_box(tmp_path)
     product = Product(
         name="arm",
@@ -271,7 +282,7 @@ def test_vectorised_joint_poses_equal_pinocchio():
 # the cache: an edited pose recomputes the checks it touches, no more
 
 
-def test_an_edited_pose_recomputes_only_the_checks_it_touches():
+def test_an_edited_pose_recomputes_only_the_checks_it_touches(checks):
     shapes = [
         ("cover", (0.5, 0.0, 0.1), Shape("box", size=(0.3, 0.3, 0.004))),
         ("tower", (0.75, -0.1, 0.2), Shape("box", size=(0.05, 0.05, 0.4))),
@@ -296,7 +307,7 @@ def test_an_edited_pose_recomputes_only_the_checks_it_touches():
     assert fresh == second
 
 
-def test_planning_tables_give_reasons_for_offending_pairs():
+def test_planning_tables_give_reasons_for_offending_pairs(checks):
     product = _free_camera_product([("cover", (0.5, 0.0, 0.1), Shape("box", size=(0.3, 0.3, 0.004)))])
     table, offenders = costs.planning_tables(product)
     assert set(table) == {("part", "gripper"), ("cover", "gripper")}
@@ -348,7 +359,7 @@ def test_servo_and_costs_json_carry_the_offenders(tmp_path):
     assert "offender cover: the camera's view of feature 0 is blocked by cover from sample 0" in out.stdout
 
 
-def test_the_plan_takes_the_cover_off_first_though_a_cheaper_plan_without_geometry_exists(tmp_path):
+def test_the_plan_takes_the_cover_off_first_though_a_cheaper_plan_without_geometry_exists(tmp_path, checks):
     from disasm_gui.core.planning.explain import offender_notes
     from disasm_gui.core.planning.planner import plan_optimal, relevant_pairs
     from disasm_gui.core.product.model import Fastener
@@ -399,7 +410,7 @@ def test_separating_axis_depths_equal_coal_on_random_segments_and_boxes():
     assert n_deep > 50
 
 
-def test_cylinder_and_sphere_obstacles_go_through_coal():
+def test_cylinder_and_sphere_obstacles_go_through_coal(checks):
     # a disc over the part hides it; a ball beside the path does not
     product = _free_camera_product([("disc", (0.5, 0.0, 0.1), Shape("cylinder", radius=0.15, length=0.004)),
                                     ("ball", (0.8, -0.2, 0.1), Shape("sphere", radius=0.03))])
@@ -415,7 +426,7 @@ def test_cylinder_and_sphere_obstacles_go_through_coal():
             assert np.linalg.norm(c + u * (p - c) - centre) > 0.03
 
 
-def test_the_culls_change_nothing_brute_force_on_random_boxes():
+def test_the_culls_change_nothing_brute_force_on_random_boxes(checks):
     """Every sample × feature × obstacle by the plain-Python depths above, against the
     culled, batched checks, on boxes strewn round the parts and the camera paths."""
     rng = np.random.default_rng(5)
