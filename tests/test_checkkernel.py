@@ -317,3 +317,24 @@ def test_compiled_checks_equal_numpy_on_the_bundled_products(name, monkeypatch):
     slow = costs.compute_offenders(product, trajs)
     assert fast == slow
     assert sum(1 for offs in fast.values() if offs) >= 3
+
+
+def test_a_small_free_camera_sweep_does_not_import_numba():
+    """Without the servo kernel (a free camera) a small sweep is checked by numpy: importing
+    numba would cost more than it saves."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+sys.path.insert(0, "tests")
+from test_offenders import _free_camera_product
+from disasm_gui.core.product.model import Shape
+from disasm_gui.core.servo import costs
+p = _free_camera_product([("cover", (0.5, 0.0, 0.1), Shape("box", size=(0.3, 0.3, 0.004)))])
+offs = costs.compute_offenders(p, costs.compute_trajectories(p, [("part", "gripper")]))
+print([o.item for o in offs[("part", "gripper")]], "numba" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[-2] == "['cover'] False"

@@ -7,7 +7,9 @@ time. One ``costs.run_all`` (no cache) measures both in the same run: ``elapsed_
 geometry_s`` is the servo, ``geometry_s`` the checks. PRODUCT defaults to the bundled
 desktop PC; when it has no shapes, every component and fastener gets a box (a stand-in
 until the bundled file carries shapes) and the arm's links get boxes too when the URDF has
-no ``<collision>``. BLAS is limited to one thread; figures are medians of the repeats.
+no ``<collision>``. BLAS is limited to one thread; figures are medians of the repeats,
+and the first run's apart (it loads numba's compiled servo kernel and checks from its cache,
+or compiles them when there is none).
 """
 
 import os
@@ -61,14 +63,15 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         product = shaped(load_product(args.product), Path(tmp))
         servo, checks = [], []
-        for _ in range(args.repeat):
+        for _ in range(args.repeat + 1):
             run = costs.run_all(product)
             servo.append(run.elapsed_s - run.geometry_s)
             checks.append(run.geometry_s)
         n_obst = len(geo.product_obstacles(product))
         n_off = sum(1 for offs in run.offenders.values() if offs)
         samples = sum(t.samples for t in run.trajectories)
-    s, c = statistics.median(servo), statistics.median(checks)
+    s, c = statistics.median(servo[1:]), statistics.median(checks[1:])
+    print(f"first run (numba loads included): servo {servo[0]:.3f} s, checks {checks[0]:.3f} s")
     print(f"{args.product}: {len(run.trajectories)} trajectories, {samples} samples, {n_obst} shapes, "
           f"{n_off} trajectories with offenders")
     print(f"servo {s:.3f} s, checks {c:.3f} s: checks / servo = {c / s:.2f} (goal <= 2)  [median of {args.repeat}]")

@@ -228,13 +228,15 @@ def compute_offenders(product: Product, trajectories: dict, cache: Optional[Traj
         out[(item_id, tool_id)] = (checks, ids)
         if missing:
             todo.append(((item_id, tool_id), tkey, traj, points, missing))
+    samples = sum(len(b[2].camera_poses) for b in todo)
+    compiled = None if geo.compiled_pays(samples, sum(len(o.parts) for o in obstacles)) else False
     for start in range(0, len(todo), 64):  # blocks: bounded memory, a cancel point between them
         if state is not None and state.cancelled:
             for pair, *_ in todo[start:]:
                 out.pop(pair, None)
             break
         block = todo[start: start + 64]
-        sweep = geo.sweep_of([b[2] for b in block], [b[3] for b in block], links, robot)
+        sweep = geo.sweep_of([b[2] for b in block], [b[3] for b in block], links, robot, compiled)
         results = geo.check_sweep(sweep, links, [b[4] for b in block], T)
         for (pair, tkey, _, _, missing), fresh in zip(block, results):
             out[pair][0].update(fresh)

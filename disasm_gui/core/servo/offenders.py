@@ -20,13 +20,16 @@ index (occlusion) or the first link in the robot's geometry order, the camera bo
 (collision). Distances are Coal's (GJK/EPA): ``coal.distance`` of two convex shapes is the
 signed distance, minus the penetration depth when they overlap.
 
-Speed: the narrow phase (Coal) runs only where a numpy broad phase over all samples at
-once says a hit is possible: segments against each obstacle's local bounding box (slab
-test in the obstacle frame, exact for a box), link and camera bounding boxes against the
-obstacles' world boxes. A segment that crosses a box obstacle shrunk by T on every side
-certainly penetrates by ≥ T and needs no Coal call. Each (trajectory, obstacle) stops at
-its first hit. Results are per (trajectory key, obstacle key) so that a cache
-(``costs.TrajectoryCache``) recomputes only the pairs an edit touches.
+Speed: the narrow phase (Coal) runs only where a broad phase over all samples says a hit
+is possible: lines of sight against each obstacle piece's bounding sphere (around the axis
+from the camera to the features' centroid) and, by time blocks, its bounding box, then the
+exact separating-axis depth of each line of sight into that box (no Coal call for a piece
+that is its box); link and camera bounding spheres against the pieces' world boxes. Each
+(trajectory, obstacle) stops at its first hit. When numba loads, the broad phase runs
+compiled (checkkernel.py), sample by sample, with the same culls, depths and order of Coal
+calls, so the same results; the numpy one here is its fallback. Results are per
+(trajectory key, obstacle key) so that a cache (``costs.TrajectoryCache``) recomputes only
+the pairs an edit touches.
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ from ..geometry.meshes import MeshError
 from ..geometry.shapes import coal_pieces, mesh_path
 from ..product.hierarchy import build_hierarchy
 from ..product.model import MESH, Product
-from . import checkkernel
+from . import checkkernel, kernel
 from .robotgeometry import joint_poses, robot_geometry
 
 CAMERA = "camera"  # the link name of the camera's box in messages and JSON
@@ -256,22 +259,6 @@ def _segment(a: np.ndarray, b: np.ndarray):
     return coal.Capsule(0.0, length), T
 
 
-def _slab(A, B, lo, hi):
-    """Does segment A→B (…, 3) meet the box [lo, hi] (…, 3)? Exact slab test, numpy."""
-    d = B - A
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / d
-        t1 = (lo - A) * inv
-        t2 = (hi - A) * inv
-    flat = d == 0
-    inside = (A >= lo) & (A <= hi)
-    tnear = np.where(flat, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
-    tfar = np.where(flat, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
-    t0 = np.maximum(tnear.max(-1), 0.0)
-    t1_ = np.minimum(tfar.min(-1), 1.0)
-    return t0 <= t1_
-
-
 @dataclass
 class Sweep:
     """The moving geometry of J trajectories, their K recorded samples end to end.
@@ -291,6 +278,16 @@ class Sweep:
     q: Optional[np.ndarray] = None  # (K, n) the arm's joint vectors (None: a free camera)
     robot: object = None
     starts: Optional[np.ndarray] = None  # (J + 1,) where each trajectory's samples begin (and the end)
+
+
+WORTH_LOADING = 2_000_000  # samples × obstacle pieces: the numpy checks of that many take ~0.25 s
+
+
+def compiled_pays(samples: int, pieces: int) -> bool:
+    """Whether to use the compiled checks: numba runs in this process already (the servo
+    kernel or the checks were loaded), or the numpy checks of this many samples against
+    this many obstacle pieces would take about as long as importing numba (~0.3 s)."""
+    return kernel.loaded() or checkkernel.loaded() or samples * pieces >= WORTH_LOADING
 
 
 def sweep_of(trajectories: list, points: list, links: list, robot, compiled: Optional[bool] = None) -> Sweep:
@@ -341,7 +338,7 @@ def sweep_of(trajectories: list, points: list, links: list, robot, compiled: Opt
 
 
 _CAMERA_GEOMETRY = coal.Box(*CAMERA_BOX)
-_BLOCK = 8  # samples per time block of the occlusion cull
+_BLOCK = checkkernel.BLOCK  # samples per time block of the occlusion cull
 _WINDOWS = ((0, 1), (1, 4), (4, 16), (16, 64), (64, np.inf))  # sample windows of the occlusion checks
 _CAMERA_LO = -np.array(CAMERA_BOX) / 2
 _CAMERA_HI = np.array(CAMERA_BOX) / 2
