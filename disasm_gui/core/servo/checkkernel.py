@@ -36,7 +36,7 @@ _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
 
 REVOLUTE, PRISMATIC = 0, 1
-BLOCK = 8  # samples per time block of the occlusion cull (offenders._BLOCK)
+BLOCK = 8  # samples per time block of the occlusion cull (offenders' numpy checks too)
 
 
 def available() -> bool:
@@ -304,9 +304,9 @@ def _occlusions(C, starts, points, valid, allowed, R, t, c0, h, centre_w, radius
     # ρ of each time block (how far the camera gets from the block's first sample), per sample
     rho = np.zeros(K)
     for j in range(J):
-        for kb in range(starts[j], starts[j + 1], 8):
+        for kb in range(starts[j], starts[j + 1], BLOCK):
             r = 0.0
-            for k in range(kb, min(kb + 8, starts[j + 1])):
+            for k in range(kb, min(kb + BLOCK, starts[j + 1])):
                 d0, d1, d2 = C[k, 0] - C[kb, 0], C[k, 1] - C[kb, 1], C[k, 2] - C[kb, 2]
                 r = max(r, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
             rho[kb] = r
@@ -357,7 +357,7 @@ def _occlusions(C, starts, points, valid, allowed, R, t, c0, h, centre_w, radius
             block = 0  # the current time block: 0 not looked at, 1 open, 2 clear
             done = False
             for k in range(k0, k1):
-                if (k - k0) % 8 == 0:
+                if (k - k0) % BLOCK == 0:
                     block = 0
                     kb = k
                 # 1. the axis C_k → centroid against the part's bounding sphere
