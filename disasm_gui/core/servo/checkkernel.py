@@ -21,8 +21,9 @@ first hit:
 
 Numba is imported and the functions compiled (or read from numba's on-disk cache) by
 ``load()``, at the first check that needs it, as ``kernel.load()`` does for the servo
-kernel. Without numba, or when it fails, ``load()`` is False and offenders.py runs its numpy
-checks (the same results: the tests compare both).
+kernel. Without numba, when it fails, or where numba cannot cache them (a frozen app),
+``load()`` is False and offenders.py runs its numpy checks (the same results: the tests
+compare both).
 """
 
 from __future__ import annotations
@@ -59,10 +60,10 @@ def load() -> bool:
         import numba
 
         def jit(f):
-            try:  # an on-disk cache next to this file; none where there is no place (a frozen app)
-                return numba.njit(cache=True, nogil=True)(f)
-            except RuntimeError:
-                return numba.njit(nogil=True)(f)
+            # numba's on-disk cache (next to this file, or the user's cache folder); where it
+            # has no place (a frozen app: RuntimeError) the numpy checks run instead, since
+            # compiling these in every process (~3 s) would cost more than they save
+            return numba.njit(cache=True, nogil=True)(f)
 
         g = globals()
         g["_depth"] = jit(_depth)  # the callee first: numba binds it
