@@ -381,13 +381,13 @@ def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> li
                 if key not in target or hit < target[key]:
                     target[key] = hit
     names = [s.link for s in links] + [CAMERA]
-    out = []
-    for j, group in enumerate(wanted):
-        row = {}
-        for o in group:
-            a, b = occ.get((j, index[o.id])), col.get((j, index[o.id]))
-            row[o.id] = (None if a is None else Occlusion(*a), None if b is None else Collision(b[0], names[b[1]]))
-        out.append(row)
+    out = [{o.id: (None, None) for o in group} for group in wanted]
+    for (j, m), a in occ.items():  # (the checks found hits only where allowed: in wanted[j])
+        oid = obstacles[m].id
+        out[j][oid] = (Occlusion(*a), out[j][oid][1])
+    for (j, m), b in col.items():
+        oid = obstacles[m].id
+        out[j][oid] = (out[j][oid][0], Collision(b[0], names[b[1]]))
     return out
 
 
@@ -606,7 +606,6 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
     world boxes per shape over the sweep, then per sample, cull; Coal decides, in sample
     order and shape order (the camera last), until the first hit."""
     geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
-    names = [s.link for s in links] + [CAMERA]
     los = np.array([s.lo for s in links] + [_CAMERA_LO])
     his = np.array([s.hi for s in links] + [_CAMERA_HI])
     # each shape's world box per sample from its bounding sphere (centre R·c + t, radius |e|):
