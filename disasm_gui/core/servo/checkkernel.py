@@ -33,6 +33,8 @@ import math
 
 import numpy as np
 
+from .robotgeometry import joint_motion
+
 _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
 
@@ -93,9 +95,6 @@ def _warm_up() -> None:
 # forward kinematics: the link shapes' bounding-sphere centres
 
 
-_AXES = {"RX": (1, 0, 0), "RY": (0, 1, 0), "RZ": (0, 0, 1), "PX": (1, 0, 0), "PY": (0, 1, 0), "PZ": (0, 0, 1)}
-
-
 def joint_model(robot):
     """(parents, kinds, axes, q_index, placements) of the robot's joints for
     ``shape_centres``, or None when one is neither revolute nor prismatic (the types
@@ -110,13 +109,10 @@ def joint_model(robot):
     placements[0] = np.eye(4)
     for j in range(1, nj):
         joint = model.joints[j]
-        name = joint.shortname().replace("JointModel", "")
-        if name in ("RevoluteUnaligned", "PrismaticUnaligned"):
-            axis = np.array(joint.extract().axis, dtype=float)
-        elif name in _AXES:
-            axis = np.array(_AXES[name], dtype=float)
-        else:
+        motion = joint_motion(joint)
+        if motion is None:
             return None
+        name, axis = motion
         if name.startswith("R"):
             kinds[j] = REVOLUTE
             axis = axis / np.linalg.norm(axis)

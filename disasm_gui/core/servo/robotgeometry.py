@@ -176,6 +176,21 @@ def _link_of_joint(model, joint: int) -> str:
     return model.names[joint]
 
 
+_AXES = {"RX": (1, 0, 0), "RY": (0, 1, 0), "RZ": (0, 0, 1), "PX": (1, 0, 0), "PY": (0, 1, 0), "PZ": (0, 0, 1)}
+
+
+def joint_motion(joint):
+    """(type name, axis) of a Pinocchio joint that is revolute or prismatic about any axis
+    ("RZ", "RevoluteUnaligned", "PX", …; the axis as in the joint's frame, not normalised),
+    or None for another type."""
+    name = joint.shortname().replace("JointModel", "")
+    if name in ("RevoluteUnaligned", "PrismaticUnaligned"):
+        return name, np.array(joint.extract().axis, dtype=float)
+    if name in _AXES:
+        return name, np.array(_AXES[name], dtype=float)
+    return None
+
+
 def joint_poses(robot: RobotModel, Q) -> np.ndarray:
     """World poses (N, njoints, 4, 4) of every Pinocchio joint frame for joint vectors Q (N, n)
     (joint 0 is the fixed base: the identity). Revolute and prismatic joints (any axis) are
@@ -188,16 +203,12 @@ def joint_poses(robot: RobotModel, Q) -> np.ndarray:
     N = Q.shape[0]
     out = np.empty((N, model.njoints, 4, 4))
     out[:, 0] = np.eye(4)
-    axes = {"RX": (1, 0, 0), "RY": (0, 1, 0), "RZ": (0, 0, 1), "PX": (1, 0, 0), "PY": (0, 1, 0), "PZ": (0, 0, 1)}
     for j in range(1, model.njoints):
         joint = model.joints[j]
-        name = joint.shortname().replace("JointModel", "")
-        if name in ("RevoluteUnaligned", "PrismaticUnaligned"):
-            axis = np.array(joint.extract().axis, dtype=float)
-        elif name in axes:
-            axis = np.array(axes[name], dtype=float)
-        else:
+        motion = joint_motion(joint)
+        if motion is None:
             return _joint_poses_pinocchio(model, Q)
+        name, axis = motion
         q = Q[:, joint.idx_q]
         # X = parent pose · joint placement (one 2-D product for all N), then X · motion(q):
         # a rotation exp(q [axis]×) = I + sin q K + (1 − cos q) K², or a translation q·axis
