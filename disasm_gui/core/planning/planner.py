@@ -515,13 +515,54 @@ class Search:
                 preds[i].append(conditional_removal(p))
             return i
 
+        choice_rows = []
         for y, choice in choices:
-            rows = tuple(tuple(conditional_removal(z) for z in dict.fromkeys(option)) for option in choice)
+            rows = [[conditional_removal(z) for z in dict.fromkeys(option)] for option in choice]
             i = len(nodes)
             nodes.append(("c", y, 0, 0, True))
-            preds.append(sorted({v for row in rows for v in row}))
-            options[i] = rows
+            preds.append([])
+            choice_rows.append((i, rows))
             preds[node_of[("x", y)]].append(i)
+        # union nodes: a union k crossing a removal node's item y, open in E, that several
+        # items could separate is separated (with one of their tools) by the time y comes
+        # out, after the fasteners holding every one of them: before y's successors
+        union_of = {}
+        later = {}  # removal node -> the union nodes that come no later than it
+        for (kind, y), i in list(node_of.items()):
+            if kind != "x":
+                continue
+            w = r.workpiece_above(E, y)
+            for k, o in r.touching[y]:
+                if r.workpiece(E, o) != w:
+                    continue
+                movers = self._movers_in(k, w)
+                if len(movers) < 2:
+                    continue  # y alone: in y's own tools
+                u = union_of.get(k)
+                if u is None:
+                    some, common = 0, -1
+                    for x in movers:
+                        some |= _mask(r.union_costs(k, x))
+                        common &= r.holding[x]
+                    if not some:
+                        continue
+                    u = union_of[k] = len(nodes)
+                    nodes.append(("u", k, some, 0, nodes[i][4]))
+                    preds.append([node_of[("f", j)] for j in bits(common) if ("f", j) in node_of])
+                elif nodes[i][4] and not nodes[u][4]:
+                    nodes[u] = nodes[u][:4] + (True,)
+                later.setdefault(i, []).append(u)
+        if later:
+            for v in range(len(nodes)):
+                if nodes[v][0] != "u":
+                    preds[v].extend(u for p in list(preds[v]) for u in later.get(p, ()))
+            for _i, rows in choice_rows:
+                for row in rows:
+                    row.extend(u for p in list(row) for u in later.get(p, ()))
+        for i, rows in choice_rows:
+            rows = tuple(tuple(dict.fromkeys(row)) for row in rows)
+            options[i] = rows
+            preds[i] = sorted({v for row in rows for v in row})
         # topological order (depth first); a cycle means no bound from here
         order, state = [], [0] * len(nodes)
         for start in range(len(nodes)):
