@@ -335,6 +335,7 @@ class Search:
         self.chain_memo = {}
         self.choices_memo = {}
         self.chain_fasteners = {}
+        self.hits_memo = {}
         self.choice_span = {}
         self.f_cheapest = {}
         self.pair_rows = {}
@@ -432,8 +433,8 @@ class Search:
         precedence order every completion respects (a DAG, topologically sorted):
 
         - a fastener node per required fastener (its tool when it has only one);
-        - a removal node per landmark item y: the tools y's removal must use, one per union
-          only y can still separate that has only one usable tool for y;
+        - a removal node per landmark item y: the tools of the unions only y can still
+          separate (each needs one of its usable tools for y);
         - edges: a holding fastener of y before y's removal; a subassembly's removal before
           its members' removals and before undoing fasteners that are its members; an item
           that must carry a closer (or the far end of a stuck union) away before y;
@@ -441,11 +442,16 @@ class Search:
           must go before y), before y's removal: its options are the removal nodes of each
           option's items, *conditional* nodes (done only when that option is taken), each
           after its holding fasteners (conditional fastener nodes when not required) and
-          its parent's removal (conditional when the parent is not a landmark).
+          its parent's removal (conditional when the parent is not a landmark);
+        - a union node per union open in E that crosses a removal node's item y and that
+          several items could separate: it is separated (one of their tools) after the
+          fasteners holding every one of them and before y's successors; with several such
+          unions, a group node for them (after the fasteners common to all).
 
-        Returns (nodes, preds, options): nodes[i] = (kind, index, some, forced, required)
-        with kind "f", "x" or "c", ``some`` the mask of tools one of which it must use (0:
-        none known), ``forced`` the mask of tools a removal must each use and
+        Returns (nodes, preds, options): nodes[i] = (kind, index, some, hits, required)
+        with kind "f", "x", "c" (choice), "u" (union) or "g" (group), ``some`` the mask of
+        the tools it may use (0: none known), ``hits`` None when it uses one of them, else
+        the least sets of tools it must mount with their change costs (``_hits``), and
         ``required`` whether every completion does it; preds[i] = node indices that come
         before i; options[i] = per option of a choice node, the node indices of its items.
         None when the precedences form a cycle (then no bound is taken from them)."""
@@ -459,7 +465,7 @@ class Search:
         nodes = []
         for j in bits(fmask):
             node_of[("f", j)] = len(nodes)
-            nodes.append(("f", j, _mask(r.fcosts[j]), 0, True))
+            nodes.append(("f", j, _mask(r.fcosts[j]), None, True))
         for y in bits(L):
             node_of[("x", y)] = len(nodes)
             nodes.append(("x", y, *self._removal_tools(E, y), True))
@@ -508,7 +514,7 @@ class Search:
             if ("f", j) in node_of:
                 return node_of[("f", j)]
             i = node_of[("f", j)] = len(nodes)
-            nodes.append(("f", j, _mask(r.fcosts[j]), 0, False))
+            nodes.append(("f", j, _mask(r.fcosts[j]), None, False))
             preds.append([])
             p = r.fparent[j]
             if p != ROOT and not E >> p & 1:
@@ -519,7 +525,7 @@ class Search:
         for y, choice in choices:
             rows = [[conditional_removal(z) for z in dict.fromkeys(option)] for option in choice]
             i = len(nodes)
-            nodes.append(("c", y, 0, 0, True))
+            nodes.append(("c", y, 0, None, True))
             preds.append([])
             choice_rows.append((i, rows))
             preds[node_of[("x", y)]].append(i)
@@ -547,14 +553,32 @@ class Search:
                     if not some:
                         continue
                     u = union_of[k] = len(nodes)
-                    nodes.append(("u", k, some, 0, nodes[i][4]))
+                    nodes.append(("u", k, some, None, nodes[i][4]))
                     preds.append([node_of[("f", j)] for j in bits(common) if ("f", j) in node_of])
                 elif nodes[i][4] and not nodes[u][4]:
                     nodes[u] = nodes[u][:4] + (True,)
                 later.setdefault(i, []).append(u)
+        # a group node per removal node with several union nodes: they all come after the
+        # fasteners common to their own, and each uses one of its tools
+        for i, us in list(later.items()):
+            if len(us) < 2:
+                continue
+            hits = self._hits([nodes[u][2] for u in us])
+            if hits is None:
+                continue
+            common = set(preds[us[0]])
+            for u in us[1:]:
+                common &= set(preds[u])
+            some = 0
+            for u in us:
+                some |= nodes[u][2]
+            g = len(nodes)
+            nodes.append(("g", nodes[i][1], some, hits, nodes[i][4]))
+            preds.append(sorted(common))
+            us.append(g)
         if later:
             for v in range(len(nodes)):
-                if nodes[v][0] != "u":
+                if nodes[v][0] not in ("u", "g"):
                     preds[v].extend(u for p in list(preds[v]) for u in later.get(p, ()))
             for _i, rows in choice_rows:
                 for row in rows:
@@ -607,29 +631,58 @@ class Search:
         return got
 
     def _removal_tools(self, E: int, y: int) -> tuple:
-        """(some, forced) of y's removal from E: the tools of the unions only y can still
-        separate (one of them is used), and those of them with a single usable tool."""
+        """(some, hits) of y's removal from E: the tools of the unions only y can still
+        separate, and the ways of using one tool of each (``_hits``; None: one of
+        ``some`` is all that is known)."""
         r = self.rules
         w = r.workpiece_above(E, y)
-        forced = some = 0
+        some = 0
+        sets = []
         for k, o in r.touching[y]:
             if r.workpiece(E, o) != w:
                 continue
             if self._movers_in(k, w) == (y,):
                 usable = _mask(r.union_costs(k, y))
                 some |= usable
-                if usable & (usable - 1) == 0:
-                    forced |= usable
-        return some, forced
+                sets.append(usable)
+        return some, self._hits(sets)
+
+    def _hits(self, sets):
+        """The least tool sets H meeting every mask of ``sets`` (operations that must each use
+        one of their tools), as ((H, Σ change costs of H), ...); None when one tool of their
+        union would do (a single operation's knowledge)."""
+        sets = [m for m in set(sets) if m]
+        sets = tuple(sorted(m for m in sets if not any(o != m and o & m == o for o in sets)))
+        if len(sets) < 2:
+            return None
+        got = self.hits_memo.get(sets)
+        if got is None:
+            union = 0
+            for m in sets:
+                union |= m
+            tools = bits(union)
+            change = self.rules.change
+            found = []
+            for pick in range(1, 1 << len(tools)):
+                H = 0
+                for i, t in enumerate(tools):
+                    if pick >> i & 1:
+                        H |= 1 << t
+                if all(H & m for m in sets) and not any(G & H == G for G, _c in found):
+                    found.append((H, math.fsum(change[t] for t in bits(H))))
+            # keep the minimal ones (found in order of pick, so a subset may come later)
+            got = tuple((H, c) for H, c in found if not any(G != H and G & H == G for G, _ in found))
+            self.hits_memo[sets] = got
+        return got
 
     def change_bound(self, E: int, Fr: int, m: int) -> float:
         """A lower bound of the tool-change cost every completion from (E, Fr, m) pays,
         from the dearest chain of operations in precedence order (``_chain_graph``).
         Along a chain, the DP keeps the set of tools the last operation may have used
         (the mounted tool at the start): an operation that must use one of its tools pays
-        the cheapest of their change costs unless the set meets them; a removal that must
-        use several tools (``forced``) mounts each of them, less the dearest one that may
-        be on already. Interleaving other operations cannot remove those changes, so
+        the cheapest of their change costs unless the set meets them; a removal or a group
+        that must use several tools mounts each tool of one of its least sets (``hits``),
+        less the dearest one that may be on already. Interleaving other operations cannot remove those changes, so
         every chain's count is a lower bound and so is the largest. A conditional node's
         chains count only through a choice: for each value v, the tools the last operation
         may be are the union, over the options, of those of each option's chains worth at
@@ -642,7 +695,7 @@ class Search:
         start = 0 if m < 0 else 1 << m
         best = []  # per node: {mask of the tools the last one may be: the dearest chain's bound}
         top = 0.0
-        for i, (kind, index, some, forced, required) in enumerate(nodes):
+        for i, (kind, index, some, hits, required) in enumerate(nodes):
             if kind == "c":
                 out = _either(tuple(_merged(best, row) for row in options[i]))
                 for v in out.values():
@@ -658,18 +711,15 @@ class Search:
                 best.append(into)
                 continue
             out = dict(into)  # chains that skip this node
-            if forced:
-                total = math.fsum(change[t] for t in bits(forced))
-            else:
+            if hits is None:
                 cheapest = min(change[t] for t in bits(some))
             for S, v in into.items():
-                if forced:
-                    # every forced tool is mounted here; one of them may be on already
-                    kept = [change[t] for t in bits(S & forced)]
-                    c = total - (max(kept) if kept else 0.0)
-                else:
+                if hits is None:
                     # one of the node's tools: a change unless the last tool may be one
                     c = 0.0 if S & some else cheapest
+                else:
+                    # the tools of one way H are each mounted here; one may be on already
+                    c = min(cost - max((change[t] for t in bits(H & S)), default=0.0) for H, cost in hits)
                 if v + c > out.get(some, -1.0):
                     out[some] = v + c
                     if required and v + c > top:
