@@ -448,12 +448,12 @@ class Search:
           fasteners holding every one of them and before y's successors; with several such
           unions, a group node for them (after the fasteners common to all).
 
-        Returns (nodes, preds, options): nodes[i] = (kind, index, some, hits, required)
-        with kind "f", "x", "c" (choice), "u" (union) or "g" (group), ``some`` the mask of
+        Returns (nodes, preds, options): nodes[i] = (kind, index, some, hits, required,
+        cheapest) with kind "f", "x", "c" (choice), "u" (union) or "g" (group), ``some`` the mask of
         the tools it may use (0: none known), ``hits`` None when it uses one of them, else
         the least sets of tools it must mount with their change costs (``_hits``), and
-        ``required`` whether every completion does it; preds[i] = node indices that come
-        before i; options[i] = per option of a choice node, the node indices of its items.
+        ``required`` whether every completion does it, ``cheapest`` the least change cost of
+        ``some``'s tools; preds[i] = node indices that come before i; options[i] = per option of a choice node, the node indices of its items.
         None when the precedences form a cycle (then no bound is taken from them)."""
         got = self.chain_memo.get(E, False)
         if got is not False:
@@ -577,12 +577,19 @@ class Search:
             preds.append(sorted(common))
             us.append(g)
         if later:
+            # a join node per such removal node: after it and its union (and group) nodes;
+            # what followed the removal node follows the join
+            join = {}
+            for i, us in later.items():
+                j = join[i] = len(nodes)
+                nodes.append(("j", nodes[i][1], 0, None, False))
+                preds.append([i, *us])
             for v in range(len(nodes)):
-                if nodes[v][0] not in ("u", "g"):
-                    preds[v].extend(u for p in list(preds[v]) for u in later.get(p, ()))
+                if nodes[v][0] not in ("u", "g", "j"):
+                    preds[v] = [join.get(p, p) for p in preds[v]]
             for _i, rows in choice_rows:
                 for row in rows:
-                    row.extend(u for p in list(row) for u in later.get(p, ()))
+                    row[:] = [join.get(p, p) for p in row]
         for i, rows in choice_rows:
             rows = tuple(tuple(dict.fromkeys(row)) for row in rows)
             options[i] = rows
@@ -611,7 +618,10 @@ class Search:
                     state[v] = 2
                     order.append(v)
         pos = {v: i for i, v in enumerate(order)}
-        got = (tuple(nodes[v] for v in order), tuple(tuple(pos[u] for u in preds[v]) for v in order),
+        change = r.change
+        got = (tuple(nodes[v][:4] + (nodes[v][4], min((change[t] for t in bits(nodes[v][2])), default=0.0))
+                     for v in order),
+               tuple(tuple(pos[u] for u in preds[v]) for v in order),
                {pos[v]: tuple(tuple(pos[u] for u in row) for row in rows) for v, rows in options.items()})
         self.chain_memo[E] = got
         return got
@@ -624,7 +634,7 @@ class Search:
             graph = self._chain_graph(E)
             got = 0
             if graph is not None:
-                for kind, index, _some, _forced, required in graph[0]:
+                for kind, index, _some, _hits, required, _cheapest in graph[0]:
                     if kind == "f" and not required:
                         got |= 1 << index
             self.chain_fasteners[E] = got
@@ -695,7 +705,7 @@ class Search:
         start = 0 if m < 0 else 1 << m
         best = []  # per node: {mask of the tools the last one may be: the dearest chain's bound}
         top = 0.0
-        for i, (kind, index, some, hits, required) in enumerate(nodes):
+        for i, (kind, index, some, hits, required, cheapest) in enumerate(nodes):
             if kind == "c":
                 out = _either(tuple(_merged(best, row) for row in options[i]))
                 for v in out.values():
@@ -711,8 +721,6 @@ class Search:
                 best.append(into)
                 continue
             out = dict(into)  # chains that skip this node
-            if hits is None:
-                cheapest = min(change[t] for t in bits(some))
             for S, v in into.items():
                 if hits is None:
                     # one of the node's tools: a change unless the last tool may be one
@@ -1244,10 +1252,25 @@ class Search:
         if result is None:
             return
         cost, actions, proven, lower = result
-        self.free_lower = cost if proven else lower
+        self.free_lower = self._free_bound(cost if proven else lower)
         better = retool(self.rules, actions, self.start)
         if better is not None:
             self._offer(better)
+
+    def _free_bound(self, free: float) -> float:
+        """A lower bound of the real optimum from ``free``, one of the optimum with changes
+        made free: a completion using the tools S costs at least max(free, ops[S]) for its
+        operations and max(S's changes, the chains') for its changes, minimised over S."""
+        E, Fr, m = self.start
+        fmask, _umask, _L, extra, uvec = self.required(E)
+        vec = self.zero_row.copy()
+        for j in bits(fmask & ~Fr):
+            vec += self._fastener_row(j)
+        ops = vec + uvec + (self._choice_cost(extra, Fr) if extra else 0.0)
+        changes = self.change_rows[m]
+        if self.use_chains:
+            changes = np.maximum(changes, self.change_bound(E, Fr, m))
+        return max(free, float(np.min(np.maximum(ops, free) + changes)))
 
     def run(self):
         """Returns (cost, actions, optimal, lower bound)."""
