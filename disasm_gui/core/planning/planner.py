@@ -38,7 +38,7 @@ is mounted (any tool, when no change costs anything) is unfastened at once; a la
 item with no union left to separate is extracted at once. When no change costs
 anything, states do not remember the mounted tool.
 
-Anytime: a greedy dive and a short weighted A* (f = g + 5h) give a first plan; with
+Anytime: a greedy dive and a weighted A* (f = g + 2h) give a first plan; with
 change costs, first the plan with changes made free (a quarter of the time), whose
 order is then given its cheapest tools (``retool``, done to every incumbent) and whose
 cost bounds the real optimum from below. The A* then prunes with the incumbent. When
@@ -80,9 +80,9 @@ from .rules import (
 MAX_HEURISTIC_TOOLS = 12
 DIVE_EVERY = 3000  # expansions between greedy dives
 TEARDOWN_PER_ENTRY = 7e-7  # s to free one open-list entry with its table rows (measured)
-WEIGHT = 5.0  # the weighted A* that looks for a good first plan ...
-WEIGHTED_BUDGET = 20000  # ... expands at most this many states
-WEIGHTED_SHARE = 0.1  # ... within this share of the time limit
+WEIGHT = 2.0  # the weighted A* that looks for a good first plan ...
+WEIGHTED_BUDGET = 60000  # ... expands at most this many states
+WEIGHTED_SHARE = 0.3  # ... within this share of the time limit
 REPORT_EVERY = 0.25  # s between progress reports to a task state
 FREE_SHARE = 0.25  # with tool changes on, the free-changes plan first gets this share
 TOL = 1e-9
