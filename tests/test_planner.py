@@ -793,3 +793,34 @@ def test_retool_gives_a_fixed_order_its_cheapest_tools(seed):
             layer = nxt
         assert close(got[0], min(layer.values()))
         assert got[0] <= plan.total_cost + 1e-9
+
+
+def test_chain_graphs_leave_no_reference_cycles():
+    """The search holds Python's GC off, so whatever its bounds build must be freed by
+    reference counts: the tool-change chain graphs of many states leave no cyclic garbage
+    (nested closures calling each other once kept every graph's lists alive, which grew the
+    memory and made the final collection overrun the time limit)."""
+    import gc
+
+    product = generate_modular_product(60, 3)
+    servo = random_servo_table(product, 3, inf_share=0.0)
+    rules = Rules(product, servo)
+    target = [c for c in product.component_ids() if c.startswith("part")][-1]
+    search = Search(rules, rules.target_index(target), rules.state_bits(None), 10.0)
+    states = [search.start]
+    for _ in range(3):
+        states += [(nE, nFr, nm) for _c, nE, nFr, nm, _a in search.successors(*states[-1])]
+    gc.collect()
+    gc.disable()
+    try:
+        built = 0
+        for E, Fr, m in states:
+            search.chain_memo.clear()
+            search.required(E)
+            if search._chain_graph(E) is not None:
+                built += 1
+        search.chain_memo.clear()
+        assert built > 0
+        assert gc.collect() == 0
+    finally:
+        gc.enable()

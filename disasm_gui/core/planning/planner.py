@@ -493,37 +493,10 @@ class Search:
                 preds[node_of[("f", j)]].append(node_of[("x", p)])
         options = {}
 
-        def conditional_removal(z):
-            """The node of z's removal: a landmark's, or a conditional one (with its parent's
-            removal and its holding fasteners before it)."""
-            if ("x", z) in node_of:
-                return node_of[("x", z)]
-            i = node_of[("x", z)] = len(nodes)
-            nodes.append(("x", z, *self._removal_tools(E, z), False))
-            preds.append([])
-            before = []
-            p = r.parent[z]
-            if p != ROOT and not E >> p & 1:
-                before.append(conditional_removal(p))
-            for j in bits(r.holding[z]):
-                before.append(conditional_fastener(j))
-            preds[i].extend(before)
-            return i
-
-        def conditional_fastener(j):
-            if ("f", j) in node_of:
-                return node_of[("f", j)]
-            i = node_of[("f", j)] = len(nodes)
-            nodes.append(("f", j, _mask(r.fcosts[j]), None, False))
-            preds.append([])
-            p = r.fparent[j]
-            if p != ROOT and not E >> p & 1:
-                preds[i].append(conditional_removal(p))
-            return i
-
         choice_rows = []
         for y, choice in choices:
-            rows = [[conditional_removal(z) for z in dict.fromkeys(option)] for option in choice]
+            rows = [[self._conditional_removal(E, z, nodes, preds, node_of) for z in dict.fromkeys(option)]
+                    for option in choice]
             i = len(nodes)
             nodes.append(("c", y, 0, None, True))
             preds.append([])
@@ -625,6 +598,39 @@ class Search:
                {pos[v]: tuple(tuple(pos[u] for u in row) for row in rows) for v, rows in options.items()})
         self.chain_memo[E] = got
         return got
+
+    def _conditional_removal(self, E: int, z: int, nodes: list, preds: list, node_of: dict) -> int:
+        """The node of z's removal in ``_chain_graph``'s lists: a landmark's, or a new
+        conditional one with its parent's removal and its holding fasteners before it.
+        (Methods, not closures: two closures calling each other form a reference cycle
+        that keeps every graph's lists alive while the search holds the GC off.)"""
+        if ("x", z) in node_of:
+            return node_of[("x", z)]
+        r = self.rules
+        i = node_of[("x", z)] = len(nodes)
+        nodes.append(("x", z, *self._removal_tools(E, z), False))
+        preds.append([])
+        before = []
+        p = r.parent[z]
+        if p != ROOT and not E >> p & 1:
+            before.append(self._conditional_removal(E, p, nodes, preds, node_of))
+        for j in bits(r.holding[z]):
+            before.append(self._conditional_fastener(E, j, nodes, preds, node_of))
+        preds[i].extend(before)
+        return i
+
+    def _conditional_fastener(self, E: int, j: int, nodes: list, preds: list, node_of: dict) -> int:
+        """The node of unfastening j (``_conditional_removal``'s fasteners)."""
+        if ("f", j) in node_of:
+            return node_of[("f", j)]
+        r = self.rules
+        i = node_of[("f", j)] = len(nodes)
+        nodes.append(("f", j, _mask(r.fcosts[j]), None, False))
+        preds.append([])
+        p = r.fparent[j]
+        if p != ROOT and not E >> p & 1:
+            preds[i].append(self._conditional_removal(E, p, nodes, preds, node_of))
+        return i
 
     def _chain_fasteners(self, E: int) -> int:
         """The mask of the conditional fastener nodes of ``_chain_graph(E)``: whether they
