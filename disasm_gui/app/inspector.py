@@ -275,6 +275,9 @@ class Inspector(QScrollArea):
         self.refresh()
 
     def _on_change(self, change):
+        if change.kind == "saved":  # the file shown, and file names a Save As rewrote
+            self.refresh()
+            return
         if change.kind not in ("edit", "servo"):
             return
         if self.item_id in change.renamed:

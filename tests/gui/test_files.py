@@ -68,6 +68,26 @@ def test_save_as_and_recent_files(make_window, tmp_path, prompter, settings):
     assert [a.text() for a in w.recent_menu.actions()][:2] == ["box.yaml", "minimal.yaml"]
 
 
+def test_save_as_elsewhere_keeps_the_meshes_and_says_so(make_window, tmp_path, prompter):
+    """Save As into another folder rewrites the relative mesh name to find the same file
+    (core: tests/test_save_as_paths.py); the status bar says so and the inspector shows the
+    new file."""
+    (tmp_path / "a").mkdir()
+    path = copy_of(tmp_path / "a", "desktop_pc.yaml")
+    w = make_window(path)
+    w.inspector.show_item(None)
+    assert str(path) in w.inspector.summary.text()
+    out = tmp_path / "b" / "pc.yaml"
+    out.parent.mkdir()
+    prompter.save_answer = str(out)
+    assert w.save_as()
+    assert w.document.product.component("chassis").shape.mesh == "../a/meshes/desktop_pc_chassis.stl"
+    message = w.statusBar().currentMessage()
+    assert "1 file name(s) rewritten" in message and "../a/meshes/desktop_pc_chassis.stl" in message
+    assert str(out) in w.inspector.summary.text() and str(path) not in w.inspector.summary.text()
+    assert load_product(out).component("chassis").shape.mesh == "../a/meshes/desktop_pc_chassis.stl"
+
+
 def test_new_document_is_untitled_and_save_asks_for_a_path(make_window, tmp_path, prompter):
     w = make_window(products_dir() / "minimal.yaml")
     w.act_new.trigger()
