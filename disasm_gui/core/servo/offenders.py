@@ -142,7 +142,7 @@ class Obstacle:
     hi: np.ndarray
     box: bool  # one box: the separating-axis depths are exact, no Coal call needed
     key: str  # hash of what the checks against it depend on (shape and pose)
-    parts: tuple = ()  # its pieces as _Part, for the checks (made once, by product_obstacles)
+    parts: tuple  # its pieces as _Part, for the checks (made once, here)
 
 
 class ObstacleError(ValueError):
@@ -192,7 +192,7 @@ def product_obstacles(product: Product, base_dir=None) -> list:
                        _mesh_stamp(shape, base_dir), list(item.pose.xyz), list(item.pose.rpy)])
         box = len(pieces) == 1 and isinstance(pieces[0], coal.Box)
         pose = item.pose.matrix()
-        parts = tuple(_part_of(piece, pose, b[0], b[1]) for piece, b in zip(pieces, boxes))
+        parts = tuple(_part(piece, pose, b[0], b[1]) for piece, b in zip(pieces, boxes))
         out.append(Obstacle(item.id, pieces, pose, lo, hi, box, key, parts))
     return out
 
@@ -360,7 +360,7 @@ def check_sweep(sweep: Sweep, links: list, wanted: list, tolerance: float) -> li
                 obstacles.append(o)
     parts, owner = [], []
     for m, o in enumerate(obstacles):
-        for part in o.parts or tuple(_part(o, piece) for piece in o.pieces):
+        for part in o.parts:
             parts.append(part)
             owner.append(m)
     owner = np.array(owner, dtype=int)
@@ -402,12 +402,8 @@ class _Part:
     box: bool  # the piece is its bounding box (a box, or a hull of its 8 corners)
 
 
-def _part(ob: Obstacle, piece) -> _Part:
-    lo, hi = _local_box(piece)
-    return _part_of(piece, ob.pose, lo, hi)
-
-
-def _part_of(piece, pose, lo, hi) -> _Part:
+def _part(piece, pose, lo, hi) -> _Part:
+    """One convex piece placed at ``pose`` with its local box [lo, hi]."""
     exact = isinstance(piece, coal.Box)
     if not exact and type(piece).__name__.startswith("Convex"):
         pts = np.array(piece.points(), dtype=float).reshape(-1, 3)
@@ -447,12 +443,9 @@ def _occlusions(sweep: Sweep, obstacles: list, allowed: np.ndarray, T: float) ->
        order, until the first confirmed one.
     """
     C = sweep.camera_centres
-    lo = np.array([o.lo for o in obstacles])
-    hi = np.array([o.hi for o in obstacles])
-    poses = np.array([o.pose for o in obstacles])
+    lo, hi, poses = _part_arrays(obstacles)
     R, t = poses[:, :3, :3], poses[:, :3, 3]
-    centre_w = (R @ ((lo + hi) / 2)[:, :, None])[:, :, 0] + t  # (M, 3)
-    radius = np.linalg.norm(hi - lo, axis=1) / 2
+    centre_w, radius = _part_spheres(lo, hi, R, t)  # (M, 3), (M,)
     counts = sweep.valid.sum(1)
     pbar_j = (sweep.points * sweep.valid[..., None]).sum(1) / np.maximum(counts, 1)[:, None]  # (J, 3)
     spread = np.where(sweep.valid, np.sqrt(((sweep.points - pbar_j[:, None]) ** 2).sum(-1)), 0.0)
@@ -605,9 +598,7 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
     """(j, m) -> the first (sample, shape index) of trajectory j colliding with part m:
     world boxes per shape over the sweep, then per sample, cull; Coal decides, in sample
     order and shape order (the camera last), until the first hit."""
-    geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
-    los = np.array([s.lo for s in links] + [_CAMERA_LO])
-    his = np.array([s.hi for s in links] + [_CAMERA_HI])
+    geoms, los, his = _moving_shapes(links)
     # each shape's world box per sample from its bounding sphere (centre R·c + t, radius |e|):
     # looser than the rotated box, and cheap
     c = (los + his) / 2
@@ -615,8 +606,8 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
     P = sweep.shape_poses
     wc = P[..., :3, 3] + P[..., :3, 0] * c[None, :, 0:1] + P[..., :3, 1] * c[None, :, 1:2] + P[..., :3, 2] * c[None, :, 2:3]
     wlo, whi = wc - r, wc + r  # (K, L+1, 3)
-    olo, ohi = _world_boxes(np.array([o.pose for o in obstacles]),
-                            np.array([o.lo for o in obstacles]), np.array([o.hi for o in obstacles]))  # (M, 3)
+    lo, hi, poses = _part_arrays(obstacles)
+    olo, ohi = _world_boxes(poses, lo, hi)  # (M, 3)
     # shapes that never come near an obstacle over the whole sweep are out at once
     glo, ghi = wlo.min(0), whi.max(0)  # (L+1, 3)
     pair_ok = np.all((glo[:, None] <= ohi[None]) & (ghi[:, None] >= olo[None]), axis=-1)  # (L+1, M)
@@ -647,10 +638,25 @@ def _collisions(sweep: Sweep, links: list, obstacles: list, allowed: np.ndarray,
 
 
 def _part_arrays(parts: list) -> tuple:
+    """(lo, hi, poses) of the parts: their local boxes (M, 3) and world poses (M, 4, 4)."""
     lo = np.array([o.lo for o in parts])
     hi = np.array([o.hi for o in parts])
     poses = np.array([o.pose for o in parts])
     return lo, hi, poses
+
+
+def _part_spheres(lo, hi, R, t) -> tuple:
+    """World centres (M, 3) and radii (M,) of the spheres around the parts' boxes."""
+    return (R @ ((lo + hi) / 2)[:, :, None])[:, :, 0] + t, np.linalg.norm(hi - lo, axis=1) / 2
+
+
+def _moving_shapes(links: list) -> tuple:
+    """(Coal geometries, local box lows, local box highs) of the robot's link shapes and,
+    last, the camera's box."""
+    geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
+    los = np.array([s.lo for s in links] + [_CAMERA_LO])
+    his = np.array([s.hi for s in links] + [_CAMERA_HI])
+    return geoms, los, his
 
 
 def _occlusions_compiled(sweep: Sweep, parts: list, allowed: np.ndarray, T: float) -> dict:
@@ -660,8 +666,7 @@ def _occlusions_compiled(sweep: Sweep, parts: list, allowed: np.ndarray, T: floa
     lo, hi, poses = _part_arrays(parts)
     R, t = poses[:, :3, :3], poses[:, :3, 3]
     c0 = (lo + hi) / 2
-    centre_w = (R @ c0[:, :, None])[:, :, 0] + t
-    radius = np.linalg.norm(hi - lo, axis=1) / 2
+    centre_w, radius = _part_spheres(lo, hi, R, t)
     wlo, whi = _world_boxes(poses, lo, hi)
     is_box = np.array([o.box for o in parts])
     C = sweep.camera_centres
@@ -682,9 +687,7 @@ def _collisions_compiled(sweep: Sweep, links: list, parts: list, allowed: np.nda
     """``_collisions`` by the compiled loops (checkkernel.collision_candidates): the same
     bounding-sphere cull sample by sample; Coal decides the candidates in (trajectory,
     part, sample, shape) order, the first penetration > T of a pair being its hit."""
-    geoms = [s.geometry for s in links] + [_CAMERA_GEOMETRY]
-    los = np.array([s.lo for s in links] + [_CAMERA_LO])
-    his = np.array([s.hi for s in links] + [_CAMERA_HI])
+    geoms, los, his = _moving_shapes(links)
     radii = np.linalg.norm(his - los, axis=1) / 2
     lo, hi, poses = _part_arrays(parts)
     olo, ohi = _world_boxes(poses, lo, hi)
