@@ -330,7 +330,6 @@ class Search:
         self.zero_row = np.zeros(n_cols)
         self.f_rows = {}
         self.u_rows = {}
-        self.uw_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
         self.choices_memo = {}
@@ -394,23 +393,6 @@ class Search:
             row = self.u_rows[k] = self._movers_row(k, self.item_list)
         return row
 
-    def _union_row_in(self, k: int, w: int):
-        """As ``_union_row`` for union k with both ends in workpiece w: only items below w
-        on the two ends' lines can still separate it."""
-        key = (k, w)
-        row = self.uw_rows.get(key)
-        if row is None:
-            r = self.rules
-            movers = []
-            for end in r.uend[k]:
-                for x in (end, *r.anc[end]):
-                    if x == w:
-                        break
-                    if self.items >> x & 1 and not r.item_excluded[x]:
-                        movers.append(x)
-            row = self.uw_rows[key] = self._movers_row(k, movers)
-        return row
-
     def _movers_in(self, k: int, w: int) -> tuple:
         """The items that can still separate union k when both ends are in workpiece w."""
         key = (k, w)
@@ -449,11 +431,12 @@ class Search:
           unions, a group node for them (after the fasteners common to all).
 
         Returns (nodes, preds, options): nodes[i] = (kind, index, some, hits, required,
-        cheapest) with kind "f", "x", "c" (choice), "u" (union) or "g" (group), ``some`` the mask of
-        the tools it may use (0: none known), ``hits`` None when it uses one of them, else
-        the least sets of tools it must mount with their change costs (``_hits``), and
-        ``required`` whether every completion does it, ``cheapest`` the least change cost of
-        ``some``'s tools; preds[i] = node indices that come before i; options[i] = per option of a choice node, the node indices of its items.
+        cheapest) with kind "f", "x", "c" (choice), "u" (union), "g" (group) or "j" (join),
+        ``some`` the mask of the tools it may use (0: none known), ``hits`` None when it
+        uses one of them, else the least sets of tools it must mount with their change
+        costs (``_hits``), ``required`` whether every completion does it, ``cheapest`` the
+        least change cost of ``some``'s tools; preds[i] = node indices that come before i;
+        options[i] = per option of a choice node, the node indices of its items.
         None when the precedences form a cycle (then no bound is taken from them)."""
         got = self.chain_memo.get(E, False)
         if got is not False:
@@ -592,8 +575,7 @@ class Search:
                     order.append(v)
         pos = {v: i for i, v in enumerate(order)}
         change = r.change
-        got = (tuple(nodes[v][:4] + (nodes[v][4], min((change[t] for t in bits(nodes[v][2])), default=0.0))
-                     for v in order),
+        got = (tuple(nodes[v] + (min((change[t] for t in bits(nodes[v][2])), default=0.0),) for v in order),
                tuple(tuple(pos[u] for u in preds[v]) for v in order),
                {pos[v]: tuple(tuple(pos[u] for u in row) for row in rows) for v, rows in options.items()})
         self.chain_memo[E] = got
@@ -684,11 +666,10 @@ class Search:
                 for i, t in enumerate(tools):
                     if pick >> i & 1:
                         H |= 1 << t
+                # a subset of H has a smaller pick, so it came first: what is kept is minimal
                 if all(H & m for m in sets) and not any(G & H == G for G, _c in found):
                     found.append((H, math.fsum(change[t] for t in bits(H))))
-            # keep the minimal ones (found in order of pick, so a subset may come later)
-            got = tuple((H, c) for H, c in found if not any(G != H and G & H == G for G, _ in found))
-            self.hits_memo[sets] = got
+            got = self.hits_memo[sets] = tuple(found)
         return got
 
     def change_bound(self, E: int, Fr: int, m: int) -> float:
@@ -698,8 +679,9 @@ class Search:
         (the mounted tool at the start): an operation that must use one of its tools pays
         the cheapest of their change costs unless the set meets them; a removal or a group
         that must use several tools mounts each tool of one of its least sets (``hits``),
-        less the dearest one that may be on already. Interleaving other operations cannot remove those changes, so
-        every chain's count is a lower bound and so is the largest. A conditional node's
+        less the dearest one that may be on already. Interleaving other operations cannot
+        remove those changes, so every chain's count is a lower bound and so is the
+        largest. A conditional node's
         chains count only through a choice: for each value v, the tools the last operation
         may be are the union, over the options, of those of each option's chains worth at
         least v: whichever option is taken, such a chain is done."""
@@ -937,22 +919,25 @@ class Search:
             key = (fmask, E, m, Fr & self._chain_fasteners(E))
         h = self.h_memo.get(key)
         if h is None:
-            vec = self.vec_memo.get(fmask)
-            if vec is None:
-                vec = self.zero_row.copy()
-                for j in bits(fmask):
-                    vec += self._fastener_row(j)
-                self.vec_memo[fmask] = vec
-            ops = vec + uvec
-            if self.use_chains:
-                # a completion using the tools S pays at least ops[S] for its operations and,
-                # for its changes, both those of S's tools other than the mounted one and the
-                # changes some chain forces (``change_bound``, whatever the tools)
-                h = float(np.min(ops + np.maximum(self.change_rows[m], self.change_bound(E, Fr, m))))
-            else:
-                h = float(np.min(ops + self.change_rows[m]))
-            self.h_memo[key] = h
+            ops, changes = self._rows(fmask, E, uvec, m, Fr)
+            h = self.h_memo[key] = float(np.min(ops + changes))
         return h
+
+    def _rows(self, fmask: int, E: int, uvec, m: int, Fr: int) -> tuple:
+        """Per tool column S, lower bounds of the operations (the fasteners ``fmask`` and
+        the unions ``uvec``) and of the changes a completion using the tools S pays: those
+        of S's tools other than the mounted one m and, with change costs, the changes some
+        chain forces (``change_bound``, whatever the tools)."""
+        vec = self.vec_memo.get(fmask)
+        if vec is None:
+            vec = self.zero_row.copy()
+            for j in bits(fmask):
+                vec += self._fastener_row(j)
+            self.vec_memo[fmask] = vec
+        changes = self.change_rows[m]
+        if self.use_chains:
+            changes = np.maximum(changes, self.change_bound(E, Fr, m))
+        return vec + uvec, changes
 
     # --- transitions ------------------------------------------------------------------------
     def _removal_options(self, x: int, E: int, blocked: int = 0):
@@ -1145,7 +1130,7 @@ class Search:
         return actions
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
-             "required_memo", "choice_memo", "uw_rows", "movers_memo", "chain_memo", "choices_memo",
+             "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
              "chain_fasteners",
              "choice_span", "pair_rows")
 
@@ -1269,13 +1254,8 @@ class Search:
         operations and max(S's changes, the chains') for its changes, minimised over S."""
         E, Fr, m = self.start
         fmask, _umask, _L, extra, uvec = self.required(E)
-        vec = self.zero_row.copy()
-        for j in bits(fmask & ~Fr):
-            vec += self._fastener_row(j)
-        ops = vec + uvec + (self._choice_cost(extra, Fr) if extra else 0.0)
-        changes = self.change_rows[m]
-        if self.use_chains:
-            changes = np.maximum(changes, self.change_bound(E, Fr, m))
+        ops, changes = self._rows(fmask & ~Fr, E, uvec, m, Fr)
+        ops = ops + (self._choice_cost(extra, Fr) if extra else 0.0)
         return max(free, float(np.min(np.maximum(ops, free) + changes)))
 
     def run(self):
