@@ -121,3 +121,16 @@ def test_absolute_names_are_left_alone(tmp_path):
     doc.save(other / "x.yaml")
     assert doc.product.robot.urdf == absolute
     assert "robot.urdf" not in [w for w, _o, _n in doc.relocated]
+
+
+def test_a_bare_urdf_name_that_is_no_bundled_robot_is_a_file_name(tmp_path):
+    """A URDF name without '/' or '.urdf' is a bundled robot only when there is one by that
+    name (as loading reads it); otherwise it names a file and moves like the others."""
+    path = project(tmp_path)
+    shutil.copy(path.parent / "robots" / "arm.urdf", path.parent / "myarm")
+    doc = Document.open(path)
+    doc.product.robot.urdf = "myarm"
+    other = tmp_path / "other"
+    other.mkdir()
+    doc.save(other / "x.yaml")
+    assert doc.product.robot.urdf == "../work/myarm"

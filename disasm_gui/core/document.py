@@ -108,9 +108,7 @@ class Document:
         try:
             save_product(self.product, target)
         except BaseException:
-            refs = {where: put for where, _get, put in paths.file_references(self.product)}
-            for where, old, _new in moved:
-                refs[where](old)
+            paths.unrelocate(self.product, moved)
             raise
         self.relocated = moved
         self.path = target

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -43,36 +44,36 @@ def find_urdf(name: str, base_dir=None):
     file's folder ``base_dir``), or None when there is no such file."""
     if not name:
         return None
-    bundled = robots_dir() / f"{name}.urdf"
-    if "/" not in name and "\\" not in name and not name.endswith(".urdf") and bundled.is_file():
-        return bundled
+    if is_bundled_robot(name):
+        return robots_dir() / f"{name}.urdf"
     path = Path(name)
     if not path.is_absolute() and base_dir is not None:
         path = Path(base_dir) / path
     return path if path.is_file() else None
 
 
+def is_bundled_robot(name: str) -> bool:
+    """Whether ``robot.urdf`` names a bundled robot (a bare name with a file in
+    resources/robots/) rather than a file."""
+    return ("/" not in name and "\\" not in name and not name.endswith(".urdf")
+            and (robots_dir() / f"{name}.urdf").is_file())
+
+
 def file_references(product) -> list:
-    """(where, getter, setter) for each file the product names relative to its own file:
-    the robot's URDF when it is a path (not a bundled name), the camera's calibration file
-    and every mesh shape."""
+    """(where, object, attribute) for each file the product names relative to its own
+    file: the robot's URDF when it is a path (not a bundled name), the camera's
+    calibration file and every mesh shape."""
     out = []
     robot = product.robot
-    if getattr(robot, "type", "arm") == "arm" and robot.urdf:
-        name = robot.urdf
-        bundled = "/" not in name and "\\" not in name and not name.endswith(".urdf")
-        if not bundled:
-            out.append(("robot.urdf", lambda: robot.urdf, lambda v: setattr(robot, "urdf", v)))
-    camera = product.camera
-    if camera.calibration:
-        out.append(("camera.calibration", lambda: camera.calibration,
-                    lambda v: setattr(camera, "calibration", v)))
+    if getattr(robot, "type", "arm") == "arm" and robot.urdf and not is_bundled_robot(robot.urdf):
+        out.append(("robot.urdf", robot, "urdf"))
+    if product.camera.calibration:
+        out.append(("camera.calibration", product.camera, "calibration"))
     for group, items in (("components", product.components), ("fasteners", product.fasteners)):
         for i, item in enumerate(items):
             shape = getattr(item, "shape", None)
             if shape is not None and shape.kind == "mesh" and shape.mesh:
-                out.append((f"{group}[{i}].shape.mesh", (lambda s=shape: s.mesh),
-                            (lambda v, s=shape: setattr(s, "mesh", v))))
+                out.append((f"{group}[{i}].shape.mesh", shape, "mesh"))
     return out
 
 
@@ -82,15 +83,13 @@ def relocate(product, old_dir, new_dir) -> list:
     the same files: a name is rewritten only when it finds a file from ``old_dir`` and does
     not from ``new_dir`` (copied along with the product, it stays as it is). The new name
     is relative to ``new_dir`` ("/" separators), or absolute where no relative one exists
-    (another drive). Returns [(where, old name, new name)]."""
-    import os
-
+    (another drive). Returns [(where, old name, new name)] (``unrelocate`` puts them back)."""
     old_dir, new_dir = Path(old_dir).resolve(), Path(new_dir).resolve()
     if old_dir == new_dir:
         return []
     changed = []
-    for where, get, put in file_references(product):
-        name = get()
+    for where, obj, attr in file_references(product):
+        name = getattr(obj, attr)
         if Path(name).is_absolute():
             continue
         was, now = old_dir / name, new_dir / name
@@ -101,6 +100,13 @@ def relocate(product, old_dir, new_dir) -> list:
             new_name = Path(os.path.relpath(target, new_dir)).as_posix()
         except ValueError:  # another drive
             new_name = str(target)
-        put(new_name)
+        setattr(obj, attr, new_name)
         changed.append((where, name, new_name))
     return changed
+
+
+def unrelocate(product, changed: list) -> None:
+    """Put back the names ``relocate`` rewrote (``changed``, as it returned them)."""
+    refs = {where: (obj, attr) for where, obj, attr in file_references(product)}
+    for where, old, _new in changed:
+        setattr(*refs[where], old)
