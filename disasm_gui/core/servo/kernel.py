@@ -56,7 +56,7 @@ def load() -> bool:
                 return numba.njit(nogil=True)(f)
 
         g = globals()
-        for name in ("_cholesky", "_gram_solve", "_least_squares"):  # callees first: numba binds them
+        for name in ("_cholesky", "_gram", "_gram_solve", "_least_squares"):  # callees first: numba binds them
             g[name] = jit(g[name])
         _compiled["step"] = jit(_step_trajectory)
     except Exception as exc:  # numba missing or unusable: the numpy loop runs
@@ -116,6 +116,18 @@ def _cholesky(G, C, X, limit):
     if not p <= limit:
         return -1.0
     return root
+
+
+def _gram(A, G):
+    """G = AᵀA for A (m×6)."""
+    m = A.shape[0]
+    for i in range(6):
+        for j in range(i + 1):
+            s = 0.0
+            for t in range(m):
+                s += A[t, i] * A[t, j]
+            G[i, j] = s
+            G[j, i] = s
 
 
 def _gram_solve(X, g, out, tmp):
@@ -299,13 +311,9 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
             L[2 * i + 1, 3] = 1.0 + yy * yy
             L[2 * i + 1, 4] = -(xx * yy)
             L[2 * i + 1, 5] = -xx
-        for i in range(6):
+        _gram(L, G)
+        for i in range(6):  # J Jᵀ
             for j in range(i + 1):
-                s = 0.0
-                for t in range(m):
-                    s += L[t, i] * L[t, j]
-                G[i, j] = s
-                G[j, i] = s
                 s = 0.0
                 for t in range(n):
                     s += J[i, t] * J[j, t]
@@ -321,13 +329,7 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
             for i in range(m):
                 for j in range(6):
                     Lm[i, j] = 0.5 * (L[i, j] + L_star[i, j])
-            for i in range(6):
-                for j in range(i + 1):
-                    s = 0.0
-                    for t in range(m):
-                        s += Lm[t, i] * Lm[t, j]
-                    G[i, j] = s
-                    G[j, i] = s
+            _gram(Lm, G)
             if _cholesky(G, C, X, limit) < 0.0:
                 return FALLBACK, k
         # the sample
