@@ -111,6 +111,25 @@ def prompter():
 
 
 @pytest.fixture
+def orphan():
+    """orphan(store): make the autosave in a RecoveryStore look left by a process that died
+    (its metadata names a pid no process has any more), as after a crash."""
+    import json
+    import subprocess
+    import sys
+
+    def make(store):
+        dead = subprocess.Popen([sys.executable, "-c", "pass"])
+        dead.wait()
+        meta = next(store.directory.glob("*.json"))
+        data = json.loads(meta.read_text())
+        data["pid"] = dead.pid
+        meta.write_text(json.dumps(data))
+
+    return make
+
+
+@pytest.fixture
 def settings(tmp_path):
     return QSettings(str(tmp_path / "settings.ini"), QSettings.IniFormat)
 

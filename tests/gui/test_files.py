@@ -1,10 +1,7 @@
 """Files: open, save, reopen; problems on open; unsaved-changes questions; autosave and
 recovery after a crash; recent files and the window layout in QSettings; dropped files."""
 
-import json
 import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -142,7 +139,7 @@ def test_unsaved_changes_are_asked_about(make_window, tmp_path, prompter):
     assert ev.isAccepted() and load_product(path).component("cover").name == "Lid"
 
 
-def test_autosave_and_recovery_after_a_crash(make_window, tmp_path, prompter, qtbot):
+def test_autosave_and_recovery_after_a_crash(make_window, tmp_path, prompter, qtbot, orphan):
     path = copy_of(tmp_path)
     store = RecoveryStore(tmp_path / "recovery")
     w = make_window(path, recovery=store, autosave_ms=20)
@@ -152,13 +149,7 @@ def test_autosave_and_recovery_after_a_crash(make_window, tmp_path, prompter, qt
     qtbot.waitUntil(lambda: bool(list(store.directory.glob("*.yaml"))), timeout=3000)
     edited = product_to_dict(w.document.product)
     assert store.pending() == []  # this process is alive: not a crash
-    # pretend the process died: a pid no process has any more
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()
-    meta = next(store.directory.glob("*.json"))
-    data = json.loads(meta.read_text())
-    data["pid"] = dead.pid
-    meta.write_text(json.dumps(data))
+    orphan(store)  # pretend the process died
     [rec] = store.pending()
     assert rec.original == str(path)
     w.autosave_timer.stop()
@@ -173,16 +164,11 @@ def test_autosave_and_recovery_after_a_crash(make_window, tmp_path, prompter, qt
     assert list(store.directory.glob("*")) == []
 
 
-def test_discarding_a_recovery_deletes_it(make_window, tmp_path, prompter):
+def test_discarding_a_recovery_deletes_it(make_window, tmp_path, prompter, orphan):
     store = RecoveryStore(tmp_path / "rec")
     product = load_product(products_dir() / "minimal.yaml")
     store.write(product, None)
-    meta = next(store.directory.glob("*.json"))
-    data = json.loads(meta.read_text())
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()
-    data["pid"] = dead.pid
-    meta.write_text(json.dumps(data))
+    orphan(store)
     prompter.recover_answer = "discard"
     w = make_window(None, recovery=None)
     assert not offer_recovery(w, store)

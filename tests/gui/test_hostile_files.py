@@ -2,7 +2,6 @@
 cannot be written says so once, an unreadable autosave is named and not offered again, and
 the edits of a process killed with SIGKILL are offered back exactly once."""
 
-import json
 import signal
 import subprocess
 import sys
@@ -14,12 +13,6 @@ from disasm_gui.core.product.paths import products_dir
 from disasm_gui.core.product.productfile import load_product
 
 MINIMAL = (products_dir() / "minimal.yaml").read_text()
-
-
-def _dead_pid():
-    p = subprocess.Popen([sys.executable, "-c", "pass"])
-    p.wait()
-    return p.pid
 
 
 def test_open_path_reports_a_bad_calibration_and_a_merge_key(make_window, tmp_path, prompter):
@@ -50,16 +43,13 @@ def test_autosave_into_an_unwritable_folder_says_so_once(make_window, tmp_path):
     assert w.statusBar().currentMessage() == ""  # not again at every tick
 
 
-def test_an_unreadable_autosave_is_named_and_not_offered_again(make_window, tmp_path, prompter):
+def test_an_unreadable_autosave_is_named_and_not_offered_again(make_window, tmp_path, prompter, orphan):
     store = RecoveryStore(tmp_path / "rec")
     product = load_product(products_dir() / "minimal.yaml")
     store.write(product, str(products_dir() / "minimal.yaml"))
     text_path = next(store.directory.glob("*.yaml"))
     text_path.write_text(text_path.read_text()[:120])  # truncated
-    meta = next(store.directory.glob("*.json"))
-    data = json.loads(meta.read_text())
-    data["pid"] = _dead_pid()
-    meta.write_text(json.dumps(data))
+    orphan(store)
     w = make_window(None, recovery=None)
     assert not offer_recovery(w, store)
     title, intro, problems = prompter.problem_reports[-1]

@@ -241,13 +241,9 @@ def test_document_read_keeps_a_product_with_problems(tmp_path):
     assert [p.path for p in doc.file_problems] == ["components[1].colour"]
 
 
-def test_an_autosave_with_problems_recovers_with_them(make_window, tmp_path, prompter):
+def test_an_autosave_with_problems_recovers_with_them(make_window, tmp_path, prompter, orphan):
     """A product being fixed is autosaved with its problems; after a crash it comes back
     with them (not set aside as unreadable: that would lose the work)."""
-    import json
-    import subprocess
-    import sys
-
     from disasm_gui.app.main import offer_recovery
     from disasm_gui.app.recovery import RecoveryStore
 
@@ -256,12 +252,7 @@ def test_an_autosave_with_problems_recovers_with_them(make_window, tmp_path, pro
     doc.push(cmd.SetName("board", "Main board"))  # the work to keep
     store = RecoveryStore(tmp_path / "rec")
     store.write(doc.product, str(path))
-    meta = next(store.directory.glob("*.json"))
-    data = json.loads(meta.read_text())
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()
-    data["pid"] = dead.pid
-    meta.write_text(json.dumps(data))
+    orphan(store)
     w = make_window(None, recovery=None)
     assert offer_recovery(w, store)
     assert not prompter.problem_reports
