@@ -323,15 +323,22 @@ class Search:
         self.columns = columns
         n_cols = len(columns)
         n_tools = len(r.tools)
-        self.change_rows = np.zeros((n_tools + 1, n_cols))
+        # tool_rows[m][t, S]: the change of tool t when S holds it and it is not m
+        self.tool_rows = np.zeros((n_tools + 1, n_tools, n_cols))
         if charge:
             for m in range(-1, n_tools):
-                self.change_rows[m] = [sum(r.change[t] for t in col if t != m) for col in columns]
+                for s_i, col in enumerate(columns):
+                    for t in col:
+                        if t != m:
+                            self.tool_rows[m][t, s_i] = r.change[t]
+        self.change_rows = self.tool_rows.sum(axis=1)
         self.zero_row = np.zeros(n_cols)
         self.f_rows = {}
         self.u_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
+        self.floor_memo = {}
+        self.delta_memo = {}
         self.choices_memo = {}
         self.chain_fasteners = {}
         self.hits_memo = {}
@@ -723,6 +730,132 @@ class Search:
             best.append(out)
         return top
 
+    def _node_deltas(self, E: int) -> tuple:
+        """Per node of ``_chain_graph(E)``, per tool t: what the operations it must do cost
+        beyond their cheapest (the operation bound's count) when t is not used for them:
+        inf when some operation has no other tool, Σ over the operations whose one cheapest
+        tool is t of (their next cheapest − cheapest) for a required fastener or removal
+        node, else 0 (a node whose cost the operation bound may count otherwise)."""
+        got = self.delta_memo.get(E)
+        if got is not None:
+            return got
+        r = self.rules
+        n_tools = len(r.tools)
+        nodes = self._chain_graph(E)[0]
+        out = []
+        for kind, index, some, hits, required, _cheapest in nodes:
+            d = [0.0] * n_tools
+            if required and kind == "f":
+                rows = [{t: b + s for t, (b, s) in r.fcosts[index].items()}]
+            elif required and kind == "x":
+                w = r.workpiece_above(E, index)
+                rows = [{t: b + s for t, (b, s) in r.union_costs(k, index).items()}
+                        for k, o in r.touching[index]
+                        if r.workpiece(E, o) == w and self._movers_in(k, w) == (index,)]
+            else:
+                rows = []
+            for row in rows:
+                if not row:
+                    continue
+                order = sorted(row.values())
+                for t, c in row.items():
+                    if len(row) == 1:
+                        d[t] = INF
+                    elif c == order[0] and order[1] > c:
+                        d[t] += order[1] - c
+            out.append(tuple(d))
+        got = self.delta_memo[E] = tuple(out)
+        return got
+
+    def tool_bounds(self, E: int, Fr: int, m: int) -> tuple:
+        """Per tool t, two lower bounds from (E, Fr, m), by ``change_bound``'s DP with
+        every other tool's change made free (the dearest chain for t alone):
+
+        - ``mounts[t]``: of what mounting t costs every completion. A plan pays
+          Σ_t change(t) × (times t is mounted), so these add up over the tools (each tool
+          may take its own chain), where ``change_bound`` takes one chain for all.
+        - ``extra[t]``: of that plus what the operations whose one cheapest tool is t cost
+          beyond their cheapest when done without t (``_node_deltas``): a node whose
+          operations avoid t pays those instead of mounting t. Added to the operations at
+          their cheapest (each counted once there), they add up too: each operation has
+          one cheapest tool.
+
+        Per tool the DP needs only whether the last operation may have used t: a node
+        that must mount t (its only tool, or in each of its least tool sets) pays
+        change(t) unless t may be on (or, for ``extra``, the lesser of that and its
+        delta); a node with t among its tools may leave t on; one without t takes it
+        off. Route choices are ``_either``'s rule on those two classes."""
+        graph = self._chain_graph(E)
+        n_tools = len(self.rules.tools)
+        if graph is None:
+            return [0.0] * n_tools, [0.0] * n_tools
+        nodes, preds, options = graph
+        deltas = self._node_deltas(E)
+        mounts, extra = [], []
+        for t, cost in enumerate(self.rules.change):
+            if cost <= 0.0:
+                mounts.append(0.0)
+                extra.append(0.0)
+                continue
+            for with_ops in (False, True):
+                extra_or_mounts = extra if with_ops else mounts
+                extra_or_mounts.append(self._tool_chain(nodes, preds, options, deltas if with_ops else None,
+                                                        Fr, t, cost, m == t))
+        return mounts, extra
+
+    @staticmethod
+    def _tool_chain(nodes, preds, options, deltas, Fr: int, t: int, cost: float, mounted: bool) -> float:
+        """``tool_bounds``' DP for one tool t (deltas None: mounts only)."""
+        bit = 1 << t
+        # per node: (dearest chain ending with t possibly on, ... with t off); -1: none
+        on0, off0 = (0.0, -1.0) if mounted else (-1.0, 0.0)
+        on_v, off_v = [], []
+        top = 0.0
+        for i, (kind, index, some, hits, required, _cheapest) in enumerate(nodes):
+            if kind == "c":
+                on, off, ceiling = -1.0, -1.0, INF
+                for row in options[i]:
+                    r_on = max((on_v[v] for v in row), default=-1.0)
+                    r_off = max((off_v[v] for v in row), default=-1.0)
+                    ceiling = min(ceiling, max(r_on, r_off))
+                    on = max(on, r_on)
+                if not options[i] or ceiling < 0.0:
+                    on, off = -1.0, -1.0
+                else:
+                    off = ceiling if ceiling > on else -1.0
+                    on = min(ceiling, on) if on >= 0.0 else -1.0
+                    top = max(top, ceiling)
+                on_v.append(on)
+                off_v.append(off)
+                continue
+            on, off = on0, off0
+            for p in preds[i]:
+                if on_v[p] > on:
+                    on = on_v[p]
+                if off_v[p] > off:
+                    off = off_v[p]
+            if not some or (kind == "f" and Fr >> index & 1):
+                on_v.append(on)
+                off_v.append(off)
+                continue
+            if some & bit:
+                need = some == bit if hits is None else all(H & bit for H, _c in hits)
+                pay = cost if need else 0.0
+                if deltas is not None:
+                    pay = min(cost, max(pay, deltas[i][t]))
+                v = max(on, off + pay if off >= 0.0 else off)
+                if v > on:
+                    on = v
+            else:
+                v = max(on, off)
+                if v > off:
+                    off = v
+            if required and v > top:
+                top = v
+            on_v.append(on)
+            off_v.append(off)
+        return top
+
     def landmarks(self, E: int):
         """(L, choices): L = the items every completion from E must still extract — the
         target's chain, ancestors of such items, items that must carry a closer (or the far
@@ -919,25 +1052,38 @@ class Search:
             key = (fmask, E, m, Fr & self._chain_fasteners(E))
         h = self.h_memo.get(key)
         if h is None:
-            ops, changes = self._rows(fmask, E, uvec, m, Fr)
-            h = self.h_memo[key] = float(np.min(ops + changes))
+            ops, changes, floor = self._rows(fmask, E, uvec, m, Fr)
+            total = ops + changes if floor is None else np.maximum(ops + changes, floor)
+            h = self.h_memo[key] = float(np.min(total))
         return h
 
     def _rows(self, fmask: int, E: int, uvec, m: int, Fr: int) -> tuple:
-        """Per tool column S, lower bounds of the operations (the fasteners ``fmask`` and
-        the unions ``uvec``) and of the changes a completion using the tools S pays: those
-        of S's tools other than the mounted one m and, with change costs, the changes some
-        chain forces (``change_bound``, whatever the tools)."""
+        """Per tool column S, for a completion using the tools S: (ops, changes, floor).
+        ``ops`` bounds its operations (the fasteners ``fmask`` and the unions ``uvec``);
+        ``changes`` its changes: per tool in S other than the mounted one m its change or,
+        with change costs, the larger of that and its mounts (``tool_bounds``), summed;
+        at least the dearest chain's (``change_bound``). ``floor`` (with change costs,
+        else None) bounds its whole cost another way: the operations at their cheapest
+        with any tool plus, per tool, the larger of its change in S and its ``extra``."""
         vec = self.vec_memo.get(fmask)
         if vec is None:
             vec = self.zero_row.copy()
             for j in bits(fmask):
                 vec += self._fastener_row(j)
             self.vec_memo[fmask] = vec
+        ops = vec + uvec
         changes = self.change_rows[m]
         if self.use_chains:
-            changes = np.maximum(changes, self.change_bound(E, Fr, m))
-        return vec + uvec, changes
+            # per tool, the larger of its bound and its change in S (when S holds it)
+            mounts, extra = self.tool_bounds(E, Fr, m)
+            rows = self.tool_rows[m]
+            changes = np.maximum(np.maximum(np.array(mounts)[:, None], rows).sum(axis=0),
+                                 self.change_bound(E, Fr, m))
+            # the operations at their cheapest with any tool (the last column: every tool)
+            # plus, per tool, its mounts or its operations' extra cost without it
+            floor = ops[-1] + np.maximum(np.array(extra)[:, None], rows).sum(axis=0)
+            return ops, changes, floor
+        return ops, changes, None
 
     # --- transitions ------------------------------------------------------------------------
     def _removal_options(self, x: int, E: int, blocked: int = 0):
@@ -967,8 +1113,9 @@ class Search:
         - An item every completion must extract, enabled, with no union left to separate:
           it costs nothing, mounts nothing and splits no workpiece that a union or closure
           still joins.
-        - With free tool changes: an item every completion must extract, enabled, that is
-          the only item able to separate each of its open unions (``_only_mover``).
+        - An item every completion must extract, enabled, that can separate each of its
+          open unions at the least cost any item ever can (``_union_floor``), with the
+          mounted tool (any tool, when no change costs anything).
         """
         r = self.rules
         fmask, _umask, L, _extra, _uvec = self.required(E)
@@ -994,21 +1141,40 @@ class Search:
             if r.item_excluded[y] or r.holding[y] & ~Fr:
                 continue
             got = self._removal_options(y, E)
-            if got is not None and not got[0]:
+            if got is None:
+                continue
+            opened, options = got
+            if not opened:
                 return (0.0, E | (1 << y), Fr, m, ("remove", y, ()))
-            if (got is not None and self.free_changes and not r.item_offenders[y]
-                    and self._only_mover(y, E, got[0])):
-                order = tuple((k, min(opt, key=lambda t: (opt[t], t))) for k, opt in zip(*got))
-                cost = math.fsum(got[1][i][t] for i, (_k, t) in enumerate(order))
-                return (cost, E | (1 << y), Fr, -1, ("remove", y, order))
+            if r.item_offenders[y]:
+                continue
+            if self.free_changes:
+                order = tuple((k, min(opt, key=lambda t: (opt[t], t))) for k, opt in zip(opened, options))
+            elif m >= 0 and all(m in opt for opt in options):
+                order = tuple((k, m) for k in opened)
+            else:
+                continue
+            w = r.workpiece_above(E, y)
+            if all(opt[t] <= self._union_floor(k, w) for (k, t), opt in zip(order, options)):
+                cost = math.fsum(opt[t] for (_k, t), opt in zip(order, options))
+                return (cost, E | (1 << y), Fr, m, ("remove", y, order))
         return None
 
-    def _only_mover(self, y: int, E: int, opened) -> bool:
-        """Whether y is the only item that can ever separate each of its open unions: its
-        removal then costs the same whenever it happens (with free tool changes and no
-        offenders), and doing it now disables nothing, so some optimal plan does it now."""
-        w = self.rules.workpiece_above(E, y)
-        return all(self._movers_in(k, w) == (y,) for k in opened)
+    def _union_floor(self, k: int, w: int) -> float:
+        """The least any item can ever pay for separating union k while its two ends are
+        in workpiece w, with any tool. An item every completion must extract that can
+        separate each of its open unions at that floor with one tool, the mounted one
+        (any tool, with free changes), is extracted at once (``forced``): whoever would
+        have separated them pays no less, a completion without that step costs no more
+        (its other steps' costs do not depend on it, deleting a step never raises a tool
+        change), and extracting disables nothing."""
+        key = (k, w)
+        got = self.floor_memo.get(key)
+        if got is None:
+            costs = self.rules.union_costs
+            got = self.floor_memo[key] = min(
+                (b + s for x in self._movers_in(k, w) for b, s in costs(k, x).values()), default=INF)
+        return got
 
     def successors(self, E: int, Fr: int, m: int):
         """(cost, E', Fr', m', action) for every enabled step in the relevant part."""
@@ -1254,9 +1420,12 @@ class Search:
         operations and max(S's changes, the chains') for its changes, minimised over S."""
         E, Fr, m = self.start
         fmask, _umask, _L, extra, uvec = self.required(E)
-        ops, changes = self._rows(fmask & ~Fr, E, uvec, m, Fr)
-        ops = ops + (self._choice_cost(extra, Fr) if extra else 0.0)
-        return max(free, float(np.min(np.maximum(ops, free) + changes)))
+        ops, changes, floor = self._rows(fmask & ~Fr, E, uvec, m, Fr)
+        choice = self._choice_cost(extra, Fr) if extra else 0.0
+        total = np.maximum(ops + choice, free) + changes
+        if floor is not None:
+            total = np.maximum(total, floor + choice)
+        return max(free, float(np.min(total)))
 
     def run(self):
         """Returns (cost, actions, optimal, lower bound)."""
