@@ -62,6 +62,7 @@ import time
 
 import numpy as np
 
+from . import boundkernel
 from .plan import Plan, PlanState
 from ..product.model import CLOSURE
 from ..product.moves import relevant_pairs as planning_pairs
@@ -88,6 +89,8 @@ FREE_SHARE = 0.25  # with tool changes on, the free-changes plan first gets this
 TOL = 1e-9
 MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of resident memory at which a search stops with its best plan
 MEMORY_EVERY = 512  # expansions between memory checks
+COMPILE_AFTER = 1.0  # s: a search still running then uses the compiled bounds (boundkernel)
+COMPILE_EVERY = 256  # expansions between looks at the clock for that
 TIMING_FIELDS = ("states_expanded", "optimal", "lower_bound", "total_cost", "operations_cost",
                  "tool_change_cost", "servo_cost", "removal_order", "steps")
 
@@ -259,6 +262,10 @@ class Search:
         self.items, self.fasteners = relevant(r, target)
         self.item_list = [x for x in bits(self.items) if not r.item_excluded[x]]
         self.fastener_list = [j for j in bits(self.fasteners) if r.fcosts[j]]
+        self.began = time.monotonic()
+        self.compiled = False  # the tool-change bounds by boundkernel (same values, faster)
+        self.compile_looked = False
+        self.packed_memo = {}
         self.options_memo = {}
         self.removal_memo = {}
         self.enabled_memo = {}
@@ -695,6 +702,9 @@ class Search:
         graph = self._chain_graph(E)
         if graph is None:
             return 0.0
+        if self.compiled:
+            packed = self._packed(E)
+            return boundkernel.change_bound(packed, boundkernel.removed_nodes(packed, Fr), m)
         nodes, preds, options = graph
         change = self.rules.change
         start = 0 if m < 0 else 1 << m
@@ -729,6 +739,14 @@ class Search:
                         top = v + c
             best.append(out)
         return top
+
+    def _packed(self, E: int) -> tuple:
+        """``_chain_graph(E)`` (not None) and its deltas packed for boundkernel."""
+        got = self.packed_memo.get(E)
+        if got is None:
+            got = self.packed_memo[E] = boundkernel.pack(self._chain_graph(E), self._node_deltas(E),
+                                                        len(self.rules.tools), self.rules.change)
+        return got
 
     def _node_deltas(self, E: int) -> tuple:
         """Per node of ``_chain_graph(E)``, per tool t: what the operations it must do cost
@@ -789,6 +807,9 @@ class Search:
         n_tools = len(self.rules.tools)
         if graph is None:
             return [0.0] * n_tools, [0.0] * n_tools
+        if self.compiled:
+            packed = self._packed(E)
+            return boundkernel.tool_bounds(packed, boundkernel.removed_nodes(packed, Fr), m)
         nodes, preds, options = graph
         deltas = self._node_deltas(E)
         mounts, extra = [], []
@@ -1325,6 +1346,20 @@ class Search:
         self.timing_cut = True
         return True
 
+    def _maybe_compile(self) -> None:
+        """Once the search has run ``COMPILE_AFTER`` seconds with change bounds to compute,
+        switch them to boundkernel's compiled DPs (same values) when numba's cache holds
+        them: importing numba costs about half a second, compiling them the first time
+        several, more than a short search has (that first compile is the tests')."""
+        if self.compiled or self.compile_looked or not self.use_chains:
+            return
+        now = time.monotonic()
+        if now - self.began < COMPILE_AFTER or self.deadline - now < 2 * COMPILE_AFTER:
+            return
+        self.compile_looked = True
+        if len(self.rules.tools) <= boundkernel.MAX_TOOLS and (boundkernel.loaded() or boundkernel.cached()):
+            self.compiled = boundkernel.load()
+
     def _stopped(self) -> bool:
         if self.max_expansions is not None and self.expanded >= self.max_expansions:
             return True
@@ -1368,6 +1403,8 @@ class Search:
                 self.task.progress(min(0.99, frac), f"{self.expanded} states; bound {h_start:.3f}, best {inc:.3f}")
             done += 1
             self.expanded += 1
+            if self.expanded % COMPILE_EVERY == 0:
+                self._maybe_compile()
             inc = self.incumbent[0] if self.incumbent is not None else INF
             for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
                 ng = g + cost
@@ -1494,6 +1531,8 @@ class Search:
                 bound = max(f, self.free_lower)
                 return self.incumbent[0], self.incumbent[1], False, min(bound, self.incumbent[0])
             self.expanded += 1
+            if self.expanded % COMPILE_EVERY == 0:
+                self._maybe_compile()
             if self.expanded % DIVE_EVERY == 0:
                 self._offer(self.dive(E, Fr, m, g, self.path(key, parents), bounded=True))
             inc = self.incumbent[0] if self.incumbent is not None else INF

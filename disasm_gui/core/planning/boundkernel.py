@@ -1,0 +1,306 @@
+"""Compiled (numba) tool-change bounds of the optimal planner's heuristic.
+
+``planner.Search.change_bound`` and ``planner.Search.tool_bounds`` run a DP over the chain
+graph of a state's extraction set (``Search._chain_graph``) for every state the search
+meets; at 300 components that DP is most of the search's time. The functions here are the
+same DPs over the graph packed into arrays (``pack``, once per extraction set), with the
+same arithmetic in the same order, so they give the same floats (the tests compare them
+on random states):
+
+- ``change_bound``: per node, the dearest chain's bound for each set S of tools the last
+  operation may have used (an array over the 2^n_tools sets, -1 where no chain ends so);
+- ``tool_bounds``: per tool, the two-class DP (t may be on / t is off), for the mounts
+  and for the mounts-or-extra-operation-cost variant.
+
+Numba is imported and the functions compiled (or read from numba's on-disk cache) by
+``load()``, which the planner calls only for a search that already ran a while (numba's
+import alone takes about half a second) or when numba is loaded anyway (the servo
+kernel). Without numba, when it fails, where numba cannot cache (a frozen app), or with
+more tools than ``MAX_TOOLS``, the planner's Python DPs run.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+
+MAX_TOOLS = 8  # the change DP keeps 2^n_tools values per node
+_compiled = {}  # name -> numba dispatcher, filled by load()
+_failed = []  # why numba could not be used in this process
+
+
+def available() -> bool:
+    """numba is installed (nothing imported) and has not failed in this process."""
+    return not _failed and importlib.util.find_spec("numba") is not None
+
+
+def loaded() -> bool:
+    return "tools" in _compiled
+
+
+def load() -> bool:
+    """Import numba and compile the DPs (from numba's cache after the first time); False
+    without numba, where it has no cache, or when it failed before in this process."""
+    if not available():
+        return False
+    if loaded():
+        return True
+    try:
+        import numba
+
+        def jit(f):
+            # where numba's cache has no place (a frozen app: RuntimeError) the Python DPs
+            # run: compiling in every process would cost more than a search saves
+            return numba.njit(cache=True, nogil=True)(f)
+
+        _compiled["changes"] = jit(_change_bound)
+        _compiled["tools"] = jit(_tool_bounds)
+        _warm_up()
+    except Exception as exc:  # numba missing or unusable: the Python DPs run
+        _failed.append(f"{type(exc).__name__}: {exc}")
+        _compiled.clear()
+        return False
+    return True
+
+
+def cached() -> bool:
+    """Whether numba's cache next to this file holds both DPs (written by a first
+    ``load()``: the tests do it), so that loading them costs no compile."""
+    folder = Path(__file__).with_name("__pycache__")
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    return all((folder / f"{Path(__file__).stem}.{f.__name__}-{f.__code__.co_firstlineno}.{tag}.nbi").is_file()
+               for f in (_change_bound, _tool_bounds))
+
+
+def pack(graph, deltas, n_tools: int, change) -> tuple:
+    """The chain graph (``Search._chain_graph``: nodes, preds, options) and its node
+    deltas (``Search._node_deltas``) as arrays for the compiled DPs."""
+    nodes, preds, options = graph
+    n = len(nodes)
+    is_choice = np.zeros(n, np.bool_)
+    some = np.zeros(n, np.int64)
+    need = np.zeros(n, np.int64)
+    required = np.zeros(n, np.bool_)
+    cheapest = np.zeros(n)
+    fastener = np.full(n, -1, np.int64)
+    has_hits = np.zeros(n, np.bool_)
+    hit_ptr = np.zeros(n + 1, np.int64)
+    hit_mask, hit_cost = [], []
+    pred_ptr = np.zeros(n + 1, np.int64)
+    pred_idx = []
+    opt_ptr = np.zeros(n + 1, np.int64)
+    row_ptr = [0]
+    row_idx = []
+    for i, (kind, index, s, hits, req, cheap) in enumerate(nodes):
+        is_choice[i] = kind == "c"
+        some[i] = s
+        required[i] = req
+        cheapest[i] = cheap
+        if kind == "f":
+            fastener[i] = index
+        if hits is None:
+            need[i] = s if s and s & (s - 1) == 0 else 0
+        else:
+            has_hits[i] = True
+            both = -1
+            for H, cost in hits:
+                both &= H
+                hit_mask.append(H)
+                hit_cost.append(cost)
+            need[i] = both
+        hit_ptr[i + 1] = len(hit_mask)
+        pred_idx.extend(preds[i])
+        pred_ptr[i + 1] = len(pred_idx)
+        for row in options.get(i, ()):
+            row_idx.extend(row)
+            row_ptr.append(len(row_idx))
+        opt_ptr[i + 1] = len(row_ptr) - 1
+    delta = np.array(deltas, dtype=float).reshape(n, n_tools) if n else np.zeros((0, n_tools))
+    return (is_choice, some, need, required, cheapest, fastener, has_hits, hit_ptr,
+            np.array(hit_mask, np.int64), np.array(hit_cost, float), pred_ptr, np.array(pred_idx, np.int64),
+            opt_ptr, np.array(row_ptr, np.int64), np.array(row_idx, np.int64), delta,
+            np.array(change, float))
+
+
+def removed_nodes(packed, Fr: int) -> np.ndarray:
+    """Which fastener nodes of a packed graph are removed in Fr (the DPs skip them)."""
+    fastener = packed[5]
+    return np.array([j >= 0 and (Fr >> int(j)) & 1 == 1 for j in fastener], np.bool_)
+
+
+def change_bound(packed, removed, m: int) -> float:
+    return _compiled["changes"](*packed[:15], packed[16], removed, m)
+
+
+def tool_bounds(packed, removed, m: int) -> tuple:
+    mounts, extra = _compiled["tools"](packed[0], packed[1], packed[2], packed[3], packed[10], packed[11],
+                                       packed[12], packed[13], packed[14], packed[15], packed[16], removed, m)
+    return mounts.tolist(), extra.tolist()
+
+
+def _warm_up() -> None:
+    """One call of each function on a one-node graph, with the types of every later call."""
+    graph = ((("f", 0, 1, None, True, 1.0),), ((),), {})
+    packed = pack(graph, ((0.0,),), 1, [1.0])
+    removed = removed_nodes(packed, 0)
+    change_bound(packed, removed, -1)
+    tool_bounds(packed, removed, -1)
+
+
+def _change_bound(is_choice, some, need, required, cheapest, fastener, has_hits, hit_ptr, hit_mask,
+                  hit_cost, pred_ptr, pred_idx, opt_ptr, row_ptr, row_idx, change, removed, m):
+    """``Search.change_bound`` over a packed graph: best[i, S] = the dearest chain's bound
+    ending at node i with the last tool in S (-1: none)."""
+    n = is_choice.shape[0]
+    n_sets = 1
+    for _t in range(change.shape[0]):
+        n_sets *= 2
+    start = 0 if m < 0 else 1 << m
+    best = np.full((n, n_sets), -1.0)
+    top = 0.0
+    for i in range(n):
+        if is_choice[i]:
+            n_rows = opt_ptr[i + 1] - opt_ptr[i]
+            if n_rows == 0:
+                continue
+            merged = np.full((n_rows, n_sets), -1.0)
+            ceiling = np.inf
+            empty = False
+            for r in range(n_rows):
+                row = opt_ptr[i] + r
+                for k in range(row_ptr[row], row_ptr[row + 1]):
+                    v = row_idx[k]
+                    for S in range(n_sets):
+                        if best[v, S] > merged[r, S]:
+                            merged[r, S] = best[v, S]
+                dearest = -1.0
+                for S in range(n_sets):
+                    if merged[r, S] >= 0.0 and merged[r, S] > dearest:
+                        dearest = merged[r, S]
+                if dearest < 0.0:
+                    empty = True
+                ceiling = min(ceiling, dearest)
+            if empty:
+                continue
+            values = np.unique(merged.ravel())
+            for v in values:
+                if v < 0.0 or v > ceiling:
+                    continue
+                S = 0
+                for r in range(n_rows):
+                    for S2 in range(n_sets):
+                        if merged[r, S2] >= 0.0 and merged[r, S2] >= v:
+                            S |= S2
+                if v > best[i, S]:
+                    best[i, S] = v
+                if v > top:
+                    top = v
+            continue
+        best[i, start] = 0.0
+        for k in range(pred_ptr[i], pred_ptr[i + 1]):
+            p = pred_idx[k]
+            for S in range(n_sets):
+                if best[p, S] > best[i, S]:
+                    best[i, S] = best[p, S]
+        s = some[i]
+        if s == 0 or removed[i]:
+            continue
+        dearest = -1.0
+        for S in range(n_sets):
+            v = best[i, S]
+            if v < 0.0:
+                continue
+            if not has_hits[i]:
+                c = 0.0 if S & s else cheapest[i]
+            else:
+                c = np.inf
+                for h in range(hit_ptr[i], hit_ptr[i + 1]):
+                    on = 0.0
+                    both = hit_mask[h] & S
+                    for t in range(change.shape[0]):
+                        if both >> t & 1 and change[t] > on:
+                            on = change[t]
+                    if hit_cost[h] - on < c:
+                        c = hit_cost[h] - on
+            if v + c > dearest:
+                dearest = v + c
+        if dearest > best[i, s]:
+            best[i, s] = dearest
+            if required[i] and dearest > top:
+                top = dearest
+    return top
+
+
+def _tool_bounds(is_choice, some, need, required, pred_ptr, pred_idx, opt_ptr, row_ptr, row_idx, delta,
+                 change, removed, m):
+    """``Search.tool_bounds`` over a packed graph: (mounts, extra) per tool."""
+    n = is_choice.shape[0]
+    n_tools = change.shape[0]
+    mounts = np.zeros(n_tools)
+    extra = np.zeros(n_tools)
+    on_v = np.empty(n)
+    off_v = np.empty(n)
+    for t in range(n_tools):
+        cost = change[t]
+        if cost <= 0.0:
+            continue
+        bit = 1 << t
+        for with_ops in range(2):
+            on0, off0 = (0.0, -1.0) if m == t else (-1.0, 0.0)
+            top = 0.0
+            for i in range(n):
+                if is_choice[i]:
+                    on, off, ceiling = -1.0, -1.0, np.inf
+                    n_rows = opt_ptr[i + 1] - opt_ptr[i]
+                    for r in range(n_rows):
+                        row = opt_ptr[i] + r
+                        r_on, r_off = -1.0, -1.0
+                        for k in range(row_ptr[row], row_ptr[row + 1]):
+                            v = row_idx[k]
+                            r_on = max(r_on, on_v[v])
+                            r_off = max(r_off, off_v[v])
+                        ceiling = min(ceiling, max(r_on, r_off))
+                        on = max(on, r_on)
+                    if n_rows == 0 or ceiling < 0.0:
+                        on, off = -1.0, -1.0
+                    else:
+                        off = ceiling if ceiling > on else -1.0
+                        on = min(ceiling, on) if on >= 0.0 else -1.0
+                        top = max(top, ceiling)
+                    on_v[i] = on
+                    off_v[i] = off
+                    continue
+                on, off = on0, off0
+                for k in range(pred_ptr[i], pred_ptr[i + 1]):
+                    p = pred_idx[k]
+                    if on_v[p] > on:
+                        on = on_v[p]
+                    if off_v[p] > off:
+                        off = off_v[p]
+                if some[i] == 0 or removed[i]:
+                    on_v[i] = on
+                    off_v[i] = off
+                    continue
+                if some[i] & bit:
+                    pay = cost if need[i] & bit else 0.0
+                    if with_ops:
+                        pay = min(cost, max(pay, delta[i, t]))
+                    v = max(on, off + pay if off >= 0.0 else off)
+                    if v > on:
+                        on = v
+                else:
+                    v = max(on, off)
+                    if v > off:
+                        off = v
+                if required[i] and v > top:
+                    top = v
+                on_v[i] = on
+                off_v[i] = off
+            if with_ops:
+                extra[t] = top
+            else:
+                mounts[t] = top
+    return mounts, extra

@@ -1,0 +1,70 @@
+"""The compiled tool-change bounds (boundkernel) equal the planner's Python DPs."""
+
+import random
+
+import pytest
+
+from disasm_gui.core.planning import boundkernel
+from disasm_gui.core.planning.planner import Search, plan_optimal
+from disasm_gui.core.planning.rules import Rules
+from disasm_gui.core.product.generate import generate_modular_product, random_servo_table
+
+from test_planner import random_start, targets
+
+pytestmark = pytest.mark.skipif(not boundkernel.load(), reason=f"numba unusable here: {boundkernel._failed}")
+
+
+def bounds(search, E, Fr, m, compiled):
+    search.compiled = compiled
+    return search.change_bound(E, Fr, m), search.tool_bounds(E, Fr, m), search.heuristic(E, Fr, m)
+
+
+@pytest.mark.parametrize("seed", range(9000, 9040))
+def test_compiled_bounds_equal_the_python_ones_on_random_states(seed):
+    """Same floats, bit for bit, from random states of modular products (route choices,
+    union and group nodes, conditional fasteners) with 2 to 5 tools."""
+    rng = random.Random(seed)
+    product = generate_modular_product(rng.choice([8, 12, 20, 40, 80]), seed, n_tools=rng.randint(2, 5))
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    rules = Rules(product, servo)
+    checked = 0
+    for target in rng.sample(targets(product), min(2, len(targets(product)))):
+        python = Search(rules, rules.target_index(target), rules.state_bits(None), 10.0)
+        compiled = Search(rules, rules.target_index(target), rules.state_bits(None), 10.0)
+        for _ in range(12):
+            start = random_start(product, rng, rng.randint(0, 8))
+            if target in start.extracted:
+                continue
+            E, Fr, m = rules.state_bits(start)
+            if compiled._chain_graph(E) is None:
+                continue
+            want = bounds(python, E, Fr, m, False)
+            got = bounds(compiled, E, Fr, m, True)
+            assert got == want
+            checked += 1
+    assert checked > 0
+
+
+def test_a_search_switches_to_the_compiled_bounds_with_the_same_result(monkeypatch):
+    """A search past COMPILE_AFTER uses the compiled bounds; its plan and its count of
+    states are those of the Python bounds."""
+    from disasm_gui.core.planning import planner
+
+    product = generate_modular_product(160, 2, free_tool_changes=False)
+    servo = random_servo_table(product, 2, inf_share=0.0)
+    runs = []
+    original = planner.Search._maybe_compile
+    for after in (1e9, 0.0):
+        monkeypatch.setattr(planner, "COMPILE_AFTER", after)
+        switched = []
+
+        def spy(self):
+            original(self)
+            if self.compiled and not switched:
+                switched.append(self.expanded)
+
+        monkeypatch.setattr(planner.Search, "_maybe_compile", spy)
+        plan = plan_optimal(product, "part82", servo, max_expansions=3000)
+        runs.append((plan.total_cost, plan.states_expanded, repr(plan.steps), bool(switched)))
+    assert runs[0][:3] == runs[1][:3]
+    assert not runs[0][3] and runs[1][3]
