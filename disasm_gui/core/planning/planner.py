@@ -31,12 +31,20 @@ route's closers must go: the cheapest route's extra operations are added, for ro
 choices whose operations do not overlap. With change costs, a second bound on the
 changes: those forced along the dearest chain of operations that every completion does
 in a fixed order with a known tool (``change_bound``; a route choice counts the chains
-through whichever route is taken); per S the larger of the two change bounds is added.
+through whichever route is taken), and per tool the same DP with the other tools'
+changes free (``tool_bounds``: a plan pays Σ_t change(t) × mounts of t, so the tools'
+bounds add up, each on its own chain); per S the largest is added. A second bound
+(``floor``): the operations at their cheapest with any tool plus, per tool, the larger
+of its change and a chain in which each operation whose one cheapest tool is t either
+mounts t or pays its next cheapest tool's extra cost. The DPs are compiled
+(``boundkernel``, same values) once a search has run a second.
 
 Pruning that keeps an optimal plan (``forced``): a required fastener whose cheapest tool
 is mounted (any tool, when no change costs anything) is unfastened at once; a landmark
-item with no union left to separate is extracted at once. When no change costs
-anything, states do not remember the mounted tool.
+item with no union left to separate is extracted at once, and so is one that separates
+each of its open unions with the mounted tool (any tool, when no change costs anything)
+at the least any item can pay for it. When no change costs anything, states do not
+remember the mounted tool.
 
 Anytime: a greedy dive and a weighted A* (f = g + 2h) give a first plan; with
 change costs, first the plan with changes made free (a quarter of the time), whose
@@ -1169,16 +1177,20 @@ class Search:
                 return (0.0, E | (1 << y), Fr, m, ("remove", y, ()))
             if r.item_offenders[y]:
                 continue
-            if self.free_changes:
-                order = tuple((k, min(opt, key=lambda t: (opt[t], t))) for k, opt in zip(opened, options))
-            elif m >= 0 and all(m in opt for opt in options):
-                order = tuple((k, m) for k in opened)
-            else:
+            if not self.free_changes and m < 0:
                 continue
             w = r.workpiece_above(E, y)
-            if all(opt[t] <= self._union_floor(k, w) for (k, t), opt in zip(order, options)):
-                cost = math.fsum(opt[t] for (_k, t), opt in zip(order, options))
-                return (cost, E | (1 << y), Fr, m, ("remove", y, order))
+            floor = self._union_floor
+            if self.free_changes:
+                if not all(opt and min(opt.values()) <= floor(k, w) for k, opt in zip(opened, options)):
+                    continue
+                order = tuple((k, min(opt, key=lambda t: (opt[t], t))) for k, opt in zip(opened, options))
+            else:
+                if not all(m in opt and opt[m] <= floor(k, w) for k, opt in zip(opened, options)):
+                    continue
+                order = tuple((k, m) for k in opened)
+            cost = math.fsum(opt[t] for (_k, t), opt in zip(order, options))
+            return (cost, E | (1 << y), Fr, m, ("remove", y, order))
         return None
 
     def _union_floor(self, k: int, w: int) -> float:
