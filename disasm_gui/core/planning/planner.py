@@ -364,6 +364,7 @@ class Search:
         # no tool change costs anything: states need not remember the mounted tool
         self.free_changes = all(c == 0.0 for c in r.change)
         self.h_memo = {}
+        self.e_memo = {}
         self.vec_memo = {}
         self.required_memo = {}
         self.choice_memo = {}
@@ -1066,25 +1067,32 @@ class Search:
         return total
 
     def heuristic(self, E: int, Fr: int, m: int) -> float:
-        fmask, _umask, _L, extra, uvec = self.required(E)
-        if extra:
-            key = (E, Fr & self.choice_span[E])
-            c = self.choice_memo.get(key)
-            if c is None:
-                c = self.choice_memo[key] = self._choice_cost(extra, Fr)
-            return self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr) + c
-        return self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr)
-
-    def _base_heuristic(self, fmask: int, E: int, uvec, m: int, Fr: int = 0) -> float:
-        key = (fmask, E, m)
-        if self.use_chains:  # the chains also look at the conditional fasteners (route options')
-            key = (fmask, E, m, Fr & self._chain_fasteners(E))
+        rec = self.e_memo.get(E)
+        if rec is None:
+            fmask, _umask, _L, extra, uvec = self.required(E)
+            # what the bounds look at besides E: the required fasteners, the route options'
+            # (their memo key) and the conditional fasteners of the chains'
+            chains = self._chain_fasteners(E) if self.use_chains else 0
+            rec = self.e_memo[E] = (fmask, extra, uvec, self.choice_span[E], chains)
+        fmask, extra, uvec, span, chains = rec
+        key = (fmask & ~Fr, E, m, Fr & chains)
         h = self.h_memo.get(key)
         if h is None:
-            ops, changes, floor = self._rows(fmask, E, uvec, m, Fr)
-            total = ops + changes if floor is None else np.maximum(ops + changes, floor)
-            h = self.h_memo[key] = float(np.min(total))
+            h = self.h_memo[key] = self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr)
+        if extra:
+            ckey = (E, Fr & span)
+            c = self.choice_memo.get(ckey)
+            if c is None:
+                c = self.choice_memo[ckey] = self._choice_cost(extra, Fr)
+            return h + c
         return h
+
+    def _base_heuristic(self, fmask: int, E: int, uvec, m: int, Fr: int = 0) -> float:
+        """The bound of the operations ``fmask`` and ``uvec`` and of the changes, minimised
+        over the tool columns (``_rows``); ``heuristic`` keeps it by what it looks at."""
+        ops, changes, floor = self._rows(fmask, E, uvec, m, Fr)
+        total = ops + changes if floor is None else np.maximum(ops + changes, floor)
+        return float(np.min(total))
 
     def _rows(self, fmask: int, E: int, uvec, m: int, Fr: int) -> tuple:
         """Per tool column S, for a completion using the tools S: (ops, changes, floor).
@@ -1330,7 +1338,7 @@ class Search:
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
-             "chain_fasteners",
+             "chain_fasteners", "e_memo", "delta_memo", "packed_memo", "floor_memo",
              "choice_span", "pair_rows")
 
     def _entries(self) -> int:
