@@ -4,6 +4,7 @@ Every plan is re-executed by the independent replay checker (tests/brute_force.p
 validated against resources/schemas/plan.schema.json.
 """
 
+import copy
 import json
 import math
 import random
@@ -824,3 +825,63 @@ def test_chain_graphs_leave_no_reference_cycles():
         assert gc.collect() == 0
     finally:
         gc.enable()
+
+
+@pytest.mark.parametrize("seed", range(8500, 8530))
+def test_tool_bounds_are_the_change_bound_with_the_other_tools_free(seed):
+    """tool_bounds' mounts of tool t equal change_bound computed with every other tool's
+    change cost set to 0 (the projection it stands for), from random states; its extra
+    bound is at least its mounts; the heuristic stays below brute force."""
+    rng = random.Random(seed)
+    product = generate_modular_product(rng.randint(7, 20), seed, n_tools=rng.randint(2, 5))
+    servo = random_servo_table(product, seed, inf_share=0.0)
+    rules = Rules(product, servo)
+    for target in rng.sample(targets(product), min(2, len(targets(product)))):
+        for _ in range(4):
+            start = random_start(product, rng, rng.randint(0, 5))
+            if target in start.extracted:
+                continue
+            E, Fr, m = rules.state_bits(start)
+            search = Search(rules, rules.target_index(target), (E, Fr, m), 10.0)
+            mounts, extra = search.tool_bounds(E, Fr, m)
+            for t, cost in enumerate(rules.change):
+                alone = copy.copy(rules)
+                alone.change = [cost if u == t else 0.0 for u in range(len(rules.change))]
+                projected = Search(alone, rules.target_index(target), (E, Fr, m), 10.0)
+                want = projected.change_bound(E, Fr, m) if cost > 0 else 0.0
+                assert mounts[t] == pytest.approx(want, abs=1e-12)
+                assert extra[t] >= mounts[t] - 1e-12
+            if len(product.components) <= 9:
+                best = brute_force_cost(product, target, servo, (start.extracted, start.removed, start.tool))
+                assert best is None or search.heuristic(E, Fr, m) <= best + 1e-9
+
+
+def test_a_landmark_separated_at_the_least_cost_with_the_mounted_tool_goes_at_once():
+    """y closes the target x, so y must come out; with g mounted, g separates both of y's
+    unions at the least any item can pay (base could separate y-base too, at a dearer
+    servo cost): the removal of y is the one successor. With s mounted it is not."""
+    product = Product(
+        name="forced",
+        tools=[Tool("g", change_cost=1.0), Tool("s", change_cost=1.0)],
+        components=[Component("x"), Component("y"), Component("base")],
+        unions=[
+            Union(("y", "x"), "closure", {"g": 0.5}),
+            Union(("y", "base"), "contact", {"g": 1.0, "s": 3.0}),
+            Union(("x", "base"), "contact", {"s": 1.0}),
+        ],
+        planner=PlannerSettings(initial_tool="g"),
+    )
+    servo = {("base", "g"): 5.0, ("base", "s"): 5.0}
+    rules = Rules(product, servo)
+    x, y = rules.target_index("x"), rules.target_index("y")
+    E, Fr, m = rules.state_bits(None)
+    search = Search(rules, x, (E, Fr, m), 10.0)
+    forced = search.forced(E, Fr, m)
+    assert forced is not None and forced[4][:2] == ("remove", y)
+    assert {t for _k, t in forced[4][2]} == {m} and close(forced[0], 1.5)
+    assert search.successors(E, Fr, m) == [forced]
+    s_mounted = rules.state_bits(PlanState(tool="s"))
+    assert Search(rules, x, s_mounted, 10.0).forced(*s_mounted) is None
+    # y with g (1.5), then x with s (change 1 + 1): 3.5, as brute force finds
+    plan = check_against_brute_force(product, "x", servo)
+    assert close(plan.total_cost, 3.5) and plan.removal_order == ["y", "x"]

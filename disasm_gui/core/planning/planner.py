@@ -352,13 +352,14 @@ class Search:
         self.u_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
+        self.unfasten_memo = {}
+        self.forced_memo = {}
         self.floor_memo = {}
         self.delta_memo = {}
         self.choices_memo = {}
         self.chain_fasteners = {}
         self.hits_memo = {}
         self.choice_span = {}
-        self.f_cheapest = {}
         self.pair_rows = {}
         self.use_chains = any(c > 0.0 for c in r.change) and len(self.columns) > 1
         # no tool change costs anything: states need not remember the mounted tool
@@ -1154,35 +1155,58 @@ class Search:
           open unions at the least cost any item ever can (``_union_floor``), with the
           mounted tool (any tool, when no change costs anything).
         """
+        key = (E, m)
+        table = self.forced_memo.get(key)
+        if table is None:
+            table = self.forced_memo[key] = self._forced_table(E, m)
+        fastener_rows, removal_rows = table
+        r = self.rules
+        after = -1 if self.free_changes else m  # the tool a step leaves (free: none kept)
+        for bit, j, t, cost, offended in fastener_rows:
+            if Fr & bit or (offended and r.fastener_blocked(j, E, Fr) >> t & 1):
+                continue
+            return (cost, E, Fr | bit, after, ("unfasten", j, t))
+        for holding, y, cost, order in removal_rows:
+            if not holding & ~Fr:
+                return (cost, E | (1 << y), Fr, m if not order else after, ("remove", y, order))
+        return None
+
+    def _forced_table(self, E: int, m: int) -> tuple:
+        """``forced``'s candidates in E with m mounted, in the order it tries them (what
+        depends on Fr is left for each call): (bit, fastener, tool, cost, has offenders)
+        for the required fasteners enabled in E with their cheapest tool (the mounted one,
+        with change costs), then (holding fasteners, item, cost, separations) for the
+        landmarks whose removal goes at once when their holding fasteners are out."""
         r = self.rules
         fmask, _umask, L, _extra, _uvec = self.required(E)
-        if self.free_changes:
-            # no change costs at all: the mounted tool never matters, so a required fastener
-            # enabled with its cheapest tool goes first (monotone: it disables nothing)
-            for j in bits(fmask & ~Fr):
+        fastener_rows = []
+        if self.free_changes or m >= 0:
+            for j in bits(fmask):
                 costs = r.fcosts[j]
-                if costs and r.is_free(E, r.fparent[j]):
+                if not costs or not r.is_free(E, r.fparent[j]):
+                    continue
+                if self.free_changes:
+                    # no change costs at all: the mounted tool never matters, so a required
+                    # fastener enabled with its cheapest tool goes first (monotone: it
+                    # disables nothing)
                     t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
-                    if not r.fastener_blocked(j, E, Fr) >> t & 1:
-                        b, s = costs[t]
-                        return (b + s, E, Fr | (1 << j), -1, ("unfasten", j, t))
-        elif m >= 0:
-            for j in bits(fmask & ~Fr):
-                costs = r.fcosts[j]
-                if (m in costs and r.is_free(E, r.fparent[j])
-                        and not r.fastener_blocked(j, E, Fr) >> m & 1):
-                    b, s = costs[m]
-                    if all(b + s <= b2 + s2 for b2, s2 in costs.values()):
-                        return (b + s, E, Fr | (1 << j), m, ("unfasten", j, m))
+                else:
+                    t = m
+                    if m not in costs or not all(costs[m][0] + costs[m][1] <= b2 + s2 for b2, s2 in costs.values()):
+                        continue
+                b, s = costs[t]
+                fastener_rows.append((1 << j, j, t, b + s, bool(r.fastener_offenders[j])))
+        removal_rows = []
         for y in bits(L):
-            if r.item_excluded[y] or r.holding[y] & ~Fr:
+            if r.item_excluded[y]:
                 continue
             got = self._removal_options(y, E)
             if got is None:
                 continue
             opened, options = got
             if not opened:
-                return (0.0, E | (1 << y), Fr, m, ("remove", y, ()))
+                removal_rows.append((r.holding[y], y, 0.0, ()))
+                continue
             if r.item_offenders[y]:
                 continue
             if not self.free_changes and m < 0:
@@ -1198,8 +1222,8 @@ class Search:
                     continue
                 order = tuple((k, m) for k in opened)
             cost = math.fsum(opt[t] for (_k, t), opt in zip(order, options))
-            return (cost, E | (1 << y), Fr, m, ("remove", y, order))
-        return None
+            removal_rows.append((r.holding[y], y, cost, order))
+        return tuple(fastener_rows), tuple(removal_rows)
 
     def _union_floor(self, k: int, w: int) -> float:
         """The least any item can ever pay for separating union k while its two ends are
@@ -1226,24 +1250,24 @@ class Search:
         out = []
         change = r.change
         fasteners, removals = self._enabled(E, Fr)
-        for j in fasteners:
-            if Fr >> j & 1:
-                continue
-            nFr = Fr | (1 << j)
-            if self.free_changes:  # one successor: the cheapest tool; the state keeps no tool
-                if r.fastener_offenders[j]:
+        if self.free_changes:
+            # one successor per fastener: its cheapest tool; the state keeps no tool
+            for bit, j, cost, act in self._cheapest_unfastens(E, fasteners):
+                if Fr & bit:
+                    continue
+                if act is None:  # offenders may keep tools from it: look now
                     usable = r.fastener_tools(j, E, Fr)
                     if usable:
                         t = min(usable, key=lambda u: (usable[u][0] + usable[u][1], u))
-                        out.append((usable[t][0] + usable[t][1], E, nFr, -1, ("unfasten", j, t)))
-                else:
-                    got = self.f_cheapest.get(j)
-                    if got is None:
-                        costs = r.fcosts[j]
-                        t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
-                        got = self.f_cheapest[j] = (costs[t][0] + costs[t][1], ("unfasten", j, t))
-                    out.append((got[0], E, nFr, -1, got[1]))
+                        out.append((usable[t][0] + usable[t][1], E, Fr | bit, -1, ("unfasten", j, t)))
+                    continue
+                out.append((cost, E, Fr | bit, -1, act))
+        for j in fasteners:
+            if self.free_changes:
+                break
+            if Fr >> j & 1:
                 continue
+            nFr = Fr | (1 << j)
             for t, (b, s) in r.fastener_tools(j, E, Fr).items():
                 cost = b + s + (change[t] if t != m else 0.0)
                 out.append((cost, E, nFr, t, ("unfasten", j, t)))
@@ -1266,6 +1290,24 @@ class Search:
             for e, cost, order in seps:
                 out.append((cost, nE, Fr, e, ("remove", x, order)))
         return out
+
+    def _cheapest_unfastens(self, E: int, fasteners) -> tuple:
+        """With free changes: (bit, fastener, cost, action) per fastener enabled in E, in
+        order, with its cheapest tool (action None for one with offenders: its tools
+        depend on the state)."""
+        got = self.unfasten_memo.get(E)
+        if got is None:
+            r = self.rules
+            rows = []
+            for j in fasteners:
+                if r.fastener_offenders[j]:
+                    rows.append((1 << j, j, 0.0, None))
+                    continue
+                costs = r.fcosts[j]
+                t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+                rows.append((1 << j, j, costs[t][0] + costs[t][1], ("unfasten", j, t)))
+            got = self.unfasten_memo[E] = tuple(rows)
+        return got
 
     def _enabled(self, E: int, Fr: int):
         """For extraction state E (and, with offenders, the removed offender fasteners):
@@ -1338,7 +1380,7 @@ class Search:
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
-             "chain_fasteners", "e_memo", "delta_memo", "packed_memo", "floor_memo",
+             "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "delta_memo", "packed_memo", "floor_memo",
              "choice_span", "pair_rows")
 
     def _entries(self) -> int:
