@@ -46,25 +46,28 @@ def test_compiled_bounds_equal_the_python_ones_on_random_states(seed):
 
 
 def test_a_search_switches_to_the_compiled_bounds_with_the_same_result(monkeypatch):
-    """A search past COMPILE_AFTER uses the compiled bounds; its plan and its count of
-    states are those of the Python bounds."""
+    """A search uses the compiled bounds once they are loaded; its plan and its count of
+    states are those of a search with the Python bounds only."""
     from disasm_gui.core.planning import planner
 
     product = generate_modular_product(160, 2, free_tool_changes=False)
     servo = random_servo_table(product, 2, inf_share=0.0)
     runs = []
     original = planner.Search._maybe_compile
-    for after in (1e9, 0.0):
-        monkeypatch.setattr(planner, "COMPILE_AFTER", after)
-        switched = []
+    for hidden in (True, False):
+        with monkeypatch.context() as patch:
+            if hidden:  # as in a process without numba's cache: never loaded
+                patch.setattr(boundkernel, "loaded", lambda: False)
+                patch.setattr(boundkernel, "load_in_background", lambda: None)
+            switched = []
 
-        def spy(self):
-            original(self)
-            if self.compiled and not switched:
-                switched.append(self.expanded)
+            def spy(self):
+                original(self)
+                if self.compiled and not switched:
+                    switched.append(self.expanded)
 
-        monkeypatch.setattr(planner.Search, "_maybe_compile", spy)
-        plan = plan_optimal(product, "part82", servo, max_expansions=3000)
-        runs.append((plan.total_cost, plan.states_expanded, repr(plan.steps), bool(switched)))
+            patch.setattr(planner.Search, "_maybe_compile", spy)
+            plan = plan_optimal(product, "part82", servo, max_expansions=3000)
+            runs.append((plan.total_cost, plan.states_expanded, repr(plan.steps), bool(switched)))
     assert runs[0][:3] == runs[1][:3]
     assert not runs[0][3] and runs[1][3]

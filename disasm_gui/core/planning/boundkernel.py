@@ -13,16 +13,18 @@ on random states):
   and for the mounts-or-extra-operation-cost variant.
 
 Numba is imported and the functions compiled (or read from numba's on-disk cache) by
-``load()``, which the planner calls only for a search that already ran a while (numba's
-import alone takes about half a second) or when numba is loaded anyway (the servo
-kernel). Without numba, when it fails, where numba cannot cache (a frozen app), or with
-more tools than ``MAX_TOOLS``, the planner's Python DPs run.
+``load()``. A search that has run a while starts it in a thread when numba's cache holds
+them (``load_in_background``: about half a second, mostly numba's import) and switches
+once they are ready; a first compile (several seconds) is left to ``load()``'s own callers
+(the tests). Without numba or its cache, when it fails, in a frozen app, or with more tools
+than ``MAX_TOOLS``, the planner's Python DPs run.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +32,8 @@ import numpy as np
 MAX_TOOLS = 8  # the change DP keeps 2^n_tools values per node
 _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
+_started = []  # the thread of load_in_background(), once started
+_lock = threading.Lock()  # one load() at a time
 
 
 def available() -> bool:
@@ -43,36 +47,63 @@ def loaded() -> bool:
 
 def load() -> bool:
     """Import numba and compile the DPs (from numba's cache after the first time); False
-    without numba, where it has no cache, or when it failed before in this process."""
+    without numba, where it has no cache, or when it failed before in this process. The
+    DPs are published (``loaded()``) only once compiled, so another thread that sees them
+    never waits for a compile."""
     if not available():
         return False
     if loaded():
         return True
-    try:
-        import numba
+    with _lock:
+        if loaded():
+            return True
+        try:
+            import numba
 
-        def jit(f):
-            # where numba's cache has no place (a frozen app: RuntimeError) the Python DPs
-            # run: compiling in every process would cost more than a search saves
-            return numba.njit(cache=True, nogil=True)(f)
+            def jit(f):
+                # where numba's cache has no place (a frozen app: RuntimeError) the Python
+                # DPs run: compiling in every process would cost more than a search saves
+                return numba.njit(cache=True, nogil=True)(f)
 
-        _compiled["changes"] = jit(_change_bound)
-        _compiled["tools"] = jit(_tool_bounds)
-        _warm_up()
-    except Exception as exc:  # numba missing or unusable: the Python DPs run
-        _failed.append(f"{type(exc).__name__}: {exc}")
-        _compiled.clear()
-        return False
+            ready = {"changes": jit(_change_bound), "tools": jit(_tool_bounds)}
+            _warm_up(ready)
+        except Exception as exc:  # numba missing or unusable: the Python DPs run
+            _failed.append(f"{type(exc).__name__}: {exc}")
+            return False
+        _compiled.update(ready)
     return True
 
 
+def load_in_background() -> None:
+    """Start ``load()`` in a daemon thread, once per process, when numba's cache holds the
+    DPs (``cached``): reading them takes about half a second (mostly importing numba), in
+    which a search goes on with the Python DPs; it switches when ``loaded()``. A first
+    compile takes several seconds of the processor a search is using (and a process that
+    ends first keeps nothing), so a search never starts one: ``load()`` does, which the
+    tests call."""
+    if loaded() or _failed or _started or not cached():
+        return
+    _started.append(threading.Thread(target=load, name="boundkernel-load", daemon=True))
+    _started[0].start()
+
+
 def cached() -> bool:
-    """Whether numba's cache next to this file holds both DPs (written by a first
-    ``load()``: the tests do it), so that loading them costs no compile."""
-    folder = Path(__file__).with_name("__pycache__")
+    """Whether numba's cache next to this file holds both DPs for this source (index files
+    written after it; none in a frozen app). numba checks the source's stamp again when it
+    loads them; should it find them stale it compiles, in ``load_in_background``'s thread."""
+    if getattr(sys, "frozen", False) or not available():
+        return False
+    here = Path(__file__)
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    return all((folder / f"{Path(__file__).stem}.{f.__name__}-{f.__code__.co_firstlineno}.{tag}.nbi").is_file()
-               for f in (_change_bound, _tool_bounds))
+    try:
+        source = here.stat().st_mtime
+        for f in (_change_bound, _tool_bounds):
+            index = here.parent / "__pycache__" / f"{here.stem}.{f.__name__}-{f.__code__.co_firstlineno}.{tag}.nbi"
+            if index.stat().st_mtime < source:
+                return False
+    except OSError:
+        return False
+    return True
 
 
 def pack(graph, deltas, n_tools: int, change) -> tuple:
@@ -131,23 +162,23 @@ def removed_nodes(packed, Fr: int) -> np.ndarray:
     return np.array([j >= 0 and (Fr >> int(j)) & 1 == 1 for j in fastener], np.bool_)
 
 
-def change_bound(packed, removed, m: int) -> float:
-    return _compiled["changes"](*packed[:15], packed[16], removed, m)
+def change_bound(packed, removed, m: int, compiled=_compiled) -> float:
+    return compiled["changes"](*packed[:15], packed[16], removed, m)
 
 
-def tool_bounds(packed, removed, m: int) -> tuple:
-    mounts, extra = _compiled["tools"](packed[0], packed[1], packed[2], packed[3], packed[10], packed[11],
-                                       packed[12], packed[13], packed[14], packed[15], packed[16], removed, m)
+def tool_bounds(packed, removed, m: int, compiled=_compiled) -> tuple:
+    mounts, extra = compiled["tools"](packed[0], packed[1], packed[2], packed[3], packed[10], packed[11],
+                                      packed[12], packed[13], packed[14], packed[15], packed[16], removed, m)
     return mounts.tolist(), extra.tolist()
 
 
-def _warm_up() -> None:
+def _warm_up(compiled) -> None:
     """One call of each function on a one-node graph, with the types of every later call."""
     graph = ((("f", 0, 1, None, True, 1.0),), ((),), {})
     packed = pack(graph, ((0.0,),), 1, [1.0])
     removed = removed_nodes(packed, 0)
-    change_bound(packed, removed, -1)
-    tool_bounds(packed, removed, -1)
+    change_bound(packed, removed, -1, compiled)
+    tool_bounds(packed, removed, -1, compiled)
 
 
 def _change_bound(is_choice, some, need, required, cheapest, fastener, has_hits, hit_ptr, hit_mask,

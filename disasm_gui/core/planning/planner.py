@@ -97,7 +97,7 @@ FREE_SHARE = 0.25  # with tool changes on, the free-changes plan first gets this
 TOL = 1e-9
 MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of resident memory at which a search stops with its best plan
 MEMORY_EVERY = 512  # expansions between memory checks
-COMPILE_AFTER = 1.0  # s: a search still running then uses the compiled bounds (boundkernel)
+COMPILE_AFTER = 1.0  # s: a search still running then has the compiled bounds made (boundkernel)
 COMPILE_EVERY = 256  # expansions between looks at the clock for that
 TIMING_FIELDS = ("states_expanded", "optimal", "lower_bound", "total_cost", "operations_cost",
                  "tool_change_cost", "servo_cost", "removal_order", "steps")
@@ -272,7 +272,6 @@ class Search:
         self.fastener_list = [j for j in bits(self.fasteners) if r.fcosts[j]]
         self.began = time.monotonic()
         self.compiled = False  # the tool-change bounds by boundkernel (same values, faster)
-        self.compile_looked = False
         self.packed_memo = {}
         self.options_memo = {}
         self.removal_memo = {}
@@ -1410,17 +1409,15 @@ class Search:
 
     def _maybe_compile(self) -> None:
         """Once the search has run ``COMPILE_AFTER`` seconds with change bounds to compute,
-        switch them to boundkernel's compiled DPs (same values) when numba's cache holds
-        them: importing numba costs about half a second, compiling them the first time
-        several, more than a short search has (that first compile is the tests')."""
-        if self.compiled or self.compile_looked or not self.use_chains:
+        have boundkernel's compiled DPs (the same values) made in the background, and use
+        them once they are ready (importing numba costs about half a second, compiling them
+        the first time several: more than a short search has)."""
+        if self.compiled or not self.use_chains or len(self.rules.tools) > boundkernel.MAX_TOOLS:
             return
-        now = time.monotonic()
-        if now - self.began < COMPILE_AFTER or self.deadline - now < 2 * COMPILE_AFTER:
-            return
-        self.compile_looked = True
-        if len(self.rules.tools) <= boundkernel.MAX_TOOLS and (boundkernel.loaded() or boundkernel.cached()):
-            self.compiled = boundkernel.load()
+        if boundkernel.loaded():
+            self.compiled = True
+        elif time.monotonic() - self.began >= COMPILE_AFTER:
+            boundkernel.load_in_background()
 
     def _stopped(self) -> bool:
         if self.max_expansions is not None and self.expanded >= self.max_expansions:
