@@ -351,6 +351,7 @@ class Search:
         self.u_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
+        self.tool_rows_memo = {}
         self.unfasten_memo = {}
         self.forced_memo = {}
         self.floor_memo = {}
@@ -819,72 +820,125 @@ class Search:
         if self.compiled:
             packed = self._packed(E)
             return boundkernel.tool_bounds(packed, boundkernel.removed_nodes(packed, Fr), m)
-        nodes, preds, options = graph
-        deltas = self._node_deltas(E)
+        _nodes, preds, options = graph
         mounts, extra = [], []
         for t, cost in enumerate(self.rules.change):
             if cost <= 0.0:
                 mounts.append(0.0)
                 extra.append(0.0)
                 continue
-            for with_ops in (False, True):
-                extra_or_mounts = extra if with_ops else mounts
-                extra_or_mounts.append(self._tool_chain(nodes, preds, options, deltas if with_ops else None,
-                                                        Fr, t, cost, m == t))
+            rows = self._tool_rows(E, t)
+            if rows is None:  # no node pays anything for t: both bounds are 0
+                mounts.append(0.0)
+                extra.append(0.0)
+                continue
+            plain, with_ops = self._tool_chain(rows, preds, options, Fr, m == t)
+            mounts.append(plain)
+            extra.append(with_ops)
         return mounts, extra
 
+    def _tool_rows(self, E: int, t: int) -> tuple:
+        """Per node of ``_chain_graph(E)``, what ``_tool_chain`` needs for tool t: (kind:
+        0 no tool, 1 may use t, 2 cannot use t, 3 route choice; the fastener's bit, 0 for
+        other nodes; what it pays to mount t when t is off, for the mounts and for the
+        extra bound; whether every completion does it); None when no node pays anything."""
+        key = (E, t)
+        got = self.tool_rows_memo.get(key)
+        if got is None:
+            nodes = self._chain_graph(E)[0]
+            deltas = self._node_deltas(E)
+            cost = self.rules.change[t]
+            bit = 1 << t
+            rows = []
+            for i, (kind, index, some, hits, required, _cheapest) in enumerate(nodes):
+                fbit = 1 << index if kind == "f" else 0
+                if kind == "c":
+                    rows.append((3, 0, 0.0, 0.0, required))
+                elif not some:
+                    rows.append((0, fbit, 0.0, 0.0, required))
+                elif some & bit:
+                    need = some == bit if hits is None else all(H & bit for H, _c in hits)
+                    pay = cost if need else 0.0
+                    rows.append((1, fbit, pay, min(cost, max(pay, deltas[i][t])), required))
+                else:
+                    rows.append((2, fbit, 0.0, 0.0, required))
+            paying = any(row[2] > 0.0 or row[3] > 0.0 for row in rows)
+            got = self.tool_rows_memo[key] = tuple(rows) if paying else None
+        return got
+
     @staticmethod
-    def _tool_chain(nodes, preds, options, deltas, Fr: int, t: int, cost: float, mounted: bool) -> float:
-        """``tool_bounds``' DP for one tool t (deltas None: mounts only)."""
-        bit = 1 << t
-        # per node: (dearest chain ending with t possibly on, ... with t off); -1: none
+    def _tool_chain(rows, preds, options, Fr: int, mounted: bool) -> tuple:
+        """``tool_bounds``' DP for one tool (``_tool_rows``), for the mounts and for the
+        extra bound at once: (mounts, extra)."""
+        # per node and bound: the dearest chain ending with t possibly on, ... with t off
+        # (-1: none)
         on0, off0 = (0.0, -1.0) if mounted else (-1.0, 0.0)
-        on_v, off_v = [], []
-        top = 0.0
-        for i, (kind, index, some, hits, required, _cheapest) in enumerate(nodes):
-            if kind == "c":
-                on, off, ceiling = -1.0, -1.0, INF
+        on_v, off_v, on2_v, off2_v = [], [], [], []
+        top = top2 = 0.0
+        for i, (kind, fbit, pay, pay2, required) in enumerate(rows):
+            if kind == 3:
+                on = off = on2 = off2 = -1.0
+                ceiling = ceiling2 = INF
                 for row in options[i]:
-                    r_on = max((on_v[v] for v in row), default=-1.0)
-                    r_off = max((off_v[v] for v in row), default=-1.0)
+                    r_on = r_off = r_on2 = r_off2 = -1.0
+                    for v in row:
+                        r_on = max(r_on, on_v[v])
+                        r_off = max(r_off, off_v[v])
+                        r_on2 = max(r_on2, on2_v[v])
+                        r_off2 = max(r_off2, off2_v[v])
                     ceiling = min(ceiling, max(r_on, r_off))
+                    ceiling2 = min(ceiling2, max(r_on2, r_off2))
                     on = max(on, r_on)
+                    on2 = max(on2, r_on2)
                 if not options[i] or ceiling < 0.0:
                     on, off = -1.0, -1.0
                 else:
                     off = ceiling if ceiling > on else -1.0
                     on = min(ceiling, on) if on >= 0.0 else -1.0
                     top = max(top, ceiling)
-                on_v.append(on)
-                off_v.append(off)
-                continue
-            on, off = on0, off0
-            for p in preds[i]:
-                if on_v[p] > on:
-                    on = on_v[p]
-                if off_v[p] > off:
-                    off = off_v[p]
-            if not some or (kind == "f" and Fr >> index & 1):
-                on_v.append(on)
-                off_v.append(off)
-                continue
-            if some & bit:
-                need = some == bit if hits is None else all(H & bit for H, _c in hits)
-                pay = cost if need else 0.0
-                if deltas is not None:
-                    pay = min(cost, max(pay, deltas[i][t]))
-                v = max(on, off + pay if off >= 0.0 else off)
-                if v > on:
-                    on = v
+                if not options[i] or ceiling2 < 0.0:
+                    on2, off2 = -1.0, -1.0
+                else:
+                    off2 = ceiling2 if ceiling2 > on2 else -1.0
+                    on2 = min(ceiling2, on2) if on2 >= 0.0 else -1.0
+                    top2 = max(top2, ceiling2)
             else:
-                v = max(on, off)
-                if v > off:
-                    off = v
-            if required and v > top:
-                top = v
+                on = on2 = on0
+                off = off2 = off0
+                for p in preds[i]:
+                    if on_v[p] > on:
+                        on = on_v[p]
+                    if off_v[p] > off:
+                        off = off_v[p]
+                    if on2_v[p] > on2:
+                        on2 = on2_v[p]
+                    if off2_v[p] > off2:
+                        off2 = off2_v[p]
+                if kind and not Fr & fbit:
+                    if kind == 1:
+                        v = max(on, off + pay if off >= 0.0 else off)
+                        if v > on:
+                            on = v
+                        v2 = max(on2, off2 + pay2 if off2 >= 0.0 else off2)
+                        if v2 > on2:
+                            on2 = v2
+                    else:
+                        v = max(on, off)
+                        if v > off:
+                            off = v
+                        v2 = max(on2, off2)
+                        if v2 > off2:
+                            off2 = v2
+                    if required:
+                        if v > top:
+                            top = v
+                        if v2 > top2:
+                            top2 = v2
             on_v.append(on)
             off_v.append(off)
-        return top
+            on2_v.append(on2)
+            off2_v.append(off2)
+        return top, top2
 
     def landmarks(self, E: int):
         """(L, choices): L = the items every completion from E must still extract — the
@@ -1379,7 +1433,7 @@ class Search:
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
-             "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "delta_memo", "packed_memo", "floor_memo",
+             "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "tool_rows_memo", "delta_memo", "packed_memo", "floor_memo",
              "choice_span", "pair_rows")
 
     def _entries(self) -> int:
