@@ -251,6 +251,21 @@ def _either(rows: tuple) -> dict:
     return out
 
 
+def _either_on_off(on_v: list, off_v: list, rows: tuple) -> tuple:
+    """``_either``'s rule for ``Search.tool_bounds``' two classes (the tool may be on, it
+    is off): (on, off, the least option's dearest value or 0 when an option has none),
+    -1 for a class no chain ends in."""
+    on, ceiling = -1.0, INF
+    for row in rows:
+        r_on = max((on_v[v] for v in row), default=-1.0)
+        r_off = max((off_v[v] for v in row), default=-1.0)
+        ceiling = min(ceiling, max(r_on, r_off))
+        on = max(on, r_on)
+    if not rows or ceiling < 0.0:
+        return -1.0, -1.0, 0.0
+    return (min(ceiling, on) if on >= 0.0 else -1.0), (ceiling if ceiling > on else -1.0), ceiling
+
+
 class Search:
     """One A* search for one target from one start state."""
 
@@ -877,31 +892,10 @@ class Search:
         top = top2 = 0.0
         for i, (kind, fbit, pay, pay2, required) in enumerate(rows):
             if kind == 3:
-                on = off = on2 = off2 = -1.0
-                ceiling = ceiling2 = INF
-                for row in options[i]:
-                    r_on = r_off = r_on2 = r_off2 = -1.0
-                    for v in row:
-                        r_on = max(r_on, on_v[v])
-                        r_off = max(r_off, off_v[v])
-                        r_on2 = max(r_on2, on2_v[v])
-                        r_off2 = max(r_off2, off2_v[v])
-                    ceiling = min(ceiling, max(r_on, r_off))
-                    ceiling2 = min(ceiling2, max(r_on2, r_off2))
-                    on = max(on, r_on)
-                    on2 = max(on2, r_on2)
-                if not options[i] or ceiling < 0.0:
-                    on, off = -1.0, -1.0
-                else:
-                    off = ceiling if ceiling > on else -1.0
-                    on = min(ceiling, on) if on >= 0.0 else -1.0
-                    top = max(top, ceiling)
-                if not options[i] or ceiling2 < 0.0:
-                    on2, off2 = -1.0, -1.0
-                else:
-                    off2 = ceiling2 if ceiling2 > on2 else -1.0
-                    on2 = min(ceiling2, on2) if on2 >= 0.0 else -1.0
-                    top2 = max(top2, ceiling2)
+                on, off, ceiling = _either_on_off(on_v, off_v, options[i])
+                on2, off2, ceiling2 = _either_on_off(on2_v, off2_v, options[i])
+                top = max(top, ceiling)
+                top2 = max(top2, ceiling2)
             else:
                 on = on2 = on0
                 off = off2 = off0
