@@ -36,8 +36,9 @@ changes free (``tool_bounds``: a plan pays Σ_t change(t) × mounts of t, so the
 bounds add up, each on its own chain); per S the largest is added. A second bound
 (``floor``): the operations at their cheapest with any tool plus, per tool, the larger
 of its change and a chain in which each operation whose one cheapest tool is t either
-mounts t or pays its next cheapest tool's extra cost. The DPs are compiled
-(``boundkernel``, same values) once a search has run a second.
+mounts t or pays its next cheapest tool's extra cost. A search that has run a second
+switches to the same DPs compiled (``boundkernel``, the same values) when numba's cache
+holds them.
 
 Pruning that keeps an optimal plan (``forced``): a required fastener whose cheapest tool
 is mounted (any tool, when no change costs anything) is unfastened at once; a landmark
