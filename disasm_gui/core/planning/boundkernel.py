@@ -132,16 +132,12 @@ def pack(graph, deltas, n_tools: int, change) -> tuple:
         cheapest[i] = cheap
         if kind == "f":
             fastener[i] = index
-        if hits is None:
-            need[i] = s if s and s & (s - 1) == 0 else 0
-        else:
+        need[i] = need_mask(s, hits)
+        if hits is not None:
             has_hits[i] = True
-            both = -1
             for H, cost in hits:
-                both &= H
                 hit_mask.append(H)
                 hit_cost.append(cost)
-            need[i] = both
         hit_ptr[i + 1] = len(hit_mask)
         pred_idx.extend(preds[i])
         pred_ptr[i + 1] = len(pred_idx)
@@ -153,13 +149,28 @@ def pack(graph, deltas, n_tools: int, change) -> tuple:
     return (is_choice, some, need, required, cheapest, fastener, has_hits, hit_ptr,
             np.array(hit_mask, np.int64), np.array(hit_cost, float), pred_ptr, np.array(pred_idx, np.int64),
             opt_ptr, np.array(row_ptr, np.int64), np.array(row_idx, np.int64), delta,
-            np.array(change, float))
+            np.array(change, float),
+            # for removed_nodes: the fastener nodes' positions and fasteners
+            np.flatnonzero(fastener >= 0), [int(j) for j in fastener if j >= 0])
+
+
+def need_mask(some: int, hits) -> int:
+    """The tools a chain-graph node must mount: its only tool (``hits`` None), or those in
+    each of its least tool sets."""
+    if hits is None:
+        return some if some and some & (some - 1) == 0 else 0
+    both = -1
+    for H, _cost in hits:
+        both &= H
+    return both
 
 
 def removed_nodes(packed, Fr: int) -> np.ndarray:
     """Which fastener nodes of a packed graph are removed in Fr (the DPs skip them)."""
-    fastener = packed[5]
-    return np.array([j >= 0 and (Fr >> int(j)) & 1 == 1 for j in fastener], np.bool_)
+    positions, fasteners = packed[17], packed[18]
+    removed = np.zeros(len(packed[5]), np.bool_)
+    removed[positions] = [Fr >> j & 1 for j in fasteners]
+    return removed
 
 
 def change_bound(packed, removed, m: int, compiled=_compiled) -> float:

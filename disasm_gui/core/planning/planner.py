@@ -252,6 +252,11 @@ def _either(rows: tuple) -> dict:
     return out
 
 
+def _cheapest_tool(costs: dict) -> int:
+    """The tool of least base + servo cost in {tool: (base, servo)} (ties: the lowest index)."""
+    return min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+
+
 def _either_on_off(on_v: list, off_v: list, rows: tuple) -> tuple:
     """``_either``'s rule for ``Search.tool_bounds``' two classes (the tool may be on, it
     is off): (on, off, the least option's dearest value or 0 when an option has none),
@@ -288,7 +293,6 @@ class Search:
         self.fastener_list = [j for j in bits(self.fasteners) if r.fcosts[j]]
         self.began = time.monotonic()
         self.compiled = False  # the tool-change bounds by boundkernel (same values, faster)
-        self.packed_memo = {}
         self.options_memo = {}
         self.removal_memo = {}
         self.enabled_memo = {}
@@ -353,20 +357,21 @@ class Search:
         self.columns = columns
         n_cols = len(columns)
         n_tools = len(r.tools)
-        # tool_rows[m][t, S]: the change of tool t when S holds it and it is not m
-        self.tool_rows = np.zeros((n_tools + 1, n_tools, n_cols))
+        # tool_changes[m][t, S]: the change of tool t when S holds it and it is not m
+        self.tool_changes = np.zeros((n_tools + 1, n_tools, n_cols))
         if charge:
             for m in range(-1, n_tools):
                 for s_i, col in enumerate(columns):
                     for t in col:
                         if t != m:
-                            self.tool_rows[m][t, s_i] = r.change[t]
-        self.change_rows = self.tool_rows.sum(axis=1)
+                            self.tool_changes[m][t, s_i] = r.change[t]
+        self.change_rows = self.tool_changes.sum(axis=1)
         self.zero_row = np.zeros(n_cols)
         self.f_rows = {}
         self.u_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
+        self.packed_memo = {}
         self.tool_rows_memo = {}
         self.unfasten_memo = {}
         self.forced_memo = {}
@@ -873,8 +878,7 @@ class Search:
                 elif not some:
                     rows.append((0, fbit, 0.0, 0.0, required))
                 elif some & bit:
-                    need = some == bit if hits is None else all(H & bit for H, _c in hits)
-                    pay = cost if need else 0.0
+                    pay = cost if boundkernel.need_mask(some, hits) & bit else 0.0
                     rows.append((1, fbit, pay, min(cost, max(pay, deltas[i][t])), required))
                 else:
                     rows.append((2, fbit, 0.0, 0.0, required))
@@ -1162,7 +1166,7 @@ class Search:
         if self.use_chains:
             # per tool, the larger of its bound and its change in S (when S holds it)
             mounts, extra = self.tool_bounds(E, Fr, m)
-            rows = self.tool_rows[m]
+            rows = self.tool_changes[m]
             changes = np.maximum(np.maximum(np.array(mounts)[:, None], rows).sum(axis=0),
                                  self.change_bound(E, Fr, m))
             # the operations at their cheapest with any tool (the last column: every tool)
@@ -1237,7 +1241,7 @@ class Search:
                     # no change costs at all: the mounted tool never matters, so a required
                     # fastener enabled with its cheapest tool goes first (monotone: it
                     # disables nothing)
-                    t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+                    t = _cheapest_tool(costs)
                 else:
                     t = m
                     if m not in costs or not all(costs[m][0] + costs[m][1] <= b2 + s2 for b2, s2 in costs.values()):
@@ -1284,9 +1288,8 @@ class Search:
         key = (k, w)
         got = self.floor_memo.get(key)
         if got is None:
-            costs = self.rules.union_costs
-            got = self.floor_memo[key] = min(
-                (b + s for x in self._movers_in(k, w) for b, s in costs(k, x).values()), default=INF)
+            # the last tool column holds every usable tool
+            got = self.floor_memo[key] = float(self._movers_row(k, self._movers_in(k, w))[-1])
         return got
 
     def successors(self, E: int, Fr: int, m: int):
@@ -1306,19 +1309,18 @@ class Search:
                 if act is None:  # offenders may keep tools from it: look now
                     usable = r.fastener_tools(j, E, Fr)
                     if usable:
-                        t = min(usable, key=lambda u: (usable[u][0] + usable[u][1], u))
+                        t = _cheapest_tool(usable)
                         out.append((usable[t][0] + usable[t][1], E, Fr | bit, -1, ("unfasten", j, t)))
                     continue
                 out.append((cost, E, Fr | bit, -1, act))
-        for j in fasteners:
-            if self.free_changes:
-                break
-            if Fr >> j & 1:
-                continue
-            nFr = Fr | (1 << j)
-            for t, (b, s) in r.fastener_tools(j, E, Fr).items():
-                cost = b + s + (change[t] if t != m else 0.0)
-                out.append((cost, E, nFr, t, ("unfasten", j, t)))
+        else:
+            for j in fasteners:
+                if Fr >> j & 1:
+                    continue
+                nFr = Fr | (1 << j)
+                for t, (b, s) in r.fastener_tools(j, E, Fr).items():
+                    cost = b + s + (change[t] if t != m else 0.0)
+                    out.append((cost, E, nFr, t, ("unfasten", j, t)))
         for x, holding, opened, options, blocked in removals:
             if holding & ~Fr:
                 continue
@@ -1352,7 +1354,7 @@ class Search:
                     rows.append((1 << j, j, 0.0, None))
                     continue
                 costs = r.fcosts[j]
-                t = min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
+                t = _cheapest_tool(costs)
                 rows.append((1 << j, j, costs[t][0] + costs[t][1], ("unfasten", j, t)))
             got = self.unfasten_memo[E] = tuple(rows)
         return got
@@ -1428,8 +1430,8 @@ class Search:
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
-             "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "tool_rows_memo", "delta_memo", "packed_memo", "floor_memo",
-             "choice_span", "pair_rows")
+             "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "tool_rows_memo",
+             "delta_memo", "packed_memo", "floor_memo", "choice_span", "pair_rows")
 
     def _entries(self) -> int:
         """Entries in the search's memo tables (what freeing them costs)."""
