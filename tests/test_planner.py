@@ -244,6 +244,50 @@ def test_tool_changes_and_the_tool_left_mounted():
     assert close(again.total_cost, 0.5) and again.steps[0].tool == "gr"
 
 
+def twin_product():
+    """A lid held by two screwdriver-only screws (twins), a clip either tool undoes, and a
+    screw that also fastens the lid to a neighbour (it holds the neighbour too)."""
+    return Product(
+        name="twins",
+        tools=[Tool("sd", change_cost=3.0), Tool("gr", change_cost=2.0)],
+        components=[Component("lid"), Component("box"), Component("side")],
+        fasteners=[Fastener("s1", fastens=["lid", "box"], costs={"sd": 1.0}),
+                   Fastener("clip", fastens=["lid", "box"], costs={"sd": 2.0, "gr": 0.25}),
+                   Fastener("s2", fastens=["box", "lid"], costs={"sd": 1.5}),
+                   Fastener("s3", fastens=["lid", "side"], costs={"sd": 0.5})],
+        unions=[Union(("lid", "box"), "contact", {"gr": 0.5}), Union(("side", "box"), "contact", {"gr": 0.5})],
+        planner=PlannerSettings(initial_tool="gr"),
+    )
+
+
+def test_twin_fasteners_come_out_in_one_step():
+    """s1 and s2 (same parent, same items held, one same tool) are one class: the search
+    unfastens them in one step, the plan lists both; the clip (two tools) and s3 (it also
+    holds the side) stay on their own. Brute force agrees on every start."""
+    product = twin_product()
+    rules = Rules(product)
+    search = Search(rules, rules.target_index("lid"), rules.state_bits(None), 10.0)
+    s1, clip, s2, s3 = (rules.fasteners.index(f) for f in ("s1", "clip", "s2", "s3"))
+    assert list(search.twins) == [s1]
+    assert search.twins[s1][0] == (1 << s1) | (1 << s2) and search.twin_others == 1 << s2
+    E0 = rules.state_bits(None)[0]
+    # no tool mounted, so nothing is forced: one successor per fastener and tool, the class one
+    steps = [(nFr, a) for _c, _E, nFr, _m, a in search.successors(E0, 0, -1) if a[0] != "remove"]
+    assert sorted(nFr for nFr, _a in steps) == sorted([1 << s1 | 1 << s2, 1 << clip, 1 << clip, 1 << s3])
+    assert ((1 << s1) | (1 << s2), ("unfastens", (s1, s2), rules.tool_index["sd"])) in steps
+    # what is left of a class: s1 already out, s2 alone
+    rest = [(nFr, a) for _c, _E, nFr, _m, a in search.successors(E0, 1 << s1, -1) if a[0] != "remove"]
+    assert ((1 << s1) | (1 << s2), ("unfasten", s2, rules.tool_index["sd"])) in rest
+    plan = check_against_brute_force(product, "lid", {})
+    ids = [s.item for s in plan.steps]
+    i = ids.index("s1")
+    assert ids[i + 1] == "s2" or ids[i - 1] == "s2"
+    for start in (PlanState(frozenset(), frozenset({"s2"}), "sd"), PlanState(frozenset(), frozenset(), "sd"),
+                  PlanState(frozenset(), frozenset({"s1", "s3"}), None)):
+        check_against_brute_force(product, "lid", {}, start=start)
+        check_against_brute_force(product, "side", {}, start=start)
+
+
 def test_excluded_component_still_moves_inside_its_subassembly():
     product = Product(
         name="moves",

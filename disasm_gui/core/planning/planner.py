@@ -257,6 +257,28 @@ def _cheapest_tool(costs: dict) -> int:
     return min(costs, key=lambda u: (costs[u][0] + costs[u][1], u))
 
 
+def _steps(action) -> tuple:
+    """The plan's actions of a search step: a twin class's unfastens one by one."""
+    if action[0] == "unfastens":
+        _kind, js, t = action
+        return tuple(("unfasten", j, t) for j in js)
+    return (action,)
+
+
+def _changes_paid(action, m: int, change) -> float:
+    """The tool changes a step pays from mounted tool m (SPEC §2 rule 3): an unfasten, or
+    each separation of a removal, whose tool is not the one mounted before it."""
+    if action[0] != "remove":  # an unfasten, or a twin class's unfastens
+        t = action[2]
+        return change[t] if t != m else 0.0
+    paid = 0.0
+    for _k, t in action[2]:
+        if t != m:
+            paid += change[t]
+            m = t
+    return paid
+
+
 def _either_on_off(on_v: list, off_v: list, rows: tuple) -> tuple:
     """``_either``'s rule for ``Search.tool_bounds``' two classes (the tool may be on, it
     is off): (on, off, the least option's dearest value or 0 when an option has none),
@@ -291,6 +313,7 @@ class Search:
         self.items, self.fasteners = relevant(r, target)
         self.item_list = [x for x in bits(self.items) if not r.item_excluded[x]]
         self.fastener_list = [j for j in bits(self.fasteners) if r.fcosts[j]]
+        self.twins, self.twin_others = self._twin_classes()
         self.began = time.monotonic()
         self.compiled = False  # the tool-change bounds by boundkernel (same values, faster)
         self.options_memo = {}
@@ -301,6 +324,51 @@ class Search:
         self.expanded = 0
         self.incumbent = None  # (cost, actions)
         self.on_incumbent = on_incumbent
+
+    def _twin_classes(self) -> tuple:
+        """({first member: (mask, members, tool, costs)}, mask of the other members) for the
+        classes of two or more relevant fasteners with the same parent, holding the same
+        relevant items, with one and the same usable tool, and neither kept from it by
+        offenders nor an offender themselves (SPEC §7). A class's members come out
+        together: they are enabled together and the first removal that needs one needs
+        all, so in any plan each member can move to just before the last one is unfastened
+        (same tool, now mounted: no change; the epoch it leaves pays no more), which costs
+        no more. One successor unfastens what is left of a class."""
+        r = self.rules
+        holds = dict.fromkeys(self.fastener_list, 0)  # fastener -> the relevant items it holds
+        for x in self.item_list:
+            for j in bits(r.holding[x] & self.fasteners):
+                if j in holds:
+                    holds[j] |= 1 << x
+        groups = {}
+        for j in self.fastener_list:
+            if (len(r.fcosts[j]) == 1 and not r.fastener_offenders[j]
+                    and not r.offender_fasteners >> j & 1):
+                (t, _c), = r.fcosts[j].items()
+                groups.setdefault((r.fparent[j], holds[j], t), []).append(j)
+        twins, others = {}, 0
+        for (_p, _f, t), members in groups.items():
+            if len(members) > 1:
+                mask = 0
+                for j in members:
+                    mask |= 1 << j
+                costs = tuple(r.fcosts[j][t][0] + r.fcosts[j][t][1] for j in members)
+                twins[members[0]] = (mask, tuple(members), t, costs)
+                others |= mask & ~(1 << members[0])
+        return twins, others
+
+    def _twin_step(self, twin, rest: int, E: int, Fr: int, m: int):
+        """The successor unfastening the members ``rest`` of a twin class."""
+        mask, members, t, costs = twin
+        if rest == mask:
+            js, cost = members, math.fsum(costs)
+        else:
+            picked = [(j, c) for j, c in zip(members, costs) if rest >> j & 1]
+            js, cost = tuple(j for j, _c in picked), math.fsum(c for _j, c in picked)
+        act = ("unfasten", js[0], t) if len(js) == 1 else ("unfastens", js, t)
+        if self.free_changes:
+            return (cost, E, Fr | rest, -1, act)
+        return (cost + (self.rules.change[t] if t != m else 0.0), E, Fr | rest, t, act)
 
     # --- heuristic ------------------------------------------------------------------------
     def _setup_heuristic(self):
@@ -1120,6 +1188,11 @@ class Search:
         return total
 
     def heuristic(self, E: int, Fr: int, m: int) -> float:
+        return self.heuristic_parts(E, Fr, m)[0]
+
+    def heuristic_parts(self, E: int, Fr: int, m: int) -> tuple:
+        """(h, c): the heuristic, and c a lower bound of the tool changes alone that every
+        completion from (E, Fr, m) still pays (the least over the tool columns)."""
         rec = self.e_memo.get(E)
         if rec is None:
             fmask, _umask, _L, extra, uvec = self.required(E)
@@ -1129,23 +1202,24 @@ class Search:
             rec = self.e_memo[E] = (fmask, extra, uvec, self.choice_span[E], chains)
         fmask, extra, uvec, span, chains = rec
         key = (fmask & ~Fr, E, m, Fr & chains)
-        h = self.h_memo.get(key)
-        if h is None:
-            h = self.h_memo[key] = self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr)
+        hc = self.h_memo.get(key)
+        if hc is None:
+            hc = self.h_memo[key] = self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr)
         if extra:
             ckey = (E, Fr & span)
             c = self.choice_memo.get(ckey)
             if c is None:
                 c = self.choice_memo[ckey] = self._choice_cost(extra, Fr)
-            return h + c
-        return h
+            return hc[0] + c, hc[1]
+        return hc
 
-    def _base_heuristic(self, fmask: int, E: int, uvec, m: int, Fr: int = 0) -> float:
-        """The bound of the operations ``fmask`` and ``uvec`` and of the changes, minimised
-        over the tool columns (``_rows``); ``heuristic`` keeps it by what it looks at."""
+    def _base_heuristic(self, fmask: int, E: int, uvec, m: int, Fr: int = 0) -> tuple:
+        """(the bound of the operations ``fmask`` and ``uvec`` and of the changes, the bound
+        of the changes alone), each minimised over the tool columns (``_rows``);
+        ``heuristic`` keeps them by what they look at."""
         ops, changes, floor = self._rows(fmask, E, uvec, m, Fr)
         total = ops + changes if floor is None else np.maximum(ops + changes, floor)
-        return float(np.min(total))
+        return float(np.min(total)), float(np.min(changes))
 
     def _rows(self, fmask: int, E: int, uvec, m: int, Fr: int) -> tuple:
         """Per tool column S, for a completion using the tools S: (ops, changes, floor).
@@ -1300,10 +1374,19 @@ class Search:
             return [forced]
         out = []
         change = r.change
+        twins, twin_others = self.twins, self.twin_others
         fasteners, removals = self._enabled(E, Fr)
         if self.free_changes:
             # one successor per fastener: its cheapest tool; the state keeps no tool
             for bit, j, cost, act in self._cheapest_unfastens(E, fasteners):
+                if twin_others & bit:
+                    continue
+                twin = twins.get(j)
+                if twin is not None:
+                    rest = twin[0] & ~Fr
+                    if rest:
+                        out.append(self._twin_step(twin, rest, E, Fr, m))
+                    continue
                 if Fr & bit:
                     continue
                 if act is None:  # offenders may keep tools from it: look now
@@ -1315,6 +1398,14 @@ class Search:
                 out.append((cost, E, Fr | bit, -1, act))
         else:
             for j in fasteners:
+                if twin_others >> j & 1:
+                    continue
+                twin = twins.get(j)
+                if twin is not None:
+                    rest = twin[0] & ~Fr
+                    if rest:
+                        out.append(self._twin_step(twin, rest, E, Fr, m))
+                    continue
                 if Fr >> j & 1:
                     continue
                 nFr = Fr | (1 << j)
@@ -1399,7 +1490,7 @@ class Search:
                 return None
             _f, cost, E, Fr, m, act = best
             g += cost
-            actions.append(act)
+            actions.extend(_steps(act))
         return g, actions
 
     def _offer(self, result):
@@ -1418,15 +1509,14 @@ class Search:
         return False
 
     def path(self, key, parents) -> list:
-        actions = []
+        acts = []
         while True:
             prev = parents.get(key)
             if prev is None:
                 break
             key, act = prev
-            actions.append(act)
-        actions.reverse()
-        return actions
+            acts.append(act)
+        return [step for act in reversed(acts) for step in _steps(act)]
 
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
@@ -1556,7 +1646,8 @@ class Search:
         if result is None:
             return
         cost, actions, proven, lower = result
-        self.free_lower = self._free_bound(cost if proven else lower)
+        self.free_ops = cost if proven else lower
+        self.free_lower = self._free_bound(self.free_ops)
         better = retool(self.rules, actions, self.start)
         if better is not None:
             self._offer(better)
@@ -1581,6 +1672,7 @@ class Search:
         h0 = self.heuristic(E0, Fr0, m0)
         self._offer(self.dive(E0, Fr0, m0, 0.0, []))
         self.free_lower = 0.0
+        self.free_ops = 0.0  # a lower bound of any plan's operations (changes aside)
         if not self.free_changes and (self.incumbent is None or self.incumbent[0] > h0 + TOL):
             self._free_first()
         if self.incumbent is not None and self.incumbent[0] <= max(h0, self.free_lower) + TOL:
@@ -1594,12 +1686,15 @@ class Search:
         start_key = (E0, Fr0, m0)
         best_g = {start_key: 0.0}
         parents = {start_key: None}
-        heap = [(h0, -0.0, 0, E0, Fr0, m0)]
+        # an entry: (f, -g, sequence, E, Fr, m, the tool changes g paid)
+        heap = [(h0, -0.0, 0, E0, Fr0, m0, 0.0)]
         seq = 1
         lower = h0
         task = self.task
+        change = self.rules.change
+        free_ops = self.free_ops
         while heap:
-            f, ng, _s, E, Fr, m = heapq.heappop(heap)
+            f, ng, _s, E, Fr, m, paid = heapq.heappop(heap)
             g = -ng
             key = (E, Fr, m)
             if g > best_g.get(key, INF) + TOL:
@@ -1651,12 +1746,19 @@ class Search:
                 nkey = (nE, nFr, nm)
                 if ng2 >= best_g.get(nkey, INF) - TOL:
                     continue
-                nf = ng2 + self.heuristic(nE, nFr, nm)
+                h, hc = self.heuristic_parts(nE, nFr, nm)
+                nf = ng2 + h
+                npaid = paid
+                if free_ops:
+                    # any plan's operations cost at least free_ops; its changes are those
+                    # this path paid and at least hc more
+                    npaid += _changes_paid(act, m, change)
+                    nf = max(nf, free_ops + npaid + hc)
                 if nf >= inc - TOL:
                     continue
                 best_g[nkey] = ng2
                 parents[nkey] = (key, act)
-                heapq.heappush(heap, (nf, -ng2, seq, nE, nFr, nm))
+                heapq.heappush(heap, (nf, -ng2, seq, nE, nFr, nm, npaid))
                 seq += 1
         if self.incumbent is None:
             return None
