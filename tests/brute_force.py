@@ -160,11 +160,12 @@ def _removal_by_end_tool(world, options, tool):
 
 
 def brute_force_cost(product, target, servo=None, start=None, exclude_tools=(), exclude_items=(),
-                     offenders=None):
+                     offenders=None, also=None):
     """The least total cost that extracts ``target``, or None when no plan does.
 
     ``start``: (extracted ids, removed fastener ids, mounted tool) or None for the
-    initial state with ``planner.initial_tool``.
+    initial state with ``planner.initial_tool``. ``also``: a further goal, a predicate of
+    the extracted ids that must hold too when the target is out.
     """
     world = World(product, servo, exclude_tools, exclude_items, offenders)
     if start is None:
@@ -180,7 +181,7 @@ def brute_force_cost(product, target, servo=None, start=None, exclude_tools=(), 
         if d > dist[s]:
             continue
         extracted, removed, tool = s
-        if target in extracted:
+        if target in extracted and (also is None or also(extracted)):
             return d
         moves = []
         for f, fa in world.fasteners.items():

@@ -762,11 +762,24 @@ def test_bound_with_tool_change_chains_is_admissible_from_random_states(seed):
             assert search.change_bound(E, Fr, m) >= 0.0
 
 
+def committed(product, rules, target, state):
+    """The goal a search started from nothing assumes in ``state``: every fastener removed
+    on the way holds an item that comes out (an item of the target's relevant part, by
+    World.holding), else that step could go."""
+    world = World(product)
+    items, _f = relevant(rules, rules.target_index(target))
+    ids = [x for i, x in enumerate(rules.items) if items >> i & 1]
+    held = {f: {x for x in ids if f in world.holding(x)} for f in state.removed}
+    return lambda extracted: all(held[f] & extracted for f in held)
+
+
 @pytest.mark.parametrize("seed", range(8220, 8260))
 def test_bound_stays_admissible_when_one_search_meets_many_states(seed):
     """The heuristic's memo tables (keyed by what each bound looks at: the conditional
     fasteners of route options among them) never hand one state's value to another: one
-    Search evaluates random states in random order, each checked against brute force."""
+    Search evaluates random states in random order, each checked against brute force —
+    without the commitments of the fasteners removed on the way, against the plain
+    optimum; with them, against the optimum that also extracts an item each holds."""
     rng = random.Random(seed)
     product = generate_modular_product(rng.randint(7, 9), seed, n_tools=rng.randint(2, 4))
     servo = random_servo_table(product, seed, inf_share=0.0)
@@ -779,11 +792,47 @@ def test_bound_stays_admissible_when_one_search_meets_many_states(seed):
                 continue
             E, Fr, m = rules.state_bits(start)
             h = search.heuristic(E, Fr, m)
+            plain = search.heuristic(E, Fr, m, commits=False)
+            assert plain <= h + 1e-12
             if i < 3:
-                want = brute_force_cost(product, target, servo, (start.extracted, start.removed, start.tool))
+                s0 = (start.extracted, start.removed, start.tool)
+                want = brute_force_cost(product, target, servo, s0)
+                assert want is None or plain <= want + 1e-9
+                want = brute_force_cost(product, target, servo, s0,
+                                        also=committed(product, rules, target, start))
                 assert want is None or h <= want + 1e-9
             fresh = Search(rules, rules.target_index(target), (E, Fr, m), 10.0)
-            assert h == pytest.approx(fresh.heuristic(E, Fr, m), abs=1e-12)
+            # from a start of its own, nothing removed before commits to anything
+            assert plain == pytest.approx(fresh.heuristic(E, Fr, m), abs=1e-12)
+
+
+def test_removed_fasteners_commit_the_bound_to_an_item_they_hold():
+    """A fastener removed on the way (not at the start) whose items are neither out nor
+    landmarks raises the bound by the cheapest of extracting one of them, and the bound
+    stays below the optimum of the plans that do extract one (brute force with that goal);
+    the plain optimum may be lower — such a removal is a step an optimal plan leaves out."""
+    raised = below_plain = 0
+    for seed in range(8600, 8640):
+        rng = random.Random(seed)
+        product = generate_modular_product(rng.randint(7, 9), seed, n_tools=rng.randint(2, 4))
+        servo = random_servo_table(product, seed, inf_share=0.0)
+        rules = Rules(product, servo)
+        target = rng.choice(modular_targets(product, seed, 3))
+        search = Search(rules, rules.target_index(target), rules.state_bits(None), 10.0)
+        start = random_start(product, rng, rng.randint(1, 4))
+        if target in start.extracted:
+            continue
+        E, Fr, m = rules.state_bits(start)
+        h, plain = search.heuristic(E, Fr, m), search.heuristic(E, Fr, m, commits=False)
+        if h <= plain + 1e-9:
+            continue
+        raised += 1
+        s0 = (start.extracted, start.removed, start.tool)
+        want = brute_force_cost(product, target, servo, s0, also=committed(product, rules, target, start))
+        assert want is not None and h <= want + 1e-9
+        if h > brute_force_cost(product, target, servo, s0) + 1e-9:
+            below_plain += 1
+    assert raised >= 5 and below_plain >= 1, (raised, below_plain)
 
 
 @pytest.mark.parametrize("seed", range(8300, 8380))

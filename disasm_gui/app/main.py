@@ -122,6 +122,10 @@ def _main(argv=None) -> int:
     # QApplication exists.
     QCoreApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QApplication.instance() or QApplication([sys.argv[0]])
+    if not args.screenshot:
+        from ..core.planning import boundkernel
+
+        boundkernel.warm_cache_elsewhere()  # a fresh install: the planner's compiled bounds
     app.setOrganizationName(APP_NAME)
     app.setApplicationName(APP_NAME)
     app.setApplicationVersion(__version__)

@@ -6,7 +6,8 @@
     python tests/benchmarks/bench_planner.py --time-limit 2
     python tests/benchmarks/bench_planner.py --modular --seeds 3 --targets 3   # issue 12 goal 1
 
-For each target: wall time of plan_optimal (servo table computed beforehand, not timed),
+The compiled tool-change bounds (``boundkernel``) are loaded before the first search
+(``--python-bounds``: not). For each target: wall time of plan_optimal (servo table computed beforehand, not timed),
 states expanded, plan steps, the steps the target depends on (relevant removals and
 fasteners), total cost, and "proven" or the gap (total - lower bound) / total.
 Generated products: generate_product(n, seed) with random_servo_table(seed, inf_share=0.02),
@@ -167,7 +168,17 @@ def main(argv=None):
     ap.add_argument("--modular-sizes", type=int, nargs="+", default=[80, 160, 320])
     ap.add_argument("--changes", choices=["free", "on", "both"], default="both",
                     help="modular: tool changes free, on, or both")
+    ap.add_argument("--python-bounds", action="store_true",
+                    help="do not load the compiled tool-change bounds (boundkernel) first")
     args = ap.parse_args(argv)
+    if not args.python_bounds:
+        # as in a process that has planned a while (or an app whose cache is warm): the
+        # compiled bounds from the start; the first time this compiles them (not timed)
+        from disasm_gui.core.planning import boundkernel
+
+        t0 = time.perf_counter()
+        ok = boundkernel.load()
+        print(f"compiled bounds: {'loaded' if ok else 'not available'} in {time.perf_counter() - t0:.1f} s")
     if args.modular:
         free = {"free": [True], "on": [False], "both": [True, False]}[args.changes]
         bench_modular(args.modular_sizes, args.seeds, args.targets, args.time_limit, free)

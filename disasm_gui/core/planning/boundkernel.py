@@ -87,22 +87,39 @@ def load_in_background() -> None:
     _started[0].start()
 
 
+def warm_cache_elsewhere():
+    """When numba is there but its cache does not hold the DPs yet (a fresh install),
+    compile them in a separate, low-priority process that writes the cache and ends; the
+    searches of this and later processes then load them (``load_in_background``). Returns
+    the process, or None when nothing is to be done. The app calls this as it starts."""
+    if getattr(sys, "frozen", False) or not available() or cached() or loaded():
+        return None
+    import subprocess
+
+    code = ("import os; os.nice(10) if hasattr(os, 'nice') else None; "
+            "from disasm_gui.core.planning import boundkernel; boundkernel.load()")
+    try:
+        return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                cwd=str(Path(__file__).resolve().parents[3]))
+    except OSError:
+        return None
+
+
 def cached() -> bool:
-    """Whether numba's cache next to this file holds both DPs for this source (index files
-    written after it; none in a frozen app). numba checks the source's stamp again when it
-    loads them; should it find them stale it compiles, in ``load_in_background``'s thread."""
+    """Whether numba's cache next to this file holds both DPs (index files named for the
+    functions' first lines; none in a frozen app). numba checks the source's stamp itself
+    when it loads them; should it find them stale (this file edited since) it compiles, in
+    ``load_in_background``'s thread. (Comparing the files' times instead refused a cache
+    numba itself loads, and the search ran on the Python DPs: 8× fewer states.)"""
     if getattr(sys, "frozen", False) or not available():
         return False
     here = Path(__file__)
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    try:
-        source = here.stat().st_mtime
-        for f in (_change_bound, _tool_bounds):
-            index = here.parent / "__pycache__" / f"{here.stem}.{f.__name__}-{f.__code__.co_firstlineno}.{tag}.nbi"
-            if index.stat().st_mtime < source:
-                return False
-    except OSError:
-        return False
+    for f in (_change_bound, _tool_bounds):
+        index = here.parent / "__pycache__" / f"{here.stem}.{f.__name__}-{f.__code__.co_firstlineno}.{tag}.nbi"
+        if not index.is_file():
+            return False
     return True
 
 

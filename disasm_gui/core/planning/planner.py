@@ -313,7 +313,18 @@ class Search:
         self.items, self.fasteners = relevant(r, target)
         self.item_list = [x for x in bits(self.items) if not r.item_excluded[x]]
         self.fastener_list = [j for j in bits(self.fasteners) if r.fcosts[j]]
+        self.holds = dict.fromkeys(self.fastener_list, 0)  # fastener -> relevant items it holds
+        for x in self.item_list:
+            for j in bits(r.holding[x] & self.fasteners):
+                if j in self.holds:
+                    self.holds[j] |= 1 << x
         self.twins, self.twin_others = self._twin_classes()
+        # fasteners whose removal on the way commits a plan to extract an item they hold
+        # (``_commit_choices``): not removed at the start, not an offender (SPEC §7)
+        self.committing = 0
+        for j in self.fastener_list:
+            if not (start[1] >> j & 1 or r.offender_fasteners >> j & 1):
+                self.committing |= 1 << j
         self.began = time.monotonic()
         self.compiled = False  # the tool-change bounds by boundkernel (same values, faster)
         self.options_memo = {}
@@ -335,11 +346,7 @@ class Search:
         (same tool, now mounted: no change; the epoch it leaves pays no more), which costs
         no more. One successor unfastens what is left of a class."""
         r = self.rules
-        holds = dict.fromkeys(self.fastener_list, 0)  # fastener -> the relevant items it holds
-        for x in self.item_list:
-            for j in bits(r.holding[x] & self.fasteners):
-                if j in holds:
-                    holds[j] |= 1 << x
+        holds = self.holds
         groups = {}
         for j in self.fastener_list:
             if (len(r.fcosts[j]) == 1 and not r.fastener_offenders[j]
@@ -458,6 +465,10 @@ class Search:
         self.vec_memo = {}
         self.required_memo = {}
         self.choice_memo = {}
+        self.commit_memo = {}
+        self.held_memo = {}
+        self.shared_memo = {}
+        self.item_option_memo = {}
 
     def _split_item(self, a: int, b: int) -> int:
         r = self.rules
@@ -1066,40 +1077,99 @@ class Search:
         route choice the operations of each option beyond those (None: impossible)."""
         got = self.required_memo.get(E)
         if got is None:
-            r = self.rules
             L, choices = self.landmarks(E)
             self.choices_memo[E] = choices
             fmask, umask = self._ops_of(E, bits(L))
             extra = []
             for _y, options in choices:
-                rows = []
-                for option in options:
-                    items = [z for z in dict.fromkeys(option) if not (L >> z & 1)]
-                    if any(r.item_excluded[z] for z in items):
-                        continue
-                    of, ou = self._ops_of(E, items)
-                    rows.append((of & ~fmask, ou & ~umask))
-                if rows:
-                    span_f = span_u = 0
-                    for of, ou in rows:
-                        span_f |= of
-                        span_u |= ou
-                    # per option: the unions' cheapest costs (fixed) and its fasteners with
-                    # their cheapest costs (those already removed drop out per state)
-                    priced = tuple(
-                        (math.fsum(self._cheapest_union(k) for k in bits(ou)),
-                         tuple((1 << j, self._cheapest_fastener(j)) for j in bits(of)))
-                        for of, ou in rows
-                    )
-                    extra.append((priced, span_f, span_u))
+                choice = self._priced_choice(E, L, fmask, umask, options)
+                if choice is not None:
+                    extra.append(choice)
             span = span_u = 0  # the operations the route choices look at
             for _priced, span_f, su in extra:
                 span |= span_f
                 span_u |= su
-            uvec = self._unions_vector(E, umask, L, span_u)
+            uvec, self.shared_memo[E] = self._unions_vector(E, umask, L, span_u)
             self.choice_span[E] = span
             got = self.required_memo[E] = (fmask, umask, L, tuple(extra), uvec)
         return got
+
+    def _priced_choice(self, E: int, L: int, fmask: int, umask: int, options):
+        """A choice of which at least one option's items must still be extracted, priced
+        for ``_choice_cost``: (per option, (its unions' cheapest costs, ((bit, cheapest
+        cost) of its fasteners, ...)), the fasteners and the unions of all options), the
+        operations of L (fmask, umask) left out; None when no option is possible."""
+        r = self.rules
+        rows = []
+        for option in options:
+            items = [z for z in dict.fromkeys(option) if not (L >> z & 1)]
+            if any(r.item_excluded[z] for z in items):
+                continue
+            of, ou = self._ops_of(E, items)
+            rows.append((of & ~fmask, ou & ~umask))
+        if not rows:
+            return None
+        span_f = span_u = 0
+        for of, ou in rows:
+            span_f |= of
+            span_u |= ou
+        # per option: the unions' cheapest costs (fixed) and its fasteners with their
+        # cheapest costs (those already removed drop out per state)
+        priced = tuple(
+            (math.fsum(self._cheapest_union(k) for k in bits(ou)),
+             tuple((1 << j, self._cheapest_fastener(j)) for j in bits(of)))
+            for of, ou in rows
+        )
+        return priced, span_f, span_u
+
+    def _commit_choices(self, E: int, pending: int) -> tuple:
+        """(choices, the fasteners they look at) for the fasteners ``pending``: removed on
+        the way, holding no item extracted or in L. A plan that removes a fastener and
+        then extracts no item it holds costs no less without that step (the fastener only
+        keeps the items it holds in: the relevance argument), so the search may assume
+        every such fastener commits the plan to extracting one of its items: a choice
+        whose options are those items (``_priced_choice``)."""
+        key = (E, pending)
+        got = self.commit_memo.get(key)
+        if got is None:
+            choices, span = [], 0
+            seen = set()
+            for j in bits(pending):
+                held = self.holds[j]
+                if held in seen:
+                    continue
+                seen.add(held)
+                hkey = (E, held)
+                if hkey not in self.held_memo:
+                    self.held_memo[hkey] = self._held_choice(E, held)
+                choice = self.held_memo[hkey]
+                if choice is not None:
+                    choices.append(choice)
+                    span |= choice[1]
+            got = self.commit_memo[key] = (tuple(choices), span)
+        return got
+
+    def _held_choice(self, E: int, held: int):
+        """``_priced_choice`` of extracting one of the items ``held`` (none in L), with each
+        item's option priced once per extraction set. The unions the union bound may share
+        out (``_unions_vector``) are left out: counted once."""
+        rows = []
+        span_f = span_u = 0
+        for y in bits(held):
+            key = (E, y)
+            row = self.item_option_memo.get(key)
+            if row is None:
+                fmask, umask, L, _extra, _uvec = self.required(E)
+                umask |= self.shared_memo[E]
+                choice = self._priced_choice(E, L, fmask, umask, [[y]])
+                row = self.item_option_memo[key] = choice if choice is not None else ()
+            if row:
+                rows.append(row[0][0])
+                span_f |= row[1]
+                span_u |= row[2]
+        if not rows:
+            return None
+        return tuple(rows), span_f, span_u
 
     def _pair_row(self, k: int, x: int):
         key = (k, x)
@@ -1109,8 +1179,9 @@ class Search:
                 {t: b + s for t, (b, s) in self.rules.union_costs(k, x).items()})
         return row
 
-    def _unions_vector(self, E: int, umask: int, L: int, span_u: int):
-        """Per tool column, a lower bound of separating the unions in ``umask``.
+    def _unions_vector(self, E: int, umask: int, L: int, span_u: int) -> tuple:
+        """(per tool column, a lower bound of separating the unions in ``umask``; the
+        unions it shares out, below).
 
         Each union is separated by one of the items that can still do it. An item x
         outside the landmarks L is extracted only for that, and then every union crossing
@@ -1138,7 +1209,10 @@ class Search:
             for k2 in ks:
                 count[k2] = count.get(k2, 0) + 1
         share = {}
+        shared = 0
         for x, ks in need.items():
+            for k2 in ks:
+                shared |= 1 << k2
             extra = self.zero_row.copy()
             for k2 in ks:
                 extra += self._union_row(k2) / count[k2]
@@ -1152,7 +1226,7 @@ class Search:
                     row = row + share[x]
                 best = row if best is None else np.minimum(best, row)
             uvec += best if best is not None else INF
-        return uvec
+        return uvec, shared
 
     def _cheapest_fastener(self, j: int) -> float:
         return float(self._fastener_row(j)[-1])
@@ -1187,24 +1261,41 @@ class Search:
             used_u |= su
         return total
 
-    def heuristic(self, E: int, Fr: int, m: int) -> float:
-        return self.heuristic_parts(E, Fr, m)[0]
+    def heuristic(self, E: int, Fr: int, m: int, commits: bool = True) -> float:
+        return self.heuristic_parts(E, Fr, m, commits)[0]
 
-    def heuristic_parts(self, E: int, Fr: int, m: int) -> tuple:
+    def heuristic_parts(self, E: int, Fr: int, m: int, commits: bool = True) -> tuple:
         """(h, c): the heuristic, and c a lower bound of the tool changes alone that every
-        completion from (E, Fr, m) still pays (the least over the tool columns)."""
+        completion from (E, Fr, m) still pays (the least over the tool columns).
+        ``commits``: with the choices of the fasteners removed on the way
+        (``_commit_choices``; the greedy dives go without them, they are dear to
+        compute for the many states a dive looks at once)."""
         rec = self.e_memo.get(E)
         if rec is None:
             fmask, _umask, _L, extra, uvec = self.required(E)
             # what the bounds look at besides E: the required fasteners, the route options'
             # (their memo key) and the conditional fasteners of the chains'
             chains = self._chain_fasteners(E) if self.use_chains else 0
-            rec = self.e_memo[E] = (fmask, extra, uvec, self.choice_span[E], chains)
-        fmask, extra, uvec, span, chains = rec
+            # the fasteners whose removal commits to an item they hold, in E
+            L = self.required(E)[2]
+            open_commits = 0
+            for j in bits(self.committing):
+                if not self.holds[j] & (E | L):
+                    open_commits |= 1 << j
+            rec = self.e_memo[E] = (fmask, extra, uvec, self.choice_span[E], chains, open_commits)
+        fmask, extra, uvec, span, chains, open_commits = rec
         key = (fmask & ~Fr, E, m, Fr & chains)
         hc = self.h_memo.get(key)
         if hc is None:
             hc = self.h_memo[key] = self._base_heuristic(fmask & ~Fr, E, uvec, m, Fr)
+        pending = Fr & open_commits if commits else 0
+        if pending:
+            commits, cspan = self._commit_choices(E, pending)
+            ckey = (E, Fr & (span | cspan), pending)
+            c = self.choice_memo.get(ckey)
+            if c is None:
+                c = self.choice_memo[ckey] = self._choice_cost(extra + commits, Fr)
+            return hc[0] + c, hc[1]
         if extra:
             ckey = (E, Fr & span)
             c = self.choice_memo.get(ckey)
@@ -1483,7 +1574,7 @@ class Search:
                 return None
             best = None
             for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
-                f = g + cost + self.heuristic(nE, nFr, nm)
+                f = g + cost + self.heuristic(nE, nFr, nm, commits=False)
                 if best is None or f < best[0] - TOL or (abs(f - best[0]) <= TOL and cost > best[1]):
                     best = (f, cost, nE, nFr, nm, act)
             if best is None or best[0] == INF:
@@ -1521,7 +1612,8 @@ class Search:
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
              "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "tool_rows_memo",
-             "delta_memo", "packed_memo", "floor_memo", "choice_span", "pair_rows")
+             "delta_memo", "packed_memo", "floor_memo", "choice_span", "pair_rows", "commit_memo",
+             "held_memo", "item_option_memo", "shared_memo")
 
     def _entries(self) -> int:
         """Entries in the search's memo tables (what freeing them costs)."""
@@ -1669,6 +1761,7 @@ class Search:
         """Returns (cost, actions, optimal, lower bound)."""
         E0, Fr0, m0 = self.start
         t = self.target
+        self._maybe_compile()  # compiled bounds already loaded in this process: from the start
         h0 = self.heuristic(E0, Fr0, m0)
         self._offer(self.dive(E0, Fr0, m0, 0.0, []))
         self.free_lower = 0.0
