@@ -36,9 +36,23 @@ changes free (``tool_bounds``: a plan pays Σ_t change(t) × mounts of t, so the
 bounds add up, each on its own chain); per S the largest is added. A second bound
 (``floor``): the operations at their cheapest with any tool plus, per tool, the larger
 of its change and a chain in which each operation whose one cheapest tool is t either
-mounts t or pays its next cheapest tool's extra cost. A search that has run a second
-switches to the same DPs compiled (``boundkernel``, the same values) when numba's cache
-holds them.
+mounts t or pays its next cheapest tool's extra cost. With change costs, f is also at
+least the free-changes optimum (or its bound) plus the changes the path paid plus the
+heuristic's change-only bound. A search uses the same DPs compiled (``boundkernel``, the
+same values) from the start when this process has them, or switches after a second when
+numba's cache holds them.
+
+Commitments: a plan that unfastens a fastener and then extracts no item it holds costs no
+less without that step (the fastener only keeps its items in; it is no offender), so the
+search looks only at plans where every fastener removed on the way holds an item that
+comes out. From a state, each removed fastener whose items are neither out nor landmarks
+is a choice of one of its items to extract, priced like a route choice
+(``_commit_choices``); a removed fastener thus costs its f-value the extraction it stands
+for, and the subsets of conditional fasteners that no cheap plan extends stop being flat.
+
+Twins: fasteners with the same parent, holding the same relevant items, with one and the
+same tool and no offenders either way, come out in one step (``_twin_classes``): in any
+plan each can move to just before the last of its class at no extra cost.
 
 Pruning that keeps an optimal plan (``forced``): a required fastener whose cheapest tool
 is mounted (any tool, when no change costs anything) is unfastened at once; a landmark
@@ -469,6 +483,7 @@ class Search:
         self.held_memo = {}
         self.shared_memo = {}
         self.item_option_memo = {}
+        self.option_value_memo = {}
 
     def _split_item(self, a: int, b: int) -> int:
         r = self.rules
@@ -1240,15 +1255,22 @@ class Search:
         if not extra:
             return 0.0
         values = []
+        memo = self.option_value_memo
         for priced, span_f, span_u in extra:
-            best = INF
-            for ucost, fasteners in priced:
-                v = ucost
-                for bit, c in fasteners:
-                    if not Fr & bit:
-                        v += c
-                if v < best:
-                    best = v
+            # a choice's value depends on which of its fasteners are out; the memos that
+            # hold its priced options keep them alive for the search, so id() names them
+            key = (id(priced), Fr & span_f)
+            best = memo.get(key)
+            if best is None:
+                best = INF
+                for ucost, fasteners in priced:
+                    v = ucost
+                    for bit, c in fasteners:
+                        if not Fr & bit:
+                            v += c
+                    if v < best:
+                        best = v
+                memo[key] = best
             values.append((best, span_f & ~Fr, span_u))
         values.sort(key=lambda x: -x[0])
         used_f = used_u = 0
@@ -1613,7 +1635,8 @@ class Search:
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
              "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "tool_rows_memo",
              "delta_memo", "packed_memo", "floor_memo", "choice_span", "pair_rows", "commit_memo",
-             "held_memo", "item_option_memo", "shared_memo")
+             "held_memo", "item_option_memo", "shared_memo",
+             "option_value_memo")
 
     def _entries(self) -> int:
         """Entries in the search's memo tables (what freeing them costs)."""
