@@ -269,7 +269,7 @@ def test_twin_fasteners_come_out_in_one_step():
     search = Search(rules, rules.target_index("lid"), rules.state_bits(None), 10.0)
     s1, clip, s2, s3 = (rules.fasteners.index(f) for f in ("s1", "clip", "s2", "s3"))
     assert list(search.twins) == [s1]
-    assert search.twins[s1][0] == (1 << s1) | (1 << s2) and search.twin_others == 1 << s2
+    assert search.twins[s1][0] == (1 << s1) | (1 << s2) and search.twin_members == (1 << s1) | (1 << s2)
     E0 = rules.state_bits(None)[0]
     # no tool mounted, so nothing is forced: one successor per fastener and tool, the class one
     steps = [(nFr, a) for _c, _E, nFr, _m, a in search.successors(E0, 0, -1) if a[0] != "remove"]

@@ -332,7 +332,7 @@ class Search:
             for j in bits(r.holding[x] & self.fasteners):
                 if j in self.holds:
                     self.holds[j] |= 1 << x
-        self.twins, self.twin_others = self._twin_classes()
+        self.twins, self.twin_members = self._twin_classes()
         # fasteners whose removal on the way commits a plan to extract an item they hold
         # (``_commit_choices``): not removed at the start, not an offender (SPEC §7)
         self.committing = 0
@@ -351,7 +351,7 @@ class Search:
         self.on_incumbent = on_incumbent
 
     def _twin_classes(self) -> tuple:
-        """({first member: (mask, members, tool, costs)}, mask of the other members) for the
+        """({first member: (mask, members, tool, costs)}, mask of all their members) for the
         classes of two or more relevant fasteners with the same parent, holding the same
         relevant items, with one and the same usable tool, and neither kept from it by
         offenders nor an offender themselves (SPEC §7). A class's members come out
@@ -367,7 +367,7 @@ class Search:
                     and not r.offender_fasteners >> j & 1):
                 (t, _c), = r.fcosts[j].items()
                 groups.setdefault((r.fparent[j], holds[j], t), []).append(j)
-        twins, others = {}, 0
+        twins, in_twins = {}, 0
         for (_p, _f, t), members in groups.items():
             if len(members) > 1:
                 mask = 0
@@ -375,8 +375,8 @@ class Search:
                     mask |= 1 << j
                 costs = tuple(r.fcosts[j][t][0] + r.fcosts[j][t][1] for j in members)
                 twins[members[0]] = (mask, tuple(members), t, costs)
-                others |= mask & ~(1 << members[0])
-        return twins, others
+                in_twins |= mask
+        return twins, in_twins
 
     def _twin_step(self, twin, rest: int, E: int, Fr: int, m: int):
         """The successor unfastening the members ``rest`` of a twin class."""
@@ -1487,20 +1487,16 @@ class Search:
             return [forced]
         out = []
         change = r.change
-        twins, twin_others = self.twins, self.twin_others
+        in_twins = self.twin_members
         fasteners, removals = self._enabled(E, Fr)
+        for j, twin in self.twins.items():  # a twin class: what is left of it, in one step
+            rest = twin[0] & ~Fr
+            if rest and r.is_free(E, r.fparent[j]):
+                out.append(self._twin_step(twin, rest, E, Fr, m))
         if self.free_changes:
             # one successor per fastener: its cheapest tool; the state keeps no tool
             for bit, j, cost, act in self._cheapest_unfastens(E, fasteners):
-                if twin_others & bit:
-                    continue
-                twin = twins.get(j)
-                if twin is not None:
-                    rest = twin[0] & ~Fr
-                    if rest:
-                        out.append(self._twin_step(twin, rest, E, Fr, m))
-                    continue
-                if Fr & bit:
+                if (Fr | in_twins) & bit:
                     continue
                 if act is None:  # offenders may keep tools from it: look now
                     usable = r.fastener_tools(j, E, Fr)
@@ -1511,15 +1507,7 @@ class Search:
                 out.append((cost, E, Fr | bit, -1, act))
         else:
             for j in fasteners:
-                if twin_others >> j & 1:
-                    continue
-                twin = twins.get(j)
-                if twin is not None:
-                    rest = twin[0] & ~Fr
-                    if rest:
-                        out.append(self._twin_step(twin, rest, E, Fr, m))
-                    continue
-                if Fr >> j & 1:
+                if (Fr | in_twins) >> j & 1:
                     continue
                 nFr = Fr | (1 << j)
                 for t, (b, s) in r.fastener_tools(j, E, Fr).items():
