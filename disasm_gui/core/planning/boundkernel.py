@@ -16,7 +16,8 @@ Numba is imported and the functions compiled (or read from numba's on-disk cache
 ``load()``. A search that has run a while starts it in a thread when numba's cache holds
 them (``load_in_background``: about half a second, mostly numba's import) and switches
 once they are ready; a first compile (several seconds) is left to ``load()``'s own callers
-(the tests). Without numba or its cache, when it fails, in a frozen app, or with more tools
+(the tests) and to the separate process the app starts on a fresh install
+(``warm_cache_elsewhere``). Without numba or its cache, when it fails, in a frozen app, or with more tools
 than ``MAX_TOOLS``, the planner's Python DPs run.
 """
 
@@ -80,7 +81,7 @@ def load_in_background() -> None:
     which a search goes on with the Python DPs; it switches when ``loaded()``. A first
     compile takes several seconds of the processor a search is using (and a process that
     ends first keeps nothing), so a search never starts one: ``load()`` does, which the
-    tests call."""
+    tests call, and so does ``warm_cache_elsewhere``'s process."""
     if loaded() or _failed or _started or not cached():
         return
     _started.append(threading.Thread(target=load, name="boundkernel-load", daemon=True))

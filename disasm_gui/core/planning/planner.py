@@ -1294,12 +1294,11 @@ class Search:
         compute for the many states a dive looks at once)."""
         rec = self.e_memo.get(E)
         if rec is None:
-            fmask, _umask, _L, extra, uvec = self.required(E)
+            fmask, _umask, L, extra, uvec = self.required(E)
             # what the bounds look at besides E: the required fasteners, the route options'
             # (their memo key) and the conditional fasteners of the chains'
             chains = self._chain_fasteners(E) if self.use_chains else 0
             # the fasteners whose removal commits to an item they hold, in E
-            L = self.required(E)[2]
             open_commits = 0
             for j in bits(self.committing):
                 if not self.holds[j] & (E | L):
