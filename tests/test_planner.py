@@ -223,6 +223,31 @@ def test_removing_a_neighbour_first_when_cheaper():
     assert plan.removal_order == ["x"] and close(plan.total_cost, 10.0)
 
 
+def test_only_the_top_item_on_an_ends_line_separates_a_union():
+    """p sits in subassembly m and touches t. p cannot come out before m, and taking m
+    out separates p from t, so only t and m can separate that union: the bound prices it
+    at the cheaper of those two, never at p's cheap servo cost."""
+    product = Product(
+        name="deep",
+        tools=[Tool("g", change_cost=1.0)],
+        components=[Component("t"), Component("p"), Component("q")],
+        subassemblies=[Subassembly("m", members=["p", "q"])],
+        unions=[Union(("t", "p"), "contact", {"g": 1.0}), Union(("p", "q"), "contact", {"g": 0.5})],
+    )
+    servo = {("t", "g"): 5.0, ("p", "g"): 0.0, ("m", "g"): 10.0, ("q", "g"): 2.0}
+    rules = Rules(product, servo)
+    t = rules.target_index("t")
+    E0, Fr0, m0 = rules.state_bits(None)
+    search = Search(rules, t, (E0, Fr0, m0), 10.0)
+    k = next(i for i, u in enumerate(product.unions) if set(u.between) == {"t", "p"})
+    assert sorted(search._movers_in(k, -1)) == sorted([t, rules.item_index["m"]])
+    # t alone: t-p (1 + servo 5) + mounting g (1) = 7; m first: (1 + 10) + 1, then t for
+    # nothing = 12. The bound is 7 (pricing t-p at p's servo would give 1 + 0 + 1 = 2).
+    assert close(search.heuristic(E0, Fr0, m0), 7.0)
+    plan = check_against_brute_force(product, "t", servo)
+    assert plan.removal_order == ["t"] and close(plan.total_cost, 7.0)
+
+
 def test_tool_changes_and_the_tool_left_mounted():
     """Two screws (screwdriver) then a union that either tool can separate."""
     product = Product(

@@ -23,9 +23,10 @@ the closer's line: nothing else can split the two workpieces in time. The operat
 are the holding fasteners of L not yet removed and the unions crossing the border of an
 item of L whose two ends are still in one workpiece (they must end up in different ones,
 and workpieces only split by separating such a union); each costs at least its cheapest
-cost with a tool of a set S (a union: over the items that can still separate it — those
-below the ends' common workpiece on the two ends' lines, never the closed side of a
-closure without route), plus the change costs of S's tools other than the mounted one,
+cost with a tool of a set S (a union: over the items that can still separate it — on
+each end's line the child of the ends' common ancestor, since an item below it waits for
+its parent's extraction, which separates the union; never the closed side of a closure
+without route), plus the change costs of S's tools other than the mounted one,
 minimised over S. When several routes are open for a closed component, at least one
 route's closers must go: the cheapest route's extra operations are added, for route
 choices whose operations do not overlap. With change costs, a second bound on the
@@ -457,7 +458,6 @@ class Search:
         self.change_rows = self.tool_changes.sum(axis=1)
         self.zero_row = np.zeros(n_cols)
         self.f_rows = {}
-        self.u_rows = {}
         self.movers_memo = {}
         self.chain_memo = {}
         self.packed_memo = {}
@@ -465,6 +465,7 @@ class Search:
         self.unfasten_memo = {}
         self.forced_memo = {}
         self.floor_memo = {}
+        self.mover_rows = {}
         self.delta_memo = {}
         self.choices_memo = {}
         self.chain_fasteners = {}
@@ -503,6 +504,11 @@ class Search:
             row = self.f_rows[j] = self._row({t: b + s for t, (b, s) in self.rules.fcosts[j].items()})
         return row
 
+    def _holds_one_end(self, k: int, x: int) -> bool:
+        r = self.rules
+        p, q = r.uend[k]
+        return (r.inside[x] >> p & 1) != (r.inside[x] >> q & 1)
+
     def _can_separate(self, k: int, x: int) -> bool:
         """Whether remove(x) can ever separate union k: x holds exactly one end, and not
         only the closed end of a closure without route (while its closer is in the same
@@ -525,26 +531,26 @@ class Search:
                         lb[t] = b + s
         return self._row(lb)
 
-    def _union_row(self, k: int):
-        """Least cost per tool column of separating union k, over every item that could."""
-        row = self.u_rows.get(k)
-        if row is None:
-            row = self.u_rows[k] = self._movers_row(k, self.item_list)
-        return row
-
     def _movers_in(self, k: int, w: int) -> tuple:
-        """The items that can still separate union k when both ends are in workpiece w."""
+        """The items that can still separate union k when both ends are in workpiece w: on
+        each end's line, the child of the ends' common ancestor (when it can come out)."""
         key = (k, w)
         got = self.movers_memo.get(key)
         if got is None:
             r = self.rules
             movers = []
             for end in r.uend[k]:
+                # only the child of the ends' common ancestor on this end's line can come
+                # out first: an item below it waits for its parent to be extracted, and that
+                # extraction separates the union
+                top = None
                 for x in (end, *r.anc[end]):
-                    if x == w:
+                    if x == w or not self._holds_one_end(k, x):
                         break
-                    if self.items >> x & 1 and not r.item_excluded[x] and self._can_separate(k, x):
-                        movers.append(x)
+                    top = x
+                if (top is not None and self.items >> top & 1 and not r.item_excluded[top]
+                        and self._can_separate(k, top)):
+                    movers.append(top)
             got = self.movers_memo[key] = tuple(movers)
         return got
 
@@ -1131,7 +1137,7 @@ class Search:
         # per option: the unions' cheapest costs (fixed) and its fasteners with their
         # cheapest costs (those already removed drop out per state)
         priced = tuple(
-            (math.fsum(self._cheapest_union(k) for k in bits(ou)),
+            (math.fsum(float(self._union_row_in(k, r.workpiece(E, r.uend[k][0]))[-1]) for k in bits(ou)),
              tuple((1 << j, self._cheapest_fastener(j)) for j in bits(of)))
             for of, ou in rows
         )
@@ -1229,8 +1235,9 @@ class Search:
             for k2 in ks:
                 shared |= 1 << k2
             extra = self.zero_row.copy()
+            w = r.workpiece_above(E, x)
             for k2 in ks:
-                extra += self._union_row(k2) / count[k2]
+                extra += self._union_row_in(k2, w) / count[k2]
             share[x] = extra / uses[x]
         uvec = self.zero_row.copy()
         for k, ms in movers:
@@ -1245,9 +1252,6 @@ class Search:
 
     def _cheapest_fastener(self, j: int) -> float:
         return float(self._fastener_row(j)[-1])
-
-    def _cheapest_union(self, k: int) -> float:
-        return float(self._union_row(k)[-1])
 
     def _choice_cost(self, extra, Fr: int) -> float:
         """A lower bound of the route choices' extra operations: each choice costs at least
@@ -1475,8 +1479,17 @@ class Search:
         got = self.floor_memo.get(key)
         if got is None:
             # the last tool column holds every usable tool
-            got = self.floor_memo[key] = float(self._movers_row(k, self._movers_in(k, w))[-1])
+            got = self.floor_memo[key] = float(self._union_row_in(k, w)[-1])
         return got
+
+    def _union_row_in(self, k: int, w: int):
+        """Least cost per tool column of separating union k in workpiece w, over the items
+        that can still do it (``_movers_in``)."""
+        key = (k, w)
+        row = self.mover_rows.get(key)
+        if row is None:
+            row = self.mover_rows[key] = self._movers_row(k, self._movers_in(k, w))
+        return row
 
     def successors(self, E: int, Fr: int, m: int):
         """(cost, E', Fr', m', action) for every enabled step in the relevant part."""
@@ -1621,7 +1634,7 @@ class Search:
     MEMOS = ("options_memo", "removal_memo", "enabled_memo", "sep_memo", "h_memo", "vec_memo",
              "required_memo", "choice_memo", "movers_memo", "chain_memo", "choices_memo",
              "chain_fasteners", "e_memo", "forced_memo", "unfasten_memo", "tool_rows_memo",
-             "delta_memo", "packed_memo", "floor_memo", "choice_span", "pair_rows", "commit_memo",
+             "delta_memo", "packed_memo", "floor_memo", "mover_rows", "choice_span", "pair_rows", "commit_memo",
              "held_memo", "item_option_memo", "shared_memo",
              "option_value_memo")
 
