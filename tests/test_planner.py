@@ -248,6 +248,27 @@ def test_only_the_top_item_on_an_ends_line_separates_a_union():
     assert plan.removal_order == ["t"] and close(plan.total_cost, 7.0)
 
 
+def test_a_union_two_items_can_separate_comes_after_what_both_wait_for():
+    """c closes a and b, so a-b (either can separate it, with s) comes after c's removal
+    (g); t, closed by a, needs g again. Every plan mounts g, s, g: changes 2 + 1.5 + 2 =
+    5.5, and the chain bound sees them (with a-b unordered it saw s, g: 3.5). Operations
+    1 + 1 + 0.5 + 1: the optimum is 9."""
+    product = Product(
+        name="after",
+        tools=[Tool("g", change_cost=2.0), Tool("s", change_cost=1.5)],
+        components=[Component("c"), Component("a"), Component("b"), Component("t"), Component("base")],
+        unions=[Union(("c", "a"), "closure", {"g": 0.5}), Union(("c", "b"), "closure", {"g": 0.5}),
+                Union(("a", "b"), "contact", {"s": 1.0}), Union(("a", "t"), "closure", {"g": 0.5}),
+                Union(("t", "base"), "contact", {"g": 1.0})],
+    )
+    rules = Rules(product, {}, exclude_items=["base"])
+    E0, Fr0, m0 = rules.state_bits(None)
+    search = Search(rules, rules.target_index("t"), (E0, Fr0, m0), 10.0)
+    assert close(search.change_bound(E0, Fr0, m0), 5.5)
+    plan = check_against_brute_force(product, "t", {}, ex_items=["base"])
+    assert close(plan.total_cost, 9.0) and close(plan.tool_change_cost, 5.5)
+
+
 def test_tool_changes_and_the_tool_left_mounted():
     """Two screws (screwdriver) then a union that either tool can separate."""
     product = Product(

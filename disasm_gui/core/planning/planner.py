@@ -571,9 +571,10 @@ class Search:
           after its holding fasteners (conditional fastener nodes when not required) and
           its parent's removal (conditional when the parent is not a landmark);
         - a union node per union open in E that crosses a removal node's item y and that
-          several items could separate: it is separated (one of their tools) after the
-          fasteners holding every one of them and before y's successors; with several such
-          unions, a group node for them (after the fasteners common to all).
+          several items could separate: it is separated (one of their tools) after what
+          comes before the removal of every one of them (``_removal_preds``) and before
+          y's successors; with several such unions, a group node for them (after what
+          comes before all of them).
 
         Returns (nodes, preds, options): nodes[i] = (kind, index, some, hits, required,
         cheapest) with kind "f", "x", "c" (choice), "u" (union), "g" (group) or "j" (join),
@@ -599,22 +600,7 @@ class Search:
             nodes.append(("x", y, *self._removal_tools(E, y), True))
         preds = [[] for _ in nodes]
         for y in bits(L):
-            i = node_of[("x", y)]
-            for j in bits(r.holding[y]):
-                if ("f", j) in node_of:
-                    preds[i].append(node_of[("f", j)])
-            p = r.parent[y]
-            if p != ROOT and ("x", p) in node_of:
-                preds[i].append(node_of[("x", p)])
-            w = r.workpiece_above(E, y)
-            ins = r.inside[y]
-            for b in r.inside_list[y]:
-                for a, z in self.must_split[b]:
-                    if not (ins >> a & 1) and r.workpiece(E, a) == w and ("x", z) in node_of:
-                        preds[i].append(node_of[("x", z)])
-            for o, z in self.stuck[y]:
-                if r.workpiece(E, o) == w and ("x", z) in node_of:
-                    preds[i].append(node_of[("x", z)])
+            preds[node_of[("x", y)]].extend(self._removal_preds(E, y, node_of))
         for j in bits(fmask):
             p = r.fparent[j]
             if p != ROOT and ("x", p) in node_of:
@@ -632,7 +618,7 @@ class Search:
             preds[node_of[("x", y)]].append(i)
         # union nodes: a union k crossing a removal node's item y, open in E, that several
         # items could separate is separated (with one of their tools) by the time y comes
-        # out, after the fasteners holding every one of them: before y's successors
+        # out, after what comes before the removal of every one of them: before y's successors
         union_of = {}
         later = {}  # removal node -> the union nodes that come no later than it
         for (kind, y), i in list(node_of.items()):
@@ -647,20 +633,21 @@ class Search:
                     continue  # y alone: in y's own tools
                 u = union_of.get(k)
                 if u is None:
-                    some, common = 0, -1
+                    some, common = 0, None
                     for x in movers:
                         some |= _mask(r.union_costs(k, x))
-                        common &= r.holding[x]
+                        before = set(self._removal_preds(E, x, node_of))
+                        common = before if common is None else common & before
                     if not some:
                         continue
                     u = union_of[k] = len(nodes)
                     nodes.append(("u", k, some, None, nodes[i][4]))
-                    preds.append([node_of[("f", j)] for j in bits(common) if ("f", j) in node_of])
+                    preds.append(sorted(common))
                 elif nodes[i][4] and not nodes[u][4]:
                     nodes[u] = nodes[u][:4] + (True,)
                 later.setdefault(i, []).append(u)
         # a group node per removal node with several union nodes: they all come after the
-        # fasteners common to their own, and each uses one of its tools
+        # nodes common to their own, and each uses one of its tools
         for i, us in list(later.items()):
             if len(us) < 2:
                 continue
@@ -725,6 +712,27 @@ class Search:
                {pos[v]: tuple(tuple(pos[u] for u in row) for row in rows) for v, rows in options.items()})
         self.chain_memo[E] = got
         return got
+
+    def _removal_preds(self, E: int, y: int, node_of: dict) -> list:
+        """The nodes of ``node_of`` that come before any removal of y from E: y's holding
+        fasteners, its parent's removal (a member comes out of an extracted parent), and
+        the items that must carry a closer of a component inside y (or the far end of a
+        union stuck on y's side) away first."""
+        r = self.rules
+        out = [node_of[("f", j)] for j in bits(r.holding[y]) if ("f", j) in node_of]
+        p = r.parent[y]
+        if p != ROOT and ("x", p) in node_of:
+            out.append(node_of[("x", p)])
+        w = r.workpiece_above(E, y)
+        ins = r.inside[y]
+        for b in r.inside_list[y]:
+            for a, z in self.must_split[b]:
+                if not (ins >> a & 1) and r.workpiece(E, a) == w and ("x", z) in node_of:
+                    out.append(node_of[("x", z)])
+        for o, z in self.stuck[y]:
+            if r.workpiece(E, o) == w and ("x", z) in node_of:
+                out.append(node_of[("x", z)])
+        return out
 
     def _conditional_removal(self, E: int, z: int, nodes: list, preds: list, node_of: dict) -> int:
         """The node of z's removal in ``_chain_graph``'s lists: a landmark's, or a new
