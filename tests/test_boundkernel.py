@@ -84,3 +84,14 @@ def test_the_cache_is_seen_and_a_fresh_install_warms_it_in_another_process(monke
     proc = boundkernel.warm_cache_elsewhere()
     assert proc is not None
     assert proc.wait(timeout=300) == 0
+
+
+def test_bit_array_reads_each_bit_of_a_mask():
+    rng = random.Random(3)
+    for _ in range(200):
+        n = rng.randint(1, 700)
+        mask = rng.getrandbits(rng.randint(0, 800))
+        got = boundkernel.bit_array(mask, n)
+        assert got.dtype == bool and len(got) == n
+        assert got.tolist() == [bool(mask >> i & 1) for i in range(n)]
+    assert boundkernel.bit_array(0, 1).tolist() == [False]

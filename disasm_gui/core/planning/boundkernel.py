@@ -169,7 +169,7 @@ def pack(graph, deltas, n_tools: int, change) -> tuple:
             opt_ptr, np.array(row_ptr, np.int64), np.array(row_idx, np.int64), delta,
             np.array(change, float),
             # for removed_nodes: the fastener nodes' positions and fasteners
-            np.flatnonzero(fastener >= 0), [int(j) for j in fastener if j >= 0])
+            np.flatnonzero(fastener >= 0), fastener[fastener >= 0], int(fastener.max(initial=-1)) + 1)
 
 
 def need_mask(some: int, hits) -> int:
@@ -183,11 +183,18 @@ def need_mask(some: int, hits) -> int:
     return both
 
 
+def bit_array(mask: int, n: int) -> np.ndarray:
+    """Bits 0..n-1 of a non-negative mask as a boolean array (bit i at index i)."""
+    raw = np.frombuffer(mask.to_bytes(max(n + 7, mask.bit_length() + 7, 8) // 8, "little"), np.uint8)
+    return np.unpackbits(raw, bitorder="little")[:n].view(np.bool_)
+
+
 def removed_nodes(packed, Fr: int) -> np.ndarray:
     """Which fastener nodes of a packed graph are removed in Fr (the DPs skip them)."""
-    positions, fasteners = packed[17], packed[18]
+    positions, fasteners, n_bits = packed[17], packed[18], packed[19]
     removed = np.zeros(len(packed[5]), np.bool_)
-    removed[positions] = [Fr >> j & 1 for j in fasteners]
+    if n_bits:
+        removed[positions] = bit_array(Fr, n_bits)[fasteners]
     return removed
 
 

@@ -458,6 +458,9 @@ class Search:
         self.change_rows = self.tool_changes.sum(axis=1)
         self.zero_row = np.zeros(n_cols)
         self.f_rows = {}
+        self.n_fasteners = len(r.fasteners)
+        self.fastener_rows = None
+        self.removed_last = (None, None)
         self.movers_memo = {}
         self.chain_memo = {}
         self.packed_memo = {}
@@ -497,6 +500,13 @@ class Search:
 
     def _row(self, lb: dict):
         return np.array([min((lb[t] for t in col if t in lb), default=INF) for col in self.columns])
+
+    def _fastener_rows(self):
+        """Every fastener's ``_fastener_row``, one row per fastener."""
+        if self.fastener_rows is None:
+            self.fastener_rows = np.array([self._fastener_row(j) for j in range(self.n_fasteners)]).reshape(
+                self.n_fasteners, len(self.columns))
+        return self.fastener_rows
 
     def _fastener_row(self, j: int):
         row = self.f_rows.get(j)
@@ -842,8 +852,7 @@ class Search:
         if graph is None:
             return 0.0
         if self.compiled:
-            packed = self._packed(E)
-            return boundkernel.change_bound(packed, boundkernel.removed_nodes(packed, Fr), m)
+            return boundkernel.change_bound(self._packed(E), self._removed(E, Fr), m)
         nodes, preds, options = graph
         change = self.rules.change
         start = 0 if m < 0 else 1 << m
@@ -886,6 +895,14 @@ class Search:
             got = self.packed_memo[E] = boundkernel.pack(self._chain_graph(E), self._node_deltas(E),
                                                         len(self.rules.tools), self.rules.change)
         return got
+
+    def _removed(self, E: int, Fr: int):
+        """``boundkernel.removed_nodes`` of ``_packed(E)`` in Fr, kept for the one state
+        both compiled DPs are asked about in turn."""
+        key = (E, Fr)
+        if self.removed_last[0] != key:
+            self.removed_last = (key, boundkernel.removed_nodes(self._packed(E), Fr))
+        return self.removed_last[1]
 
     def _node_deltas(self, E: int) -> tuple:
         """Per node of ``_chain_graph(E)``, per tool t: what the operations it must do cost
@@ -947,8 +964,7 @@ class Search:
         if graph is None:
             return [0.0] * n_tools, [0.0] * n_tools
         if self.compiled:
-            packed = self._packed(E)
-            return boundkernel.tool_bounds(packed, boundkernel.removed_nodes(packed, Fr), m)
+            return boundkernel.tool_bounds(self._packed(E), self._removed(E, Fr), m)
         _nodes, preds, options = graph
         mounts, extra = [], []
         for t, cost in enumerate(self.rules.change):
@@ -1355,9 +1371,10 @@ class Search:
         with any tool plus, per tool, the larger of its change in S and its ``extra``."""
         vec = self.vec_memo.get(fmask)
         if vec is None:
-            vec = self.zero_row.copy()
-            for j in bits(fmask):
-                vec += self._fastener_row(j)
+            # the fasteners' rows added in index order (cumsum: the order of the additions
+            # is fixed, so the floats are those of a loop over the rows)
+            rows = self._fastener_rows()[boundkernel.bit_array(fmask, self.n_fasteners)]
+            vec = np.cumsum(rows, axis=0)[-1] if len(rows) else self.zero_row.copy()
             self.vec_memo[fmask] = vec
         ops = vec + uvec
         changes = self.change_rows[m]
