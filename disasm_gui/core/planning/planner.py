@@ -65,7 +65,9 @@ remember the mounted tool.
 Anytime: a greedy dive and a weighted A* (f = g + 2h) give a first plan; with
 change costs, first the plan with changes made free (a quarter of the time), whose
 order is then given its cheapest tools (``retool``, done to every incumbent) and whose
-cost bounds the real optimum from below. The A* then prunes with the incumbent. When
+cost bounds the real optimum from below. The A* then prunes with the incumbent, which
+greedy dives from the state being expanded improve now and then (every 3000 expansions,
+the wait doubling after each dive that finds nothing better). When
 the search cannot finish within the time limit, the expansion budget or the memory
 limit (or is cancelled) the best plan so far comes back with ``optimal: false``, the
 limit that stopped it, and the smallest f-value left open as a lower bound.
@@ -103,7 +105,7 @@ from .rules import (
 )
 
 MAX_HEURISTIC_TOOLS = 12
-DIVE_EVERY = 3000  # expansions between greedy dives
+DIVE_EVERY = 3000  # expansions between greedy dives (doubled after each that finds nothing better)
 TEARDOWN_PER_ENTRY = 7e-7  # s to free one open-list entry with its table rows (measured)
 WEIGHT = 2.0  # the weighted A* that looks for a good first plan ...
 WEIGHTED_BUDGET = 60000  # ... expands at most this many states
@@ -1834,6 +1836,10 @@ class Search:
         task = self.task
         change = self.rules.change
         free_ops = self.free_ops
+        # greedy dives every DIVE_EVERY expansions; after a dive that found nothing better
+        # the wait doubles (their time goes to the proof), after one that did it is reset
+        dive_gap = DIVE_EVERY
+        next_dive = self.expanded + dive_gap
         while heap:
             f, ng, _s, E, Fr, m, paid = heapq.heappop(heap)
             g = -ng
@@ -1879,8 +1885,10 @@ class Search:
             self.expanded += 1
             if self.expanded % COMPILE_EVERY == 0:
                 self._maybe_compile()
-            if self.expanded % DIVE_EVERY == 0:
-                self._offer(self.dive(E, Fr, m, g, self.path(key, parents), bounded=True))
+            if self.expanded >= next_dive:
+                better = self._offer(self.dive(E, Fr, m, g, self.path(key, parents), bounded=True))
+                dive_gap = DIVE_EVERY if better else 2 * dive_gap
+                next_dive = self.expanded + dive_gap
             inc = self.incumbent[0] if self.incumbent is not None else INF
             for cost, nE, nFr, nm, act in self.successors(E, Fr, m):
                 ng2 = g + cost
