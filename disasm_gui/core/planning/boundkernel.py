@@ -168,7 +168,8 @@ def pack(graph, deltas, n_tools: int, change) -> tuple:
             np.array(hit_mask, np.int64), np.array(hit_cost, float), pred_ptr, np.array(pred_idx, np.int64),
             opt_ptr, np.array(row_ptr, np.int64), np.array(row_idx, np.int64), delta,
             np.array(change, float),
-            # for removed_nodes: the fastener nodes' positions and fasteners
+            # for removed_nodes: the fastener nodes' positions, their fasteners, and the
+            # number of fastener bits to read
             np.flatnonzero(fastener >= 0), fastener[fastener >= 0], int(fastener.max(initial=-1)) + 1)
 
 

@@ -517,6 +517,7 @@ class Search:
         return row
 
     def _holds_one_end(self, k: int, x: int) -> bool:
+        """Whether item x holds exactly one end of union k."""
         r = self.rules
         p, q = r.uend[k]
         return (r.inside[x] >> p & 1) != (r.inside[x] >> q & 1)
@@ -525,23 +526,11 @@ class Search:
         """Whether remove(x) can ever separate union k: x holds exactly one end, and not
         only the closed end of a closure without route (while its closer is in the same
         workpiece, x cannot come out; once it is not, the union is not open)."""
-        r = self.rules
-        p, q = r.uend[k]
-        pin, qin = r.inside[x] >> p & 1, r.inside[x] >> q & 1
-        if pin == qin:
+        if not self._holds_one_end(k, x):
             return False
-        u = r.unions[k]
-        return not (qin and u.kind == CLOSURE and not u.route_labels())
-
-    def _movers_row(self, k: int, movers):
         r = self.rules
-        lb = {}
-        for x in movers:
-            if self._can_separate(k, x):
-                for t, (b, s) in r.union_costs(k, x).items():
-                    if b + s < lb.get(t, INF):
-                        lb[t] = b + s
-        return self._row(lb)
+        u = r.unions[k]
+        return not (r.inside[x] >> r.uend[k][1] & 1 and u.kind == CLOSURE and not u.route_labels())
 
     def _movers_in(self, k: int, w: int) -> tuple:
         """The items that can still separate union k when both ends are in workpiece w: on
@@ -1252,16 +1241,15 @@ class Search:
             w = r.workpiece_above(E, x)
             ks = [k2 for k2, o in r.touching[x]
                   if not (umask >> k2 & 1) and not (span_u >> k2 & 1) and r.workpiece(E, o) == w]
-            need[x] = ks
+            need[x] = (w, ks)
             for k2 in ks:
                 count[k2] = count.get(k2, 0) + 1
         share = {}
         shared = 0
-        for x, ks in need.items():
+        for x, (w, ks) in need.items():
             for k2 in ks:
                 shared |= 1 << k2
             extra = self.zero_row.copy()
-            w = r.workpiece_above(E, x)
             for k2 in ks:
                 extra += self._union_row_in(k2, w) / count[k2]
             share[x] = extra / uses[x]
@@ -1515,7 +1503,12 @@ class Search:
         key = (k, w)
         row = self.mover_rows.get(key)
         if row is None:
-            row = self.mover_rows[key] = self._movers_row(k, self._movers_in(k, w))
+            lb = {}
+            for x in self._movers_in(k, w):
+                for t, (b, s) in self.rules.union_costs(k, x).items():
+                    if b + s < lb.get(t, INF):
+                        lb[t] = b + s
+            row = self.mover_rows[key] = self._row(lb)
         return row
 
     def successors(self, E: int, Fr: int, m: int):
