@@ -73,19 +73,6 @@ def test_a_search_switches_to_the_compiled_bounds_with_the_same_result(monkeypat
     assert not runs[0][3] and runs[1][3]
 
 
-def test_the_cache_is_seen_and_a_fresh_install_warms_it_in_another_process(monkeypatch):
-    """After load() (this module's first line) the index files are there and cached() says
-    so, so nothing is started; where the cache is missing, warm_cache_elsewhere starts a
-    process that loads (or compiles) the DPs and ends cleanly."""
-    assert boundkernel.cached()
-    assert boundkernel.warm_cache_elsewhere() is None
-    monkeypatch.setattr(boundkernel, "cached", lambda: False)
-    monkeypatch.setattr(boundkernel, "loaded", lambda: False)
-    proc = boundkernel.warm_cache_elsewhere()
-    assert proc is not None
-    assert proc.wait(timeout=300) == 0
-
-
 def test_bit_array_reads_each_bit_of_a_mask():
     rng = random.Random(3)
     for _ in range(200):

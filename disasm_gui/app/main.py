@@ -123,9 +123,9 @@ def _main(argv=None) -> int:
     QCoreApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QApplication.instance() or QApplication([sys.argv[0]])
     if not args.screenshot:
-        from ..core.planning import boundkernel
+        from ..core import jit
 
-        boundkernel.warm_cache_elsewhere()  # a fresh install: the planner's compiled bounds
+        jit.warm_cache_elsewhere()  # a fresh install: the compiled servo loop, checks and bounds
     app.setOrganizationName(APP_NAME)
     app.setApplicationName(APP_NAME)
     app.setApplicationVersion(__version__)

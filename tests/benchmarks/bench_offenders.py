@@ -8,8 +8,9 @@ geometry_s`` is the servo, ``geometry_s`` the checks. PRODUCT defaults to the bu
 desktop PC; when it has no shapes, every component and fastener gets a box (a stand-in
 until the bundled file carries shapes) and the arm's links get boxes too when the URDF has
 no ``<collision>``. BLAS is limited to one thread; figures are medians of the repeats,
-and the first run's apart (it loads numba's compiled servo kernel and checks from its cache,
-or compiles them when there is none).
+and the first run's apart. The compiled servo kernel and checks are loaded first (compiled
+when numba's cache lacks them), as a run with a warm cache has them: a run that finds no
+cache uses the numpy loops instead (core/jit.py).
 """
 
 import os
@@ -60,6 +61,9 @@ def main():
     ap.add_argument("product", nargs="?", default=str(ROOT / "products" / "desktop_pc.yaml"))
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
+    from disasm_gui.core.servo import checkkernel, kernel
+
+    assert kernel.load() and checkkernel.load(), "numba could not be loaded"
     with tempfile.TemporaryDirectory() as tmp:
         product = shaped(load_product(args.product), Path(tmp))
         servo, checks = [], []

@@ -139,14 +139,15 @@ def main(argv=None) -> int:
     ap.add_argument("--components", type=int, default=640)
     ap.add_argument("--numpy", action="store_true", help="without the compiled kernel")
     args = ap.parse_args(argv)
-    from disasm_gui.core.servo import kernel
+    from disasm_gui.core.servo import checkkernel, kernel
 
     if args.numpy:
         kernel.available = lambda: False
     else:  # as a long-lived program would: the compiled kernel loaded once, up front
         t0 = time.perf_counter()
-        assert kernel.load(), "numba could not be loaded"
-        print(f"kernel loaded in {time.perf_counter() - t0:.2f} s (numba import, compiled code from its cache)")
+        assert kernel.load() and checkkernel.load(), "numba could not be loaded"
+        print(f"kernels loaded in {time.perf_counter() - t0:.2f} s (numba import, compiled code from its "
+              f"cache, or compiled now when it lacks them)")
     product = load_product(ROOT / "products" / "desktop_pc.yaml")
     robot = servo_tasks.resolve_robot(product)
     tasks = [servo_tasks.make_task(product, i, t, robot=robot) for i, t in PAIRS]

@@ -17,18 +17,18 @@ Numba is imported and the functions compiled (or read from numba's on-disk cache
 them (``load_in_background``: about half a second, mostly numba's import) and switches
 once they are ready; a first compile (several seconds) is left to ``load()``'s own callers
 (the tests) and to the separate process the app starts on a fresh install
-(``warm_cache_elsewhere``). Without numba or its cache, when it fails, in a frozen app, or with more tools
-than ``MAX_TOOLS``, the planner's Python DPs run.
+(``jit.warm_cache_elsewhere``). Without numba or its cache, when it fails, or with more
+tools than ``MAX_TOOLS``, the planner's Python DPs run.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import sys
 import threading
-from pathlib import Path
 
 import numpy as np
+
+from .. import jit
 
 MAX_TOOLS = 8  # the change DP keeps 2^n_tools values per node
 _compiled = {}  # name -> numba dispatcher, filled by load()
@@ -76,52 +76,30 @@ def load() -> bool:
 
 
 def load_in_background() -> None:
-    """Start ``load()`` in a daemon thread, once per process, when numba's cache holds the
-    DPs (``cached``): reading them takes about half a second (mostly importing numba), in
-    which a search goes on with the Python DPs; it switches when ``loaded()``. A first
-    compile takes several seconds of the processor a search is using (and a process that
-    ends first keeps nothing), so a search never starts one: ``load()`` does, which the
-    tests call, and so does ``warm_cache_elsewhere``'s process."""
-    if loaded() or _failed or _started or not cached():
+    """Start a daemon thread, once per process, that calls ``load()`` when numba's cache
+    holds the DPs (``cached``, which reads the cache's index and so imports numba): that
+    takes about half a second, in which a search goes on with the Python DPs; it switches
+    when ``loaded()``. A first compile takes several seconds of the processor a search is
+    using (and a process that ends first keeps nothing), so a search never starts one:
+    ``load()`` does, which the tests call, and so does ``jit.warm_cache_elsewhere``'s
+    process."""
+    if loaded() or _failed or _started:
         return
-    _started.append(threading.Thread(target=load, name="boundkernel-load", daemon=True))
+    _started.append(threading.Thread(target=_load_if_cached, name="boundkernel-load", daemon=True))
     _started[0].start()
 
 
-def warm_cache_elsewhere():
-    """When numba is there but its cache does not hold the DPs yet (a fresh install),
-    compile them in a separate, low-priority process that writes the cache and ends; the
-    searches of this and later processes then load them (``load_in_background``). Returns
-    the process, or None when nothing is to be done. The app calls this as it starts."""
-    if getattr(sys, "frozen", False) or not available() or cached() or loaded():
-        return None
-    import subprocess
-
-    code = ("import os; os.nice(10) if hasattr(os, 'nice') else None; "
-            "from disasm_gui.core.planning import boundkernel; boundkernel.load()")
-    try:
-        return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                cwd=str(Path(__file__).resolve().parents[3]))
-    except OSError:
-        return None
+def _load_if_cached() -> None:
+    if cached():
+        load()
 
 
 def cached() -> bool:
-    """Whether numba's cache next to this file holds both DPs (index files named for the
-    functions' first lines; none in a frozen app). numba checks the source's stamp itself
-    when it loads them; should it find them stale (this file edited since) it compiles, in
-    ``load_in_background``'s thread. (Comparing the files' times instead refused a cache
-    numba itself loads, and the search ran on the Python DPs: 8× fewer states.)"""
-    if getattr(sys, "frozen", False) or not available():
-        return False
-    here = Path(__file__)
-    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    for f in (_change_bound, _tool_bounds):
-        index = here.parent / "__pycache__" / f"{here.stem}.{f.__name__}-{f.__code__.co_firstlineno}.{tag}.nbi"
-        if not index.is_file():
-            return False
-    return True
+    """Whether numba's cache holds both DPs (core/jit.py). numba checks the source's stamp
+    itself when it loads them; should it find them stale (this file edited since) it
+    compiles, in ``load_in_background``'s thread. (Comparing the files' times instead refused
+    a cache numba itself loads, and the search ran on the Python DPs: 8× fewer states.)"""
+    return available() and jit.cache_holds([_change_bound, _tool_bounds])
 
 
 def pack(graph, deltas, n_tools: int, change) -> tuple:

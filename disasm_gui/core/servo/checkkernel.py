@@ -20,10 +20,10 @@ first hit:
   in order, for Coal to confirm.
 
 Numba is imported and the functions compiled (or read from numba's on-disk cache) by
-``load()``, at the first check that needs it, as ``kernel.load()`` does for the servo
-kernel. Without numba, when it fails, or where numba cannot cache them (a frozen app),
-``load()`` is False and offenders.py runs its numpy checks (the same results: the tests
-compare both).
+``load()``. The checks use them when they are ``ready()``: loaded, or held by numba's cache
+(a first compile, seconds, is left to ``load()``'s own callers and to
+``jit.warm_cache_elsewhere``'s process: core/jit.py). Without numba, without its cache, or
+when it fails, offenders.py runs its numpy checks (the same results: the tests compare both).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 
+from .. import jit
 from .robotgeometry import joint_motion
 
 _compiled = {}  # name -> numba dispatcher, filled by load()
@@ -49,6 +50,17 @@ def available() -> bool:
 
 def loaded() -> bool:
     return "occlusions" in _compiled
+
+
+def cached() -> bool:
+    """Whether numba's cache holds the four functions (core/jit.py)."""
+    return available() and jit.cache_holds([_depth, _shape_centres, _collision_candidates, _occlusions])
+
+
+def ready() -> bool:
+    """Use the compiled checks in this run: loaded already, or loaded now from numba's
+    cache (never a first compile)."""
+    return loaded() or (cached() and load())
 
 
 def load() -> bool:

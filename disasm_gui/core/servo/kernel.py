@@ -14,8 +14,10 @@ anything of that step is recorded: the caller then runs the whole trajectory wit
 loop, which uses np.linalg.pinv there.
 
 Numba is imported and the kernel compiled (or read from numba's on-disk cache, ~0.5 s in
-all) by ``load()``, at the first run that needs it, not when this module is imported.
-Without numba ``load()`` is False and the servo uses its numpy loop alone.
+all) by ``load()``, not when this module is imported. A run uses the kernel when it is
+``ready()``: loaded, or held by numba's cache; a first compile (seconds) is left to
+``load()``'s own callers and to ``jit.warm_cache_elsewhere``'s process (see core/jit.py).
+Without numba, or without its cache, the servo uses its numpy loop alone.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ import math
 import numpy as np
 
 import importlib.util
+
+from .. import jit
 
 _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
@@ -37,6 +41,17 @@ def available() -> bool:
 
 def loaded() -> bool:
     return "step" in _compiled
+
+
+def cached() -> bool:
+    """Whether numba's cache holds the kernel and its callees (core/jit.py)."""
+    return available() and jit.cache_holds([_cholesky, _gram, _gram_solve, _least_squares, _step_trajectory])
+
+
+def ready() -> bool:
+    """Use the kernel in this run: loaded already, or loaded now from numba's cache (never
+    a first compile, which takes longer than the numpy loop on most products)."""
+    return loaded() or (cached() and load())
 
 
 def load() -> bool:

@@ -284,17 +284,21 @@ WORTH_LOADING = 2_000_000  # samples × obstacle pieces: the numpy checks of tha
 
 
 def compiled_pays(samples: int, pieces: int) -> bool:
-    """Whether to use the compiled checks: numba runs in this process already (the servo
-    kernel or the checks were loaded), or the numpy checks of this many samples against
-    this many obstacle pieces would take about as long as importing numba (~0.3 s)."""
-    return kernel.loaded() or checkkernel.loaded() or samples * pieces >= WORTH_LOADING
+    """Whether to use the compiled checks: they are loaded, or numba's cache holds them
+    (never a first compile: core/jit.py) and either numba runs in this process already (the
+    servo kernel was loaded) or the numpy checks of this many samples against this many
+    obstacle pieces would take about as long as importing numba (~0.3 s)."""
+    if checkkernel.loaded():
+        return True
+    return (kernel.loaded() or samples * pieces >= WORTH_LOADING) and checkkernel.cached()
 
 
 def sweep_of(trajectories: list, points: list, links: list, robot, compiled: Optional[bool] = None) -> Sweep:
     """The sweep of computed trajectories with their items' world feature points (N_j, 3).
 
-    ``compiled``: make it for the compiled checks (checkkernel.py), or for the numpy ones;
-    None: the compiled ones when numba loads and the kernel models the robot's joints."""
+    ``compiled``: make it for the compiled checks (checkkernel.py, compiled now if need be),
+    or for the numpy ones; None: the compiled ones when they are ready (loaded, or in numba's
+    cache) and the kernel models the robot's joints."""
     J = len(trajectories)
     counts = [int(np.asarray(t.camera_poses).reshape(-1, 4, 4).shape[0]) for t in trajectories]
     poses = np.concatenate([np.asarray(t.camera_poses, dtype=float).reshape(-1, 4, 4) for t in trajectories]
@@ -315,7 +319,8 @@ def sweep_of(trajectories: list, points: list, links: list, robot, compiled: Opt
     if L and K:
         Q = np.concatenate([np.asarray(t.q, dtype=float).reshape(-1, robot.n) for t in trajectories])
     model = None
-    if compiled is not False and checkkernel.load():
+    use = checkkernel.load() if compiled is True else compiled is None and checkkernel.ready()
+    if use:
         model = checkkernel.joint_model(robot) if L else ()
     if compiled is True and model is None:
         raise ValueError("the compiled checks cannot be used here (numba or the robot's joints)")

@@ -232,7 +232,7 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
     budget = [SAMPLE_BUDGET]  # samples the trajectories may still keep
     for group in groups.values():
         first = tasks[group[0]]
-        if first.robot is not None and first.robot.chain is not None and kernel.load():
+        if first.robot is not None and first.robot.chain is not None and kernel.ready():
             # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
             # Gram matrix on the way) go through the numpy loop below
             try:
