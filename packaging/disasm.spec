@@ -23,8 +23,8 @@ What PyInstaller does not find on its own and this file adds:
 - QtSvg, for the SVG icon engine and image plugin (the icons are SVG files). PyInstaller's
   Qt hooks collect the platform plugins; the build stops if xcb (desktops) or offscreen (CI,
   --screenshot) is not among them.
-Qt modules the app does not use, and test or optional packages, are excluded to keep the
-bundle small.
+Qt modules the app does not use, test or optional packages, and numba (which the frozen
+programs would never use) are excluded to keep the bundle small.
 """
 
 import importlib.util
@@ -70,6 +70,10 @@ NOT_SHIPPED = [
     "tkinter", "_tkinter", "matplotlib", "IPython", "pytest", "_pytest", "hypothesis",
     "pytestqt", "jsonschema", "scipy", "pandas", "PyQt5", "PyQt6", "PySide2",
     "pinocchio.visualize", "coal.viewer", "hppfcl.viewer",
+    # numba and LLVM (~190 MB): a run never compiles a kernel and a frozen app has no
+    # process to fill numba's cache with (core/numbacache.py), so the bundle runs the numpy
+    # loops and the planner's Python DPs (the same results, as the tests check)
+    "numba", "llvmlite", "pyqtgraph.functions_numba",
 ]
 # The command line never imports Qt.
 NO_QT = ["PySide6", "shiboken6", "pyqtgraph", "OpenGL"]

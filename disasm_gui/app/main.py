@@ -123,9 +123,9 @@ def _main(argv=None) -> int:
     QCoreApplication.setAttribute(Qt.ApplicationAttribute.AA_ShareOpenGLContexts)
     app = QApplication.instance() or QApplication([sys.argv[0]])
     if not args.screenshot:
-        from ..core import jit
+        from ..core import warmup
 
-        jit.warm_cache_elsewhere()  # a fresh install: the compiled servo loop, checks and bounds
+        warmup.warm_cache_elsewhere()  # a fresh install: the compiled servo loop, checks and bounds
     app.setOrganizationName(APP_NAME)
     app.setApplicationName(APP_NAME)
     app.setApplicationVersion(__version__)

@@ -10,7 +10,7 @@ until the bundled file carries shapes) and the arm's links get boxes too when th
 no ``<collision>``. BLAS is limited to one thread; figures are medians of the repeats,
 and the first run's apart. The compiled servo kernel and checks are loaded first (compiled
 when numba's cache lacks them), as a run with a warm cache has them: a run that finds no
-cache uses the numpy loops instead (core/jit.py).
+cache uses the numpy loops instead (core/numbacache.py).
 """
 
 import os

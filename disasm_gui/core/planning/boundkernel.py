@@ -17,7 +17,7 @@ Numba is imported and the functions compiled (or read from numba's on-disk cache
 them (``load_in_background``: about half a second, mostly numba's import) and switches
 once they are ready; a first compile (several seconds) is left to ``load()``'s own callers
 (the tests) and to the separate process the app starts on a fresh install
-(``jit.warm_cache_elsewhere``). Without numba or its cache, when it fails, or with more
+(``warmup.warm_cache_elsewhere``). Without numba or its cache, when it fails, or with more
 tools than ``MAX_TOOLS``, the planner's Python DPs run.
 """
 
@@ -28,7 +28,7 @@ import threading
 
 import numpy as np
 
-from .. import jit
+from .. import numbacache
 
 MAX_TOOLS = 8  # the change DP keeps 2^n_tools values per node
 _compiled = {}  # name -> numba dispatcher, filled by load()
@@ -81,7 +81,7 @@ def load_in_background() -> None:
     takes about half a second, in which a search goes on with the Python DPs; it switches
     when ``loaded()``. A first compile takes several seconds of the processor a search is
     using (and a process that ends first keeps nothing), so a search never starts one:
-    ``load()`` does, which the tests call, and so does ``jit.warm_cache_elsewhere``'s
+    ``load()`` does, which the tests call, and so does ``warmup.warm_cache_elsewhere``'s
     process."""
     if loaded() or _failed or _started:
         return
@@ -95,11 +95,11 @@ def _load_if_cached() -> None:
 
 
 def cached() -> bool:
-    """Whether numba's cache holds both DPs (core/jit.py). numba checks the source's stamp
+    """Whether numba's cache holds both DPs (core/numbacache.py). numba checks the source's stamp
     itself when it loads them; should it find them stale (this file edited since) it
     compiles, in ``load_in_background``'s thread. (Comparing the files' times instead refused
     a cache numba itself loads, and the search ran on the Python DPs: 8× fewer states.)"""
-    return available() and jit.cache_holds([_change_bound, _tool_bounds])
+    return available() and numbacache.cache_holds([_change_bound, _tool_bounds])
 
 
 def pack(graph, deltas, n_tools: int, change) -> tuple:

@@ -2,5 +2,6 @@
 
 Walk: ``tasks`` (product → servo tasks) → ``servo`` (the loop, vectorised over
 trajectories) → ``costs`` (batches, caches, tabulates: the cost table planning reads).
-Imports ``core.product`` and ``core.progress`` only; never planning.
+Imports ``core.product``, ``core.geometry``, ``core.progress`` and ``core.numbacache``
+(where numba's cache of the compiled loops is) only; never planning.
 """

@@ -22,7 +22,7 @@ first hit:
 Numba is imported and the functions compiled (or read from numba's on-disk cache) by
 ``load()``. The checks use them when they are ``ready()``: loaded, or held by numba's cache
 (a first compile, seconds, is left to ``load()``'s own callers and to
-``jit.warm_cache_elsewhere``'s process: core/jit.py). Without numba, without its cache, or
+``warmup.warm_cache_elsewhere``'s process: core/numbacache.py). Without numba, without its cache, or
 when it fails, offenders.py runs its numpy checks (the same results: the tests compare both).
 """
 
@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from .. import jit
+from .. import numbacache
 from .robotgeometry import joint_motion
 
 _compiled = {}  # name -> numba dispatcher, filled by load()
@@ -53,8 +53,8 @@ def loaded() -> bool:
 
 
 def cached() -> bool:
-    """Whether numba's cache holds the four functions (core/jit.py)."""
-    return available() and jit.cache_holds([_depth, _shape_centres, _collision_candidates, _occlusions])
+    """Whether numba's cache holds the four functions (core/numbacache.py)."""
+    return available() and numbacache.cache_holds([_depth, _shape_centres, _collision_candidates, _occlusions])
 
 
 def ready() -> bool:

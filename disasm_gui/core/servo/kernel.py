@@ -16,7 +16,7 @@ loop, which uses np.linalg.pinv there.
 Numba is imported and the kernel compiled (or read from numba's on-disk cache, ~0.5 s in
 all) by ``load()``, not when this module is imported. A run uses the kernel when it is
 ``ready()``: loaded, or held by numba's cache; a first compile (seconds) is left to
-``load()``'s own callers and to ``jit.warm_cache_elsewhere``'s process (see core/jit.py).
+``load()``'s own callers and to ``warmup.warm_cache_elsewhere``'s process (see core/numbacache.py).
 Without numba, or without its cache, the servo uses its numpy loop alone.
 """
 
@@ -28,7 +28,7 @@ import numpy as np
 
 import importlib.util
 
-from .. import jit
+from .. import numbacache
 
 _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
@@ -44,8 +44,8 @@ def loaded() -> bool:
 
 
 def cached() -> bool:
-    """Whether numba's cache holds the kernel and its callees (core/jit.py)."""
-    return available() and jit.cache_holds([_cholesky, _gram, _gram_solve, _least_squares, _step_trajectory])
+    """Whether numba's cache holds the kernel and its callees (core/numbacache.py)."""
+    return available() and numbacache.cache_holds([_cholesky, _gram, _gram_solve, _least_squares, _step_trajectory])
 
 
 def ready() -> bool:

@@ -1,5 +1,5 @@
-"""numba's on-disk cache of the compiled kernels (servo/kernel.py, servo/checkkernel.py,
-planning/boundkernel.py): whether it holds a kernel, and a separate process that fills it.
+"""Where numba's on-disk cache of a compiled function is, and whether it holds the function
+fresh (the kernels: servo/kernel.py, servo/checkkernel.py, planning/boundkernel.py).
 
 A first compile takes seconds: about 9 s for the servo loop and 8 s for the SPEC §7
 checks on a slow machine, together more than a ``disasm plan``'s default 10 s limit, which
@@ -8,7 +8,7 @@ on products of a few hundred parts (desktop_pc's 184 trajectories and their chec
 So a run uses a kernel only when it is loaded already or numba's cache holds it (reading it
 takes ~0.3 s, mostly importing numba): ``ready()`` in each kernel module. Compiling is left to
 ``load()``'s explicit callers (the tests, the benchmarks) and to the low-priority process the
-app starts as it opens (``warm_cache_elsewhere``), after which later runs find the cache.
+app starts as it opens (core/warmup.py), after which later runs find the cache.
 
 ``cache_holds`` looks where numba itself looks (the first of ``numba.core.caching``'s
 locators that applies, numba 0.60-0.68): ``$NUMBA_CACHE_DIR/<folder>_<sha1 of the folder>``
@@ -18,8 +18,8 @@ sub-folder). The source is the function's ``co_filename``: in a frozen app, the 
 built from (numba caches a frozen app's functions in the user's folder when that is gone).
 An index counts only when numba would use it (``fresh``: its numba version and source
 stamp); a stale one (the kernel edited, or upgraded) would have numba compile again.
+Imports nothing of the core.
 """
-
 from __future__ import annotations
 
 import hashlib
@@ -27,7 +27,6 @@ import importlib.metadata
 import importlib.util
 import os
 import pickle
-import subprocess
 import sys
 from pathlib import Path
 
@@ -91,56 +90,3 @@ def cache_folder(source: str):
     if exists or getattr(sys, "frozen", False):
         return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "numba" / sub
     return None
-
-
-def all_cached() -> bool:
-    from .planning import boundkernel
-    from .servo import checkkernel, kernel
-
-    return boundkernel.cached() and kernel.cached() and checkkernel.cached()
-
-
-def warm_cache_elsewhere():
-    """When numba is there but its cache does not hold every kernel yet (a fresh install),
-    compile them in a separate, low-priority process that writes the cache and ends
-    (``main``); later runs, and the searches of this process (``boundkernel.
-    load_in_background``), then load them. Returns the process, or None when nothing is to
-    be done (also in a frozen app, which has no Python to run it with). The app calls this as
-    it starts."""
-    if getattr(sys, "frozen", False) or importlib.util.find_spec("numba") is None or all_cached():
-        return None
-    code = "import os; os.nice(10) if hasattr(os, 'nice') else None; from disasm_gui.core import jit; jit.main()"
-    try:
-        return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                cwd=str(Path(__file__).resolve().parents[2]))
-    except OSError:
-        return None
-
-
-def main() -> int:
-    """Compile every kernel into numba's cache: the planner's DPs and the checks by their
-    ``load()`` (which calls each on inputs of the types of later calls), the servo loop by
-    one trajectory of the bundled default product (its first call compiles it for the types
-    ``servo`` passes). 0 when all three are cached after it."""
-    from .planning import boundkernel
-    from .servo import checkkernel, kernel
-
-    boundkernel.load()
-    checkkernel.load()
-    if kernel.load():
-        from .loading import load_product
-        from .product.paths import default_product
-        from .servo import servo, tasks
-
-        try:
-            product = load_product(default_product())
-        except Exception:  # no bundled product here: the servo loop stays uncompiled
-            product = None
-        if product is not None:
-            servo.simulate([tasks.make_task(product, "ram1", "gripper")])
-    return 0 if all_cached() else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

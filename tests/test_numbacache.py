@@ -1,4 +1,4 @@
-"""numba's cache of the compiled kernels (core/jit.py): found where numba itself keeps it, never
+"""numba's cache of the compiled kernels (core/numbacache.py, core/warmup.py): found where numba itself keeps it, never
 compiled by a run that does not find it, filled by the warming process the app starts."""
 
 import json
@@ -11,7 +11,7 @@ import numba
 import pytest
 from numba.core.caching import FunctionCache
 
-from disasm_gui.core import jit
+from disasm_gui.core import numbacache, warmup
 from disasm_gui.core.planning import boundkernel
 from disasm_gui.core.servo import checkkernel, kernel
 
@@ -37,9 +37,9 @@ def test_the_index_path_is_the_one_numba_uses(tmp_path, monkeypatch, user_dir):
         monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
         monkeypatch.setattr(numba.config, "CACHE_DIR", "")
     for f in KERNEL_FUNCTIONS:
-        assert jit.index_path(f) == numbas_index(f), f.__name__
+        assert numbacache.index_path(f) == numbas_index(f), f.__name__
         if user_dir:
-            assert str(jit.index_path(f)).startswith(str(tmp_path))
+            assert str(numbacache.index_path(f)).startswith(str(tmp_path))
 
 
 def run(args, cache, **kw):
@@ -75,10 +75,10 @@ def test_a_run_that_finds_no_cache_compiles_nothing_and_warming_fills_it(tmp_pat
     assert cold["loaded"] == [False, False] and not list(cache.rglob("*.nb*"))
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(cache))
-    assert not jit.all_cached()
-    proc = jit.warm_cache_elsewhere()
+    assert not warmup.all_cached()
+    proc = warmup.warm_cache_elsewhere()
     assert proc is not None and proc.wait(timeout=600) == 0
-    assert jit.all_cached() and jit.warm_cache_elsewhere() is None
+    assert warmup.all_cached() and warmup.warm_cache_elsewhere() is None
     written = sorted(p.name for p in cache.rglob("*.nb*"))
 
     warm = run(["-c", TABLES, str(PC)], cache)
@@ -103,18 +103,18 @@ def test_an_index_counts_only_while_numba_would_use_it(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(tmp_path))
     import tiny_kernel
 
-    assert not jit.cache_holds([tiny_kernel.twice])
+    assert not numbacache.cache_holds([tiny_kernel.twice])
     assert tiny_kernel.twice(3) == 6
-    assert jit.cache_holds([tiny_kernel.twice]) and jit.index_path(tiny_kernel.twice).is_file()
+    assert numbacache.cache_holds([tiny_kernel.twice]) and numbacache.index_path(tiny_kernel.twice).is_file()
     assert FunctionCache(tiny_kernel.twice.py_func)._cache_file._load_index() != {}
 
     with monkeypatch.context() as m:
         m.setattr(sys, "frozen", True, raising=False)
         m.setattr(sys, "executable", str(source.with_name("app")))
         source.with_name("app").write_bytes(b"a frozen app")
-        assert not jit.cache_holds([tiny_kernel.twice])
+        assert not numbacache.cache_holds([tiny_kernel.twice])
 
     source.write_text(source.read_text() + "# edited\n")
-    assert not jit.cache_holds([tiny_kernel.twice])
+    assert not numbacache.cache_holds([tiny_kernel.twice])
     numbas = FunctionCache(tiny_kernel.twice.py_func)
     assert numbas._cache_file._load_index() == {}  # numba: stale, it would compile again
