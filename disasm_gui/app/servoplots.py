@@ -1,6 +1,6 @@
-"""The servo playback's plots against the iteration: ω_r, ω_v and ω (log scale: they differ
-by orders of magnitude) with C_r = min ω marked; the camera velocity; the arm's joint
-angles. A cursor at the current sample runs through all three and can be dragged; a failed
+"""The servo playback's plots against the iteration (one shared axis, at the bottom): ω_r,
+ω_v and ω (log scale: they differ by orders of magnitude) with C_r = min ω marked; the
+camera velocity; the arm's joint angles. A cursor at the current sample runs through all three and can be dragged; a failed
 trajectory gets a line at its last sample."""
 
 from __future__ import annotations
@@ -33,17 +33,23 @@ def _legend_title(entries) -> str:
     return " &nbsp; ".join(parts)
 
 
-def _style_plot(plot: pg.PlotItem, left: str, bottom: str = "iteration"):
+def _style_plot(plot: pg.PlotItem, left: str, bottom: bool = True):
+    """``bottom``: the iteration axis with its numbers and label; the plots above the last
+    share its x range and keep only its grid lines, so their data get that height."""
     plot.showGrid(x=True, y=True, alpha=0.25)
     plot.setLabel("left", left)
-    plot.setLabel("bottom", bottom)
+    if bottom:
+        plot.setLabel("bottom", "iteration")
+    else:
+        plot.getAxis("bottom").setStyle(showValues=False)
     plot.getAxis("left").setWidth(54)
     plot.getAxis("left").enableAutoSIPrefix(False)
     plot.getAxis("left").setStyle(maxTickLevel=0)  # major ticks only: log axes stay readable
     plot.setMenuEnabled(False)
 
 
-PLOT_MIN_HEIGHT = 95  # px, one plot with its title and axes
+# px, each plot with its title and axes: the last one also holds the iteration axis
+PLOT_MIN_HEIGHTS = (85, 85, 120)
 
 
 class ServoPlots(pg.GraphicsLayoutWidget):
@@ -53,7 +59,7 @@ class ServoPlots(pg.GraphicsLayoutWidget):
         super().__init__(parent)
         self.setBackground("w")
         self.omega_plot = self.addPlot(row=0, col=0)
-        _style_plot(self.omega_plot, "ω (log)")
+        _style_plot(self.omega_plot, "ω (log)", bottom=False)
         # short titles: a title wider than the plots widget pushes the plots out of it
         self.omega_plot.setTitle(_legend_title([("ω_r arm", OMEGA_PENS["omega_r"].color().getRgb()),
                                                 ("ω_v camera", OMEGA_PENS["omega_v"].color().getRgb()),
@@ -72,14 +78,14 @@ class ServoPlots(pg.GraphicsLayoutWidget):
         self.omega_plot.addItem(self.cr_point)
 
         self.velocity_plot = self.addPlot(row=1, col=0)
-        _style_plot(self.velocity_plot, "camera m/s, rad/s")
+        _style_plot(self.velocity_plot, "m/s, rad/s", bottom=False)
         self.velocity_plot.setTitle(_legend_title(list(zip(VELOCITY_NAMES, VELOCITY_COLOURS))), size="9pt")
         self.velocity_curves = [
             self.velocity_plot.plot(pen=pg.mkPen(c, width=1.5), name=n, antialias=True)
             for n, c in zip(VELOCITY_NAMES, VELOCITY_COLOURS)
         ]
         self.joint_plot = self.addPlot(row=2, col=0)
-        _style_plot(self.joint_plot, "angle (rad)")
+        _style_plot(self.joint_plot, "q (rad)")
         self.joint_curves = []
         self.joint_message = pg.TextItem(color=(90, 90, 90), anchor=(0.5, 0.5))
         self.joint_plot.addItem(self.joint_message, ignoreBounds=True)
@@ -102,9 +108,10 @@ class ServoPlots(pg.GraphicsLayoutWidget):
             plot.addItem(line, ignoreBounds=True)
             self.fail_lines.append(line)
 
-        for plot in self.plots():  # each readable: below this its ticks overlap, its title is cut
-            plot.setMinimumHeight(PLOT_MIN_HEIGHT)
-        self.setMinimumHeight(3 * PLOT_MIN_HEIGHT + 2 * 9 + 2 * 6)  # the layout's margins and spacing
+        for row, (plot, height) in enumerate(zip(self.plots(), PLOT_MIN_HEIGHTS)):
+            plot.setMinimumHeight(height)  # each readable: below this its ticks overlap, its title is cut
+            self.ci.layout.setRowStretchFactor(row, height)
+        self.setMinimumHeight(sum(PLOT_MIN_HEIGHTS) + 2 * 9 + 2 * 6)  # the layout's margins and spacing
         self._fit_titles()
 
     def _fit_titles(self) -> None:
@@ -206,8 +213,8 @@ class ServoPlots(pg.GraphicsLayoutWidget):
                 for i, plot in enumerate(self.plots()):
                     line = pg.InfiniteLine(angle=90, pos=hit.sample, pen=pg.mkPen(OFFENCE_COLOUR, width=1.6, style=Qt.DashDotLine),
                                            label=f"{o.item} {what} {detail}" if i == 0 else None,
-                                           labelOpts={"position": 0.85, "color": OFFENCE_COLOUR,
-                                                      "anchors": [(0, 0), (0, 0)]})
+                                           labelOpts={"position": 0.12, "color": OFFENCE_COLOUR,
+                                                      "anchors": [(0, 1), (0, 1)]})
                     plot.addItem(line, ignoreBounds=True)
                     self.offence_lines.append((plot, line))
 

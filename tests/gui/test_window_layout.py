@@ -6,7 +6,7 @@ from PySide6.QtCore import QRect, Qt
 from PySide6.QtWidgets import QSplitter, QStyle
 
 from disasm_gui.app.plansteps import UNION_COLUMN, UNION_MAX_WIDTH, union_text
-from disasm_gui.app.servoplots import PLOT_MIN_HEIGHT
+from disasm_gui.app.servoplots import PLOT_MIN_HEIGHTS
 from disasm_gui.app.windowstate import LAYOUT_VERSION, dock_size, first_geometry, layout_problems
 from disasm_gui.core.product.paths import products_dir
 
@@ -37,7 +37,7 @@ def test_dock_sizes_follow_the_window(make_window, qtbot):
     servo = w.plan_panels.servo
     dock = servo.parentWidget()
     assert abs(dock.height() - max(dock_size(0.36, 330, 1080), dock.minimumSizeHint().height())) <= 2
-    assert servo.plots.height() >= 3 * PLOT_MIN_HEIGHT
+    assert servo.plots.height() >= sum(PLOT_MIN_HEIGHTS)
     # the tree's Name column is on screen, not pushed off to the right
     header = w.tree.header()
     assert header.sectionViewportPosition(1) + 40 < w.tree.viewport().width()

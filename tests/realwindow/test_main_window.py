@@ -17,7 +17,7 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QAbstractScrollArea, QApplication, QDockWidget, QSizePolicy, QWidget
 
 from disasm_gui.app.mainwindow import MainWindow
-from disasm_gui.app.servoplots import PLOT_MIN_HEIGHT
+from disasm_gui.app.servoplots import PLOT_MIN_HEIGHTS
 from disasm_gui.app.windowstate import first_geometry, layout_problems
 from disasm_gui.core.product.paths import products_dir
 
@@ -151,8 +151,8 @@ def test_the_default_layout_gives_each_panel_room(open_window, qtbot):
     body = w.inspector.widget()
     assert body.width() >= body.minimumSizeHint().width()
     servo = w.plan_panels.servo
-    for plot in servo.plots.plots():
-        assert plot.geometry().height() >= PLOT_MIN_HEIGHT - 1, plot.getAxis("left").labelText
+    for plot, height in zip(servo.plots.plots(), PLOT_MIN_HEIGHTS):
+        assert plot.geometry().height() >= height - 1, plot.getAxis("left").labelText
 
 
 def test_shortcuts_fire_from_the_keyboard(open_window, qtbot):
