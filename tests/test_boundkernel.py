@@ -1,6 +1,7 @@
 """The compiled tool-change bounds (boundkernel) equal the planner's Python DPs."""
 
 import random
+import threading
 
 import pytest
 
@@ -82,3 +83,31 @@ def test_bit_array_reads_each_bit_of_a_mask():
         assert got.dtype == bool and len(got) == n
         assert got.tolist() == [bool(mask >> i & 1) for i in range(n)]
     assert boundkernel.bit_array(0, 1).tolist() == [False]
+
+
+def test_the_background_load_looks_at_the_cache_again_later(monkeypatch):
+    """Without the cache the thread ends without loading, and a search asks again only
+    LOOK_AGAIN seconds later (the warming process may still be at it); once the cache holds
+    the DPs the next look loads them."""
+    monkeypatch.setattr(boundkernel, "_compiled", {})
+    monkeypatch.setattr(boundkernel, "_started", [])
+    monkeypatch.setattr(boundkernel, "_next_look", [0.0])
+    holds, looks, loads = [False], [], []
+    monkeypatch.setattr(boundkernel, "cached", lambda: looks.append(1) or holds[0])
+    monkeypatch.setattr(boundkernel, "load", lambda: loads.append(1))
+
+    def look():
+        """How many times the cache was looked at by the thread this call started."""
+        before = len(looks)
+        boundkernel.load_in_background()
+        for thread in threading.enumerate():
+            if thread.name == "boundkernel-load":
+                thread.join(timeout=10)
+        return len(looks) - before
+
+    assert look() == 1 and loads == [] and boundkernel._started == []
+    assert look() == 0  # too soon
+    holds[0] = True
+    assert look() == 0  # still too soon
+    boundkernel._next_look[0] = 0.0  # LOOK_AGAIN seconds later
+    assert look() == 1 and loads == [1]

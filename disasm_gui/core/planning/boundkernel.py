@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import importlib.util
 import threading
+import time
 
 import numpy as np
 
@@ -35,6 +36,8 @@ _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
 _started = []  # the thread of load_in_background(), once started
 _lock = threading.Lock()  # one load() at a time
+LOOK_AGAIN = 5.0  # s: load_in_background looks at the cache again after finding it without the DPs
+_next_look = [0.0]  # time.monotonic() before which it does not look again
 
 
 def available() -> bool:
@@ -76,14 +79,15 @@ def load() -> bool:
 
 
 def load_in_background() -> None:
-    """Start a daemon thread, once per process, that calls ``load()`` when numba's cache
-    holds the DPs (``cached``, which reads the cache's index and so imports numba): that
-    takes about half a second, in which a search goes on with the Python DPs; it switches
-    when ``loaded()``. A first compile takes several seconds of the processor a search is
-    using (and a process that ends first keeps nothing), so a search never starts one:
-    ``load()`` does, which the tests call, and so does ``warmup.warm_cache_elsewhere``'s
-    process."""
-    if loaded() or _failed or _started:
+    """Start a daemon thread that calls ``load()`` when numba's cache holds the DPs
+    (``cached``, which reads the cache's index and so imports numba): that takes about half
+    a second, in which a search goes on with the Python DPs; it switches when ``loaded()``.
+    One such thread at a time, and without the cache another only ``LOOK_AGAIN`` seconds
+    later (the warming process may still be filling it). A first compile takes several
+    seconds of the processor a search is using (and a process that ends first keeps
+    nothing), so a search never starts one: ``load()`` does, which the tests call, and so
+    does ``warmup.warm_cache_elsewhere``'s process."""
+    if loaded() or _failed or _started or time.monotonic() < _next_look[0]:
         return
     _started.append(threading.Thread(target=_load_if_cached, name="boundkernel-load", daemon=True))
     _started[0].start()
@@ -92,6 +96,9 @@ def load_in_background() -> None:
 def _load_if_cached() -> None:
     if cached():
         load()
+    else:
+        _next_look[0] = time.monotonic() + LOOK_AGAIN
+        _started.clear()
 
 
 def cached() -> bool:
