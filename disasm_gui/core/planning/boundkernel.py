@@ -65,8 +65,8 @@ def load() -> bool:
             import numba
 
             def jit(f):
-                # where numba's cache has no place (a frozen app: RuntimeError) the Python
-                # DPs run: compiling in every process would cost more than a search saves
+                # numba's on-disk cache (core/numbacache.py finds it); where it has no place
+                # (RuntimeError) the Python DPs run
                 return numba.njit(cache=True, nogil=True)(f)
 
             ready = {"changes": jit(_change_bound), "tools": jit(_tool_bounds)}

@@ -74,9 +74,8 @@ def load() -> bool:
         import numba
 
         def jit(f):
-            # numba's on-disk cache (next to this file, or the user's cache folder); where it
-            # has no place (a frozen app: RuntimeError) the numpy checks run instead, since
-            # compiling these in every process (~3 s) would cost more than they save
+            # numba's on-disk cache (core/numbacache.py finds it); where it has no place
+            # (RuntimeError) the numpy checks run instead
             return numba.njit(cache=True, nogil=True)(f)
 
         g = globals()

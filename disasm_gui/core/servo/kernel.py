@@ -65,7 +65,7 @@ def load() -> bool:
         import numba
 
         def jit(f):
-            try:  # an on-disk cache next to this file; none where there is no place (a frozen app)
+            try:  # numba's on-disk cache (core/numbacache.py finds it); none where it has no place
                 return numba.njit(cache=True, nogil=True)(f)
             except RuntimeError:
                 return numba.njit(nogil=True)(f)
