@@ -1,7 +1,7 @@
 """The servo playback's plots against the iteration (one shared axis, at the bottom): ω_r,
 ω_v and ω (log scale: they differ by orders of magnitude) with C_r = min ω marked; the
-camera velocity; the arm's joint angles. A cursor at the current sample runs through all three and can be dragged; a failed
-trajectory gets a line at its last sample."""
+camera velocity; the arm's joint angles. A cursor at the current sample runs through all
+three and can be dragged; a failed trajectory gets a line at its last sample."""
 
 from __future__ import annotations
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.metadata
-import importlib.util
 import os
 import pickle
 import sys
@@ -33,12 +32,12 @@ from pathlib import Path
 
 def cache_holds(functions) -> bool:
     """Whether numba's cache has an index file for every one of ``functions`` (Python
-    functions, or numba dispatchers: their ``py_func``); False without numba."""
-    if importlib.util.find_spec("numba") is None:
-        return False
+    functions, or numba dispatchers: their ``py_func``); False without numba (``fresh``
+    reads numba's installed version)."""
     for f in functions:
+        f = getattr(f, "py_func", f)
         index = index_path(f)
-        if index is None or not index.is_file() or not fresh(index, getattr(f, "py_func", f).__code__.co_filename):
+        if index is None or not index.is_file() or not fresh(index, f.__code__.co_filename):
             return False
     return True
 

@@ -34,7 +34,7 @@ from .. import numbacache
 MAX_TOOLS = 8  # the change DP keeps 2^n_tools values per node
 _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
-_started = []  # the thread of load_in_background(), once started
+_started = []  # the thread of load_in_background(), while it looks at the cache (and after it loaded)
 _lock = threading.Lock()  # one load() at a time
 LOOK_AGAIN = 5.0  # s: load_in_background looks at the cache again after finding it without the DPs
 _next_look = [0.0]  # time.monotonic() before which it does not look again

@@ -284,13 +284,13 @@ WORTH_LOADING = 2_000_000  # samples × obstacle pieces: the numpy checks of tha
 
 
 def compiled_pays(samples: int, pieces: int) -> bool:
-    """Whether to use the compiled checks: they are loaded, or numba's cache holds them
-    (never a first compile: core/numbacache.py) and either numba runs in this process already (the
-    servo kernel was loaded) or the numpy checks of this many samples against this many
-    obstacle pieces would take about as long as importing numba (~0.3 s)."""
+    """Whether to use the compiled checks, loading them from numba's cache when that pays
+    (never a first compile: core/numbacache.py): they are loaded, or numba runs in this
+    process already (the servo kernel was loaded) or the numpy checks of this many samples
+    against this many obstacle pieces would take about as long as importing numba (~0.3 s)."""
     if checkkernel.loaded():
         return True
-    return (kernel.loaded() or samples * pieces >= WORTH_LOADING) and checkkernel.cached()
+    return (kernel.loaded() or samples * pieces >= WORTH_LOADING) and checkkernel.ready()
 
 
 def sweep_of(trajectories: list, points: list, links: list, robot, compiled: Optional[bool] = None) -> Sweep:
