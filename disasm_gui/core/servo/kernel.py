@@ -64,11 +64,12 @@ def load() -> bool:
     try:
         import numba
 
-        def jit(f):
+        def jit(f):  # error_model="numpy": a division by zero gives inf (the kernel never divides
+            # by zero: C's diagonal is > 0, and Z > 0 is checked first) instead of a check per division
             try:  # numba's on-disk cache (core/numbacache.py finds it); none where it has no place
-                return numba.njit(cache=True, nogil=True)(f)
+                return numba.njit(cache=True, nogil=True, error_model="numpy")(f)
             except RuntimeError:
-                return numba.njit(nogil=True)(f)
+                return numba.njit(nogil=True, error_model="numpy")(f)
 
         g = globals()
         for name in ("_cholesky", "_gram", "_gram_solve", "_least_squares"):  # callees first: numba binds them
@@ -100,9 +101,11 @@ MODES = {"current": 0, "desired": 1, "mean": 2}
 
 
 def _cholesky(G, C, X, limit):
-    """Cholesky G = C Cᵀ and X = C⁻¹ (so G⁻¹ = XᵀX); returns sqrt(det G), or -1.0 when G is
-    not positive definite or tr(G)·tr(G⁻¹) (tr G⁻¹ = Σ X²) exceeds ``limit`` or is not finite."""
-    n = G.shape[0]
+    """Cholesky G = C Cᵀ and X = C⁻¹ (so G⁻¹ = XᵀX) of a 6×6 G; returns sqrt(det G), or -1.0
+    when G is not positive definite or tr(G)·tr(G⁻¹) (tr G⁻¹ = Σ X²) exceeds ``limit`` or is
+    not finite. The size is a constant, not G.shape[0], so that the compiler unrolls the loops
+    (a third of the kernel's instructions went to their counters when it was not)."""
+    n = 6
     for j in range(n):
         for i in range(j, n):
             s = G[i, j]
@@ -134,15 +137,19 @@ def _cholesky(G, C, X, limit):
 
 
 def _gram(A, G):
-    """G = AᵀA for A (m×6)."""
-    m = A.shape[0]
+    """G = AᵀA for A (m×6), summed over A's rows in order (the inner loops have constant
+    bounds and unroll; the sums are the same, term by term, as Σ_t A[t, i] A[t, j])."""
     for i in range(6):
         for j in range(i + 1):
-            s = 0.0
-            for t in range(m):
-                s += A[t, i] * A[t, j]
-            G[i, j] = s
-            G[j, i] = s
+            G[i, j] = 0.0
+    for t in range(A.shape[0]):  # row by row: each sum runs over t in order, as Σ_t would
+        for i in range(6):
+            a = A[t, i]
+            for j in range(i + 1):
+                G[i, j] += a * A[t, j]
+    for i in range(6):
+        for j in range(i):
+            G[j, i] = G[i, j]
 
 
 def _gram_solve(X, g, out, tmp):
@@ -164,10 +171,10 @@ def _least_squares(A, X, e, x, g, r, d, tmp):
     refinement step on the residual r = e − A x."""
     m = A.shape[0]
     for i in range(6):
-        s = 0.0
-        for j in range(m):
-            s += A[j, i] * e[j]
-        g[i] = s
+        g[i] = 0.0
+    for j in range(m):
+        for i in range(6):
+            g[i] += A[j, i] * e[j]
     _gram_solve(X, g, x, tmp)
     for j in range(m):
         s = 0.0
@@ -175,10 +182,10 @@ def _least_squares(A, X, e, x, g, r, d, tmp):
             s += A[j, k] * x[k]
         r[j] = e[j] - s
     for i in range(6):
-        s = 0.0
-        for j in range(m):
-            s += A[j, i] * r[j]
-        g[i] = s
+        g[i] = 0.0
+    for j in range(m):
+        for i in range(6):
+            g[i] += A[j, i] * r[j]
     _gram_solve(X, g, d, tmp)
     for i in range(6):
         x[i] += d[i]
@@ -193,9 +200,11 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
     n = q.shape[0]
     c = placement.shape[0]
     m = 2 * N
-    T = np.empty((c, 4, 4))
-    M = np.empty((4, 4))
-    wMc = np.empty((4, 4))
+    T = np.zeros((c + 1, 4, 4))  # T[0] = I; T[jj + 1]: joint jj's frame in the world
+    for i in range(4):
+        T[0, i, i] = 1.0
+    wMc = np.zeros((4, 4))
+    wMc[3, 3] = 1.0
     J = np.zeros((6, n))
     L = np.empty((m, 6))
     Lm = np.empty((m, 6))
@@ -219,47 +228,46 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
     k = k0
     while k - k0 < max_steps:
         row = k - k0
-        # 1. forward kinematics of the chain (axis-aligned joint frames) and the camera pose
+        # 1. forward kinematics of the chain (axis-aligned joint frames) and the camera pose:
+        # T[jj + 1] = T[jj] · M_jj, T[0] = I; only rows 0-2 (the last row stays (0, 0, 0, 1))
         for jj in range(c):
             th = q[q_index[jj]]
+            Pk = placement[jj]  # homogeneous, as M_jj = Pk · Rz(θ) (revolute) or Pk · Tz(θ)
+            m02, m12, m22 = Pk[0, 2], Pk[1, 2], Pk[2, 2]
+            m03, m13, m23 = Pk[0, 3], Pk[1, 3], Pk[2, 3]
             if revolute[jj]:
                 cs, sn = math.cos(th), math.sin(th)
             else:
                 cs, sn = 1.0, 0.0
-            Pk = placement[jj]
-            for i in range(4):
-                M[i, 0] = Pk[i, 0] * cs + Pk[i, 1] * sn
-                M[i, 1] = Pk[i, 0] * (-sn) + Pk[i, 1] * cs
-                M[i, 2] = Pk[i, 2]
-                M[i, 3] = Pk[i, 3]
-                if not revolute[jj]:
-                    M[i, 3] += th * Pk[i, 2]
-            if jj == 0:
-                for i in range(4):
-                    for l in range(4):
-                        T[0, i, l] = M[i, l]
-            else:
-                for i in range(4):
-                    for l in range(4):
-                        s = 0.0
-                        for t in range(4):
-                            s += T[jj - 1, i, t] * M[t, l]
-                        T[jj, i, l] = s
-        for i in range(4):
+                m03 += th * m02
+                m13 += th * m12
+                m23 += th * m22
+            m00 = Pk[0, 0] * cs + Pk[0, 1] * sn
+            m10 = Pk[1, 0] * cs + Pk[1, 1] * sn
+            m20 = Pk[2, 0] * cs + Pk[2, 1] * sn
+            m01 = Pk[0, 0] * (-sn) + Pk[0, 1] * cs
+            m11 = Pk[1, 0] * (-sn) + Pk[1, 1] * cs
+            m21 = Pk[2, 0] * (-sn) + Pk[2, 1] * cs
+            for i in range(3):
+                t0, t1, t2, t3 = T[jj, i, 0], T[jj, i, 1], T[jj, i, 2], T[jj, i, 3]
+                T[jj + 1, i, 0] = t0 * m00 + t1 * m10 + t2 * m20
+                T[jj + 1, i, 1] = t0 * m01 + t1 * m11 + t2 * m21
+                T[jj + 1, i, 2] = t0 * m02 + t1 * m12 + t2 * m22
+                T[jj + 1, i, 3] = t0 * m03 + t1 * m13 + t2 * m23 + t3
+        for i in range(3):
+            t0, t1, t2, t3 = T[c, i, 0], T[c, i, 1], T[c, i, 2], T[c, i, 3]
             for l in range(4):
-                s = 0.0
-                for t in range(4):
-                    s += T[c - 1, i, t] * jMc[t, l]
-                wMc[i, l] = s
+                wMc[i, l] = t0 * jMc[0, l] + t1 * jMc[1, l] + t2 * jMc[2, l]
+            wMc[i, 3] += t3
         # LOCAL Jacobian: axis w and origin p of each joint in the camera frame
         for jj in range(c):
             col = q_index[jj]
-            w0 = T[jj, 0, 2] * wMc[0, 0] + T[jj, 1, 2] * wMc[1, 0] + T[jj, 2, 2] * wMc[2, 0]
-            w1 = T[jj, 0, 2] * wMc[0, 1] + T[jj, 1, 2] * wMc[1, 1] + T[jj, 2, 2] * wMc[2, 1]
-            w2 = T[jj, 0, 2] * wMc[0, 2] + T[jj, 1, 2] * wMc[1, 2] + T[jj, 2, 2] * wMc[2, 2]
-            d0 = T[jj, 0, 3] - wMc[0, 3]
-            d1 = T[jj, 1, 3] - wMc[1, 3]
-            d2 = T[jj, 2, 3] - wMc[2, 3]
+            w0 = T[jj + 1, 0, 2] * wMc[0, 0] + T[jj + 1, 1, 2] * wMc[1, 0] + T[jj + 1, 2, 2] * wMc[2, 0]
+            w1 = T[jj + 1, 0, 2] * wMc[0, 1] + T[jj + 1, 1, 2] * wMc[1, 1] + T[jj + 1, 2, 2] * wMc[2, 1]
+            w2 = T[jj + 1, 0, 2] * wMc[0, 2] + T[jj + 1, 1, 2] * wMc[1, 2] + T[jj + 1, 2, 2] * wMc[2, 2]
+            d0 = T[jj + 1, 0, 3] - wMc[0, 3]
+            d1 = T[jj + 1, 1, 3] - wMc[1, 3]
+            d2 = T[jj + 1, 2, 3] - wMc[2, 3]
             p0 = d0 * wMc[0, 0] + d1 * wMc[1, 0] + d2 * wMc[2, 0]
             p1 = d0 * wMc[0, 1] + d1 * wMc[1, 1] + d2 * wMc[2, 1]
             p2 = d0 * wMc[0, 2] + d1 * wMc[1, 2] + d2 * wMc[2, 2]
@@ -327,13 +335,17 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
             L[2 * i + 1, 4] = -(xx * yy)
             L[2 * i + 1, 5] = -xx
         _gram(L, G)
-        for i in range(6):  # J Jᵀ
+        for i in range(6):  # J Jᵀ, joint by joint (each sum over t in order)
             for j in range(i + 1):
-                s = 0.0
-                for t in range(n):
-                    s += J[i, t] * J[j, t]
-                JJ[i, j] = s
-                JJ[j, i] = s
+                JJ[i, j] = 0.0
+        for t in range(n):
+            for i in range(6):
+                jt = J[i, t]
+                for j in range(i + 1):
+                    JJ[i, j] += jt * J[j, t]
+        for i in range(6):
+            for j in range(i):
+                JJ[j, i] = JJ[i, j]
         omega_v = _cholesky(G, C, X, limit)
         if omega_v < 0.0:
             return FALLBACK, k
