@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PC = ROOT / "products" / "desktop_pc.yaml"
 
 KERNEL_FUNCTIONS = [kernel._cholesky, kernel._gram, kernel._gram_solve, kernel._least_squares,
-                    kernel._step_trajectory, checkkernel._depth, checkkernel._shape_centres,
+                    kernel._step_trajectory, kernel._step_batch, checkkernel._depth, checkkernel._shape_centres,
                     checkkernel._collision_candidates, checkkernel._occlusions,
                     boundkernel._change_bound, boundkernel._tool_bounds]
 

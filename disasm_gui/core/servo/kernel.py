@@ -6,7 +6,9 @@ J⁺), computing the chain's forward kinematics and LOCAL Jacobian itself (the f
 ``robot.chain_kinematics``, which the tests compare with Pinocchio). It writes one row per
 sample (pixels, ω_v, ω_r, camera pose, q) and per step (camera velocity) into buffers the
 caller gives, and returns after at most ``max_steps`` steps so the caller can check a
-deadline or a cancel and resume from q and k.
+deadline or a cancel and resume from q and k. ``_step_batch`` (``Batch.step``) runs it for
+many trajectories in one call, one after another, into one ``Arena`` of rows: one call from
+Python per round, and no copy per trajectory (its samples are views of the arena).
 
 When a Gram matrix (LᵀL, the mean L's, J Jᵀ) is not positive definite or not well
 conditioned (``_CONDITION_LIMIT`` as in servo.py), the kernel stops with FALLBACK before
@@ -40,12 +42,13 @@ def available() -> bool:
 
 
 def loaded() -> bool:
-    return "step" in _compiled
+    return "batch" in _compiled
 
 
 def cached() -> bool:
     """Whether numba's cache holds the kernel and its callees (core/numbacache.py)."""
-    return available() and numbacache.cache_holds([_cholesky, _gram, _gram_solve, _least_squares, _step_trajectory])
+    return available() and numbacache.cache_holds([_cholesky, _gram, _gram_solve, _least_squares, _step_trajectory,
+                                                        _step_batch])
 
 
 def ready() -> bool:
@@ -72,9 +75,9 @@ def load() -> bool:
                 return numba.njit(nogil=True, error_model="numpy")(f)
 
         g = globals()
-        for name in ("_cholesky", "_gram", "_gram_solve", "_least_squares"):  # callees first: numba binds them
-            g[name] = jit(g[name])
-        _compiled["step"] = jit(_step_trajectory)
+        for name in ("_cholesky", "_gram", "_gram_solve", "_least_squares", "_step_trajectory"):
+            g[name] = jit(g[name])  # callees first: numba binds them when it compiles their callers
+        _compiled["batch"] = jit(_step_batch)
     except Exception as exc:  # numba missing or unusable: the numpy loop runs
         _failed.append(f"{type(exc).__name__}: {exc}")
         return False
@@ -420,8 +423,43 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
     return RUNNING, k
 
 
-class Buffers:
-    """Reusable output rows for ``run_trajectory`` (grown when a run needs more)."""
+def _step_batch(order, chunk, qs, ks, status, first, samples, info, uv, wv, wr, pose, q_out, v_out,
+                P, s_star, L_star, L_star_pinv, mode, lam, dt, tol2, max_it, W, H, fx, fy, cx, cy,
+                placement, revolute, q_index, jMc, lower, upper, limit):
+    """Steps the trajectories order[0], order[1], … of a batch one after another, each up to
+    ``chunk`` steps from its q and k, into the rows of one arena (uv, wv, … : each trajectory's
+    rows follow the one before's). Returns how many of ``order`` it stepped: it stops when the
+    arena is full. Per trajectory j: status, k, q updated; first[j] its first row, samples[j]
+    its sample rows (its velocity rows: k's increase); a FALLBACK keeps no rows."""
+    R = wv.shape[0]
+    off = 0
+    for t in range(order.shape[0]):
+        if off >= R:
+            return t
+        j = order[t]
+        k0 = ks[j]
+        take = min(chunk, max_it + 1 - k0, R - off)
+        end = off + take
+        st, k1 = _step_trajectory(qs[j], k0, take, uv[off:end], wv[off:end], wr[off:end], pose[off:end],
+                                  q_out[off:end], v_out[off:end], P[j], s_star[j], L_star[j], L_star_pinv[j],
+                                  mode, lam, dt, tol2, max_it, W, H, fx, fy, cx, cy, placement, revolute,
+                                  q_index, jMc, lower, upper, limit, info[j])
+        used = k1 - k0
+        if st == CONVERGED or st == SINGULAR or st == MAX_ITERATIONS:
+            used += 1  # the last sample, with no step after it
+        if st == FALLBACK:
+            used = 0  # the numpy loop runs the whole trajectory again
+        status[j] = st
+        ks[j] = k1
+        first[j] = off
+        samples[j] = used
+        off += used
+    return order.shape[0]
+
+
+class Arena:
+    """Rows shared by the trajectories of one ``Batch.step``: each trajectory's samples are
+    views of it (no copy per trajectory)."""
 
     def __init__(self, N: int, n: int, rows: int):
         self.uv = np.empty((rows, N, 2))
@@ -431,51 +469,39 @@ class Buffers:
         self.q = np.empty((rows, n))
         self.v = np.empty((rows, 6))
 
-
-class Shared:
-    """The kernel arguments every trajectory of a group shares."""
-
-    def __init__(self, mode: int, settings, camera, chain, lower, upper, limit: float):
-        self.head = (mode, float(settings.gain), float(settings.dt), float(settings.tolerance) ** 2,
-                     int(settings.max_iterations), float(camera.width), float(camera.height),
-                     float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
-                     chain.placement, chain.revolute, chain.q_index, chain.jMc, lower, upper, float(limit))
+    def trimmed(self, rows: int) -> "Arena":
+        """The first ``rows`` rows in arrays of their own (when the rest would be wasted memory)."""
+        out = Arena.__new__(Arena)
+        for name in ("uv", "wv", "wr", "pose", "q", "v"):
+            setattr(out, name, getattr(self, name)[:rows].copy())
+        return out
 
 
-_EMPTY = np.zeros((0, 0))
+class Batch:
+    """The arm trajectories of one group, stepped by the kernel a round at a time (``step``):
+    their stacked inputs (q0 (B, n), P (B, N, 3), s* (B, N, 2), L* (B, 2N, 6) and L*⁺ (B, 6, 2N)
+    or None) and each one's state (q, k, status, info, and the rows of its last round)."""
 
+    def __init__(self, q0, P, s_star, L_star, L_star_pinv, mode: int, settings, camera, chain, lower, upper,
+                 limit: float):
+        B = P.shape[0]
+        self.q = np.array(q0, dtype=float).reshape(B, -1)
+        self.k = np.zeros(B, dtype=np.int64)
+        self.status = np.full(B, RUNNING, dtype=np.int64)
+        self.first = np.zeros(B, dtype=np.int64)
+        self.samples = np.zeros(B, dtype=np.int64)
+        self.info = np.zeros((B, 3))
+        none = np.zeros((B, 0, 0))  # L* or L*⁺ not used by the interaction mode
+        Ls = none if L_star is None else np.ascontiguousarray(L_star, dtype=float)
+        Lsp = none if L_star_pinv is None else np.ascontiguousarray(L_star_pinv, dtype=float)
+        self._inputs = (np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(s_star, dtype=float), Ls, Lsp,
+                        mode, float(settings.gain), float(settings.dt), float(settings.tolerance) ** 2,
+                        int(settings.max_iterations), float(camera.width), float(camera.height),
+                        float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
+                        chain.placement, chain.revolute, chain.q_index, chain.jMc, lower, upper, float(limit))
 
-class Run:
-    """One arm trajectory stepped by the kernel, ``advance`` at a time (resumable from q and k)."""
-
-    def __init__(self, q0, P, s_star, L_star, L_star_pinv, shared: Shared):
-        self.q = np.array(q0, dtype=float)
-        self.k = 0
-        self.status = RUNNING
-        self.info = np.zeros(3)
-        self.parts = []
-        Ls = L_star if L_star is not None else _EMPTY
-        Lsp = L_star_pinv if L_star_pinv is not None else _EMPTY
-        self._args = (P, s_star, Ls, Lsp) + shared.head + (self.info,)
-
-    def advance(self, buf: Buffers) -> int:
-        """Up to len(buf) more steps; returns the status (RUNNING: not finished yet)."""
-        rows = buf.wv.shape[0]
-        status, k1 = _compiled["step"](self.q, self.k, rows, buf.uv, buf.wv, buf.wr, buf.pose, buf.q, buf.v,
-                                      *self._args)
-        self.status = status
-        if status != FALLBACK:
-            steps = k1 - self.k
-            samples = steps + 1 if status in (CONVERGED, SINGULAR, MAX_ITERATIONS) else steps
-            self.parts.append((buf.uv[:samples].copy(), buf.wv[:samples].copy(), buf.wr[:samples].copy(),
-                               buf.pose[:samples].copy(), buf.q[:samples].copy(), buf.v[:steps].copy()))
-        self.k = k1
-        return status
-
-    def rows(self) -> dict:
-        """The sample rows (uv, wv, wr, pose, q) and step rows (v) so far."""
-        if len(self.parts) == 1:
-            uv, wv, wr, pose, qs, v = self.parts[0]
-        else:
-            uv, wv, wr, pose, qs, v = (np.concatenate(z) for z in zip(*self.parts))
-        return {"uv": uv, "wv": wv, "wr": wr, "pose": pose, "q": qs, "v": v}
+    def step(self, order: np.ndarray, chunk: int, arena: Arena) -> int:
+        """One round: the trajectories ``order`` (indices), each up to ``chunk`` more steps,
+        into ``arena`` until it is full; returns how many of ``order`` were stepped."""
+        return _compiled["batch"](order, chunk, self.q, self.k, self.status, self.first, self.samples, self.info,
+                                  arena.uv, arena.wv, arena.wr, arena.pose, arena.q, arena.v, *self._inputs)

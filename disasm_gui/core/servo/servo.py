@@ -109,8 +109,10 @@ SAMPLE_BUDGET = 1_000_000
 # at most this many trajectories are stepped together (see simulate)
 _MAX_BATCH = 512
 
-# the compiled kernel runs each trajectory this many steps at a time (see _run_group_kernel)
+# the compiled kernel runs each trajectory this many steps at a time, in rounds of at most
+# _ARENA_ROWS samples in all (see _run_group_kernel)
 _KERNEL_CHUNK = 4096
+_ARENA_ROWS = 8192
 
 
 # --------------------------------------------------------------------------------------
@@ -625,65 +627,86 @@ def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Opti
     """The trajectories of one arm group through the compiled kernel (kernel.py); None for
     those it hands back to the numpy loop, and, when ``state`` is cancelled, for the rest.
 
-    Each trajectory runs up to _KERNEL_CHUNK steps at a time, in rounds over those still
-    running, so a deadline or a cancel is seen within one chunk and a slow trajectory does
-    not starve the others of the time there is."""
+    The kernel steps them in rounds: each round gives every trajectory still running up to
+    _KERNEL_CHUNK steps, one after another, into one arena of at most _ARENA_ROWS rows
+    (their samples are views of it), so a deadline or a cancel is seen within a round and a
+    slow trajectory does not starve the others of the time there is."""
     first = tasks[0]
     camera, settings, robot = first.camera, first.settings, first.robot
+    B = len(tasks)
+    N = first.points_w.shape[0]
     f2 = np.array([camera.fx, camera.fy])
     mode = settings.interaction
     k_r, k_v = float(settings.k_r), float(settings.k_v)
-    buf = kernel.Buffers(first.points_w.shape[0], robot.n, min(int(settings.max_iterations) + 1, _KERNEL_CHUNK))
+    chunk = min(int(settings.max_iterations) + 1, _KERNEL_CHUNK)
 
     def stopped():
         return (state is not None and state.cancelled) or (deadline is not None and time.monotonic() >= deadline)
 
-    results = [None] * len(tasks)
-    running = []  # (index, kernel.Run, desired pixels)
-    chunk = buf.wv.shape[0]
+    results = [None] * B
     P = np.stack([t.points_w for t in tasks])  # (B, N, 3)
     pc_star = cam.to_camera_frame(np.stack([t.goal for t in tasks]), P)
     Z_star = pc_star[..., 2]
     with np.errstate(divide="ignore", invalid="ignore"):
         xy_star = pc_star[..., :2] / Z_star[..., None]
     uv_star = xy_star * f2 + (camera.cx, camera.cy)
-    L_star = _fast_interaction(xy_star, Z_star) if mode != "current" else [None] * len(tasks)
-    L_star_pinv = np.linalg.pinv(L_star) if mode == "desired" else [None] * len(tasks)
-    shared = kernel.Shared(kernel.MODES[mode], settings, camera, robot.chain, robot.lower, robot.upper,
-                           _CONDITION_LIMIT)
+    L_star = _fast_interaction(xy_star, Z_star) if mode != "current" else None
+    L_star_pinv = np.linalg.pinv(L_star) if mode == "desired" else None
+    finite = np.isfinite(uv_star).all(axis=(1, 2))
+    order = []
     for i, task in enumerate(tasks):
-        problem = _start_problem(task, Z_star[i], uv_star[i], camera)
+        problem = None if (N >= 3 and finite[i] and task.start is not None) else \
+            _start_problem(task, Z_star[i], uv_star[i], camera)
         if problem is not None:
             results[i] = _empty_trajectory(task, problem[0], problem[1], uv_star[i], True)
             done[0] += 1
-            continue
-        run = kernel.Run(task.start, P[i], xy_star[i], L_star[i], L_star_pinv[i], shared)
-        running.append((i, run, uv_star[i]))
+        else:
+            order.append(i)
+    q0 = np.stack([t.start if t.start is not None else robot.home for t in tasks]).astype(float)
+    batch = kernel.Batch(q0, P, xy_star, L_star, L_star_pinv, kernel.MODES[mode], settings, camera, robot.chain,
+                         robot.lower, robot.upper, _CONDITION_LIMIT)
+    parts = [[] for _ in range(B)]  # per trajectory: (arena, first row, samples, steps) of each round
+    order = np.array(order, dtype=np.int64)
     over = False
-    while running and not stopped() and not over:
-        still = []
-        for n_done, (i, run, uv_star) in enumerate(running):
-            over = budget[0] < chunk
-            if over or stopped():
-                still.extend(running[n_done:])
-                break
-            if state is not None and n_done % 16 == 0:
-                state.progress(done[0] / total, f"servo: {len(running) - n_done} trajectories running")
-            status = run.advance(buf)
-            if run.parts:
-                budget[0] -= run.parts[-1][1].shape[0]
-            if status == kernel.RUNNING:
-                still.append((i, run, uv_star))
-            elif status != kernel.FALLBACK:  # (a FALLBACK stays None: the numpy loop runs it)
-                code = kernel.CODES[status]
-                msg = _kernel_message(code, run.k, run.info, robot, camera)
-                results[i] = _kernel_trajectory(tasks[i], run, code, msg, uv_star, k_r, k_v)
+    while order.size and not stopped():
+        over = budget[0] < chunk
+        if over:
+            break
+        need = int(np.minimum(chunk, int(settings.max_iterations) + 1 - batch.k[order]).sum())
+        rows = min(_ARENA_ROWS, budget[0], need)
+        arena = kernel.Arena(N, robot.n, rows)
+        k_before = batch.k[order].copy()
+        count = batch.step(order, chunk, arena)
+        stepped = order[:count]
+        used = int(batch.samples[stepped].sum())
+        budget[0] -= used
+        if used < rows // 2:  # most of the arena unused (a few short trajectories): keep what is used
+            arena = arena.trimmed(used)
+        status = batch.status[stepped]
+        steps = batch.k[stepped] - k_before[:count]
+        running = []
+        for j, st, first_row, n_samples, n_steps in zip(stepped.tolist(), status.tolist(),
+                                                        batch.first[stepped].tolist(),
+                                                        batch.samples[stepped].tolist(), steps.tolist()):
+            if st == kernel.FALLBACK:  # stays None: the numpy loop runs it
+                parts[j] = []
+                continue
+            parts[j].append((arena, first_row, n_samples, n_steps))
+            if st == kernel.RUNNING:
+                running.append(j)
+            else:
+                code = kernel.CODES[st]
+                msg = _kernel_message(code, int(batch.k[j]), batch.info[j], robot, camera)
+                results[j] = _kernel_trajectory(tasks[j], parts[j], int(batch.k[j]), code, msg, uv_star[j], k_r, k_v)
                 done[0] += 1
-        running = still
+        # those not reached this round go first in the next, then those still running
+        order = np.concatenate([order[count:], np.array(running, dtype=np.int64)])
+        if state is not None:
+            state.progress(done[0] / total, f"servo: {order.size} trajectories running")
     if state is None or not state.cancelled:
-        for i, run, uv_star in running:  # cut short by the deadline or the sample budget
-            code, msg, _ = _cut_short("sample_limit" if over else "time_limit", run.k)
-            results[i] = _kernel_trajectory(tasks[i], run, code, msg, uv_star, k_r, k_v)
+        for j in order.tolist():  # cut short by the deadline or the sample budget
+            code, msg, _ = _cut_short("sample_limit" if over else "time_limit", int(batch.k[j]))
+            results[j] = _kernel_trajectory(tasks[j], parts[j], int(batch.k[j]), code, msg, uv_star[j], k_r, k_v)
             done[0] += 1
     if state is not None:
         state.progress(done[0] / total, "servo")
@@ -697,11 +720,19 @@ def _cut_short(code: str, k: int) -> tuple:
     return code, f"{SAMPLE_BUDGET:,} samples kept in all, used up after {k} control steps", k
 
 
-def _kernel_trajectory(task, run, code, msg, uv_star, k_r: float, k_v: float) -> Trajectory:
-    rows = run.rows() if run.parts else None
-    if rows is None:
+def _kernel_rows(parts) -> tuple:
+    """(uv, wv, wr, pose, q, v) of a trajectory's rounds: views of its arena when it ran in one."""
+    views = [(a.uv[f:f + n], a.wv[f:f + n], a.wr[f:f + n], a.pose[f:f + n], a.q[f:f + n], a.v[f:f + s])
+             for a, f, n, s in parts]
+    if len(views) == 1:
+        return views[0]
+    return tuple(np.concatenate(z) for z in zip(*views))
+
+
+def _kernel_trajectory(task, parts, k: int, code, msg, uv_star, k_r: float, k_v: float) -> Trajectory:
+    if not parts:
         return _empty_trajectory(task, code, msg, uv_star, True)
-    wv, wr = rows["wv"], rows["wr"]
+    uv, wv, wr, pose, qs, v = _kernel_rows(parts)
     omega = k_r * wr + k_v * wv
     return Trajectory(
         item=task.item,
@@ -709,16 +740,16 @@ def _kernel_trajectory(task, run, code, msg, uv_star, k_r: float, k_v: float) ->
         converged=code is None,
         failure=code,
         failure_message=f"{FAILURES[code]}: {msg}" if code else "",
-        iterations=int(run.k),
+        iterations=k,
         c_r=float(omega.min()) if omega.size else None,
         omega=omega,
         omega_r=wr,
         omega_v=wv,
-        features_px=rows["uv"],
+        features_px=uv,
         desired_px=uv_star,
-        q=rows["q"],
-        camera_velocity=rows["v"],
-        camera_poses=rows["pose"],
+        q=qs,
+        camera_velocity=v,
+        camera_poses=pose,
         free_camera=False,
     )
 
