@@ -235,8 +235,8 @@ def simulate(tasks: list, state: Optional[TaskState] = None, deadline: Optional[
     for group in groups.values():
         first = tasks[group[0]]
         if first.robot is not None and first.robot.chain is not None and kernel.ready():
-            # the compiled loop, trajectory by trajectory; those it hands back (an ill-conditioned
-            # Gram matrix on the way) go through the numpy loop below
+            # the compiled loop, in rounds over the group's trajectories; those it hands back (an
+            # ill-conditioned Gram matrix on the way) go through the numpy loop below
             try:
                 out = _run_group_kernel([tasks[i] for i in group], state, done, total, deadline, budget)
             except Exception as exc:  # numba could not compile the kernel here (its errors vary)
