@@ -167,3 +167,27 @@ def test_mangled_bundled_product_never_raises(cut, junk):
     cut = cut % len(text)
     product, problems = read_product(text[:cut] + junk + text[cut + 3:], "mangled.yaml")
     assert product is not None or problems
+
+
+FLOAT_FORMS = ["1.0", "-0.0", "+1.5", ".5", "1.", "1e-3", "1.e5", "-1E+3", "1_000.5", "1__0.5", "1:30.5",
+               "-1:30.5", ".inf", "-.inf", ".NaN", "1.0_", "6.02e23", "-0.197"]
+
+
+@pytest.mark.parametrize("text", FLOAT_FORMS)
+def test_the_fast_walk_reads_a_float_as_pyyaml_does(text):
+    """The fast walk reads numbers with float() and falls back to PyYAML's constructor where
+    float() refuses: every YAML float form gives PyYAML's value, sign of zero included."""
+    import math
+
+    from disasm_gui.core.product import yamlnodes
+
+    root, problems = yamlnodes.compose(f"a: {text}")
+    assert not problems and root.value[0][1].tag == yamlnodes.FLOAT
+    reference = yaml.constructor.SafeConstructor().construct_yaml_float(root.value[0][1])
+    got, problems = yamlnodes.plain_data(root)
+    assert not problems
+    value = got["a"]
+    if math.isnan(reference):
+        assert math.isnan(value)
+    else:
+        assert value == reference and math.copysign(1.0, value) == math.copysign(1.0, reference)
