@@ -140,8 +140,9 @@ def _cholesky(G, C, X, limit):
 
 
 def _gram(A, G):
-    """G = AᵀA for A (m×6), summed over A's rows in order (the inner loops have constant
-    bounds and unroll; the sums are the same, term by term, as Σ_t A[t, i] A[t, j])."""
+    """G = AᵀA for A (m×6; J Jᵀ is that of A = Jᵀ), summed over A's rows in order (the
+    inner loops have constant bounds and unroll; the sums are the same, term by term, as
+    Σ_t A[t, i] A[t, j])."""
     for i in range(6):
         for j in range(i + 1):
             G[i, j] = 0.0
@@ -338,17 +339,7 @@ def _step_trajectory(q, k0, max_steps, uv_out, wv_out, wr_out, pose_out, q_out, 
             L[2 * i + 1, 4] = -(xx * yy)
             L[2 * i + 1, 5] = -xx
         _gram(L, G)
-        for i in range(6):  # J Jᵀ, joint by joint (each sum over t in order)
-            for j in range(i + 1):
-                JJ[i, j] = 0.0
-        for t in range(n):
-            for i in range(6):
-                jt = J[i, t]
-                for j in range(i + 1):
-                    JJ[i, j] += jt * J[j, t]
-        for i in range(6):
-            for j in range(i):
-                JJ[j, i] = JJ[i, j]
+        _gram(J.T, JJ)  # J Jᵀ = (Jᵀ)ᵀ Jᵀ, summed joint by joint
         omega_v = _cholesky(G, C, X, limit)
         if omega_v < 0.0:
             return FALLBACK, k
