@@ -191,3 +191,32 @@ def test_the_fast_walk_reads_a_float_as_pyyaml_does(text):
         assert math.isnan(value)
     else:
         assert value == reference and math.copysign(1.0, value) == math.copysign(1.0, reference)
+
+
+def _one_line_cases():
+    from disasm_gui.core.product.generate import generate_product
+
+    texts = {p.name: p.read_text() for p in sorted((ROOT / "products").glob("*.yaml"))}
+    texts["generated 300"] = dump_product_text(generate_product(300, 1))
+    texts["block style"] = "format: disasm-product/1\ntools:\n- id: t\n  standoff:\n  - 1\n  - 2\ncomponents: []\n"
+    texts["flow over lines"] = "format: x\ncomponents: [{id: a,\n  pose: {xyz: [1,\n   2, 3]}}, {id: b}]\n"
+    return texts
+
+
+@pytest.mark.parametrize("name", list(_one_line_cases()))
+def test_the_short_line_map_gives_every_path_the_full_maps_line(name):
+    """Without aliases, a collection on one line records its own line only: every path of
+    the full map (and one below each) gets the same line through line_of."""
+    from disasm_gui.core.product import yamlnodes
+    from disasm_gui.core.product.problems import line_of
+
+    root, problems = yamlnodes.compose(_one_line_cases()[name])
+    assert not problems
+    _, _, tree = yamlnodes.read_data(root)
+    assert tree
+    full, short = yamlnodes.line_map(root), yamlnodes.line_map(root, tree=True)
+    for path, line in full.items():
+        assert line_of(path, short) == line, path
+        assert line_of(path + ".below", short) == line_of(path + ".below", full), path
+    if name in ("generated 300", "flow over lines"):
+        assert len(short) < len(full)

@@ -89,8 +89,8 @@ def _parse(text, file):
     root, problems = yamlnodes.compose(text, file)
     if root is None:
         return None, problems, dict
-    data, problems = yamlnodes.plain_data(root, file)
-    return data, problems, lambda: yamlnodes.line_map(root)
+    data, problems, tree = yamlnodes.read_data(root, file)
+    return data, problems, lambda: yamlnodes.line_map(root, tree)
 
 
 # --------------------------------------------------------------------------------------------

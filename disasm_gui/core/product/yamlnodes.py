@@ -276,20 +276,31 @@ def _fast(node, depth, seen):
     return [_fast(item, depth + 1, seen) for item in node.value]
 
 
-def plain_data(root, file=None):
-    """(data, problems) of a composed tree: the fast walk, or the full one when the tree
-    holds something to report. Lines are left to ``line_map``, needed only for problems."""
+def read_data(root, file=None):
+    """(data, problems, tree) of a composed tree: the fast walk, or the full one when the
+    tree holds something to report. ``tree``: the fast walk read it, so no node is reached
+    twice (no alias). Lines are left to ``line_map``, needed only for problems."""
     try:
-        return _fast(root, 0, set()), []
+        return _fast(root, 0, set()), [], True
     except (_Unusual, ValueError, OverflowError, KeyError, RecursionError):
         data, _, problems = to_data(root, file)
-        return data, problems
+        return data, problems, False
 
 
-def line_map(root) -> dict:
-    """{document path: line} of every value of the tree, the paths the full walk gives.
-    Light: no values are built, and a node an alias repeats is not walked again (a path
-    under an alias takes the alias's line through ``problems.line_of``)."""
+def plain_data(root, file=None):
+    """(data, problems) of a composed tree (``read_data`` without its third value)."""
+    data, problems, _ = read_data(root, file)
+    return data, problems
+
+
+def line_map(root, tree: bool = False) -> dict:
+    """{document path: line} for ``problems.line_of``: the line of every value of the tree,
+    under the paths the full walk gives. Light: no values are built, and a node an alias
+    repeats is not walked again (a path under an alias takes the alias's line through
+    ``line_of``). ``tree`` (no node is reached twice: ``read_data``'s third value): a
+    collection that starts and ends on one line records its own line only; the paths of its
+    values, all on that line, take it through ``line_of`` (a flow-style file's map is a sixth
+    of the full one)."""
     lines = {}
     seen = set()
     stack = [(root, "")]
@@ -299,6 +310,8 @@ def line_map(root) -> dict:
             lines[path] = node.start_mark.line + 1
         cls = node.__class__
         if cls is _SCALAR or id(node) in seen:
+            continue
+        if tree and node.start_mark.line == node.end_mark.line:
             continue
         seen.add(id(node))
         if cls is _MAPPING:
