@@ -96,6 +96,9 @@ def _parse(text, file):
 # --------------------------------------------------------------------------------------------
 # Stage 2: data -> Product (keys and types)
 # --------------------------------------------------------------------------------------------
+_FLOAT_INT = frozenset((float, int))
+
+
 class _Reader:
     """Typed getters that record a problem (and return a default) instead of raising."""
 
@@ -189,6 +192,13 @@ class _Reader:
         if size is not None and len(value) != size:
             self.problem(path, f"{what} must have {size} numbers, not {len(value)}")
             return default
+        if set(map(type, value)) <= _FLOAT_INT:  # plain numbers (not bool): number()'s value, all at once
+            try:
+                out = tuple(map(float, value))
+            except OverflowError:
+                out = None
+            if out is not None and all(map(math.isfinite, out)):
+                return out
         out = [self.number(v, f"{path}[{i}]", f"{what} entry {i}") for i, v in enumerate(value)]
         if any(v is None for v in out):
             return default
@@ -277,6 +287,13 @@ class _Reader:
         if not isinstance(value, dict):
             self.problem(path, f"costs must be a mapping of tool id to cost, not {_type_name(value)}")
             return {}
+        if set(map(type, value.values())) <= _FLOAT_INT:  # plain numbers: number()'s values, all at once
+            try:
+                out = {tool: float(cost) for tool, cost in value.items()}
+            except OverflowError:
+                out = None
+            if out is not None and all(map(math.isfinite, out.values())):
+                return out
         out = {}
         for tool, cost in value.items():
             c = self.number(cost, _join(path, tool), f"cost of tool '{tool}'")
@@ -430,6 +447,9 @@ def _item_fields(r, d, p, kind):
 
 def _id_list(r, d, p, key, what):
     """A list of ids (fastens, members), each entry checked to be text."""
+    ids = d.get(key)
+    if isinstance(ids, list) and set(map(type, ids)) <= {str}:
+        return list(ids)
     return [
         r.string(x, f"{p}.{key}[{j}]", what, default="")
         for j, x in enumerate(r.sequence(d.get(key), f"{p}.{key}", key))

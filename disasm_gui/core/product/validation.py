@@ -32,6 +32,16 @@ def _finite(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
+_FLOAT_INT = frozenset((float, int))
+
+
+def _all_finite(values) -> bool:
+    """_finite of every value (at once when they are plain floats and ints, as read from a file)."""
+    if set(map(type, values)) <= _FLOAT_INT:
+        return all(map(math.isfinite, values))
+    return all(_finite(v) for v in values)
+
+
 SECTIONS_ORDER = ("ids", "tools", "poses", "shapes", "hierarchy", "fasteners", "unions", "settings")
 # Sections whose problems LiveValidation may keep across an edit ("ids" and "hierarchy" with
 # the look-up tables they make, kept in the memo).
@@ -133,13 +143,13 @@ def validate_parts(product: Product, base_dir=None, index=None, keep=None, memo=
                 if item.pose is not None:
                     for key in ("xyz", "rpy"):
                         vec = getattr(item.pose, key)
-                        if len(vec) != 3 or not all(_finite(v) for v in vec):
+                        if len(vec) != 3 or not _all_finite(vec):
                             add(f"{p}.pose.{key}", f"{key} must be three finite numbers")
                 if item.features is not None:
                     if len(item.features) == 0:
                         add(f"{p}.features", "features must hold at least one point")
                     for j, pt in enumerate(item.features):
-                        if len(pt) != 3 or not all(_finite(v) for v in pt):
+                        if len(pt) != 3 or not _all_finite(pt):
                             add(f"{p}.features[{j}]", "a feature point is three finite numbers [x, y, z]")
 
     # --- shapes and extraction directions (SPEC §6) ----------------------------------------
