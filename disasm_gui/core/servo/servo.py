@@ -652,11 +652,9 @@ def _run_group_kernel(tasks: list, state, done: list, total: int, deadline: Opti
     uv_star = xy_star * f2 + (camera.cx, camera.cy)
     L_star = _fast_interaction(xy_star, Z_star) if mode != "current" else None
     L_star_pinv = np.linalg.pinv(L_star) if mode == "desired" else None
-    finite = np.isfinite(uv_star).all(axis=(1, 2))
     order = []
     for i, task in enumerate(tasks):
-        problem = None if (N >= 3 and finite[i] and task.start is not None) else \
-            _start_problem(task, Z_star[i], uv_star[i], camera)
+        problem = _start_problem(task, Z_star[i], uv_star[i], camera)
         if problem is not None:
             results[i] = _empty_trajectory(task, problem[0], problem[1], uv_star[i], True)
             done[0] += 1
@@ -784,7 +782,7 @@ def _start_problem(task: ServoTask, Z_star, uv_star, camera: Camera):
     if n < 3:
         return "rank_deficient", (f"{n} feature point{'s' if n != 1 else ''} give a {2 * n}×6 L, of rank at most "
                                   f"{2 * n} < 6 (at least 3 points are needed)")
-    if not np.all(np.isfinite(uv_star)):
+    if not np.isfinite(uv_star).all():
         j = int(np.argmin(np.all(np.isfinite(uv_star), axis=-1)))
         return "goal_not_visible", f"feature {j} lies in the focal plane of the goal camera (Z* = 0)"
     if task.start is None:
