@@ -43,7 +43,7 @@ from .model import (
 )
 from .problems import Problem, ProductError
 from . import files, yamlnodes
-from .validation import validate_product
+from .validation import plain_floats, validate_product
 
 FORMAT = "disasm-product/1"
 MAX_DEPTH = yamlnodes.MAX_DEPTH
@@ -96,9 +96,6 @@ def _parse(text, file):
 # --------------------------------------------------------------------------------------------
 # Stage 2: data -> Product (keys and types)
 # --------------------------------------------------------------------------------------------
-_FLOAT_INT = frozenset((float, int))
-
-
 class _Reader:
     """Typed getters that record a problem (and return a default) instead of raising."""
 
@@ -192,13 +189,9 @@ class _Reader:
         if size is not None and len(value) != size:
             self.problem(path, f"{what} must have {size} numbers, not {len(value)}")
             return default
-        if set(map(type, value)) <= _FLOAT_INT:  # plain numbers (not bool): number()'s value, all at once
-            try:
-                out = tuple(map(float, value))
-            except OverflowError:
-                out = None
-            if out is not None and all(map(math.isfinite, out)):
-                return out
+        plain = plain_floats(value)  # number()'s values, all at once; else entry by entry, for the problems
+        if plain is not None:
+            return plain
         out = [self.number(v, f"{path}[{i}]", f"{what} entry {i}") for i, v in enumerate(value)]
         if any(v is None for v in out):
             return default
@@ -287,13 +280,9 @@ class _Reader:
         if not isinstance(value, dict):
             self.problem(path, f"costs must be a mapping of tool id to cost, not {_type_name(value)}")
             return {}
-        if set(map(type, value.values())) <= _FLOAT_INT:  # plain numbers: number()'s values, all at once
-            try:
-                out = {tool: float(cost) for tool, cost in value.items()}
-            except OverflowError:
-                out = None
-            if out is not None and all(map(math.isfinite, out.values())):
-                return out
+        plain = plain_floats(value.values())  # number()'s values, all at once; else one by one
+        if plain is not None:
+            return dict(zip(value, plain))
         out = {}
         for tool, cost in value.items():
             c = self.number(cost, _join(path, tool), f"cost of tool '{tool}'")

@@ -35,11 +35,22 @@ def _finite(x) -> bool:
 _FLOAT_INT = frozenset((float, int))
 
 
-def _all_finite(values) -> bool:
-    """_finite of every value (at once when they are plain floats and ints, as read from a file)."""
+def plain_floats(values):
+    """The values as a tuple of floats when every one is a plain, finite float or int (not a
+    bool, as read from a file), else None: _finite of each, at once."""
     if set(map(type, values)) <= _FLOAT_INT:
-        return all(map(math.isfinite, values))
-    return all(_finite(v) for v in values)
+        try:
+            out = tuple(map(float, values))
+        except OverflowError:
+            return None
+        if all(map(math.isfinite, out)):
+            return out
+    return None
+
+
+def _all_finite(values) -> bool:
+    """_finite of every value."""
+    return plain_floats(values) is not None or all(_finite(v) for v in values)
 
 
 SECTIONS_ORDER = ("ids", "tools", "poses", "shapes", "hierarchy", "fasteners", "unions", "settings")
