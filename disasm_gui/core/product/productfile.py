@@ -42,7 +42,7 @@ from .model import (
     Union,
 )
 from .problems import Problem, ProductError
-from . import files, yamlnodes
+from . import files, yamlnodes, yamlsubset
 from .validation import plain_floats, validate_product
 
 FORMAT = "disasm-product/1"
@@ -85,12 +85,30 @@ def parse_yaml(text, file=None):
 
 
 def _parse(text, file):
-    """(data, problems, lines()) where lines() builds the {path: line} map on demand."""
+    """(data, problems, lines()) where lines() builds the {path: line} map on demand.
+
+    Text in the subset of YAML that product files are written in is read by ``yamlsubset``
+    (the same data and lines, without PyYAML's node tree); anything else by PyYAML."""
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError:
+            pass  # compose says where
+    fast = yamlsubset.read(text) if isinstance(text, str) else None
+    if fast is not None:
+        data, lines, exact = fast
+        return data, [], (lambda: lines) if exact else (lambda: _lines(text, file))
     root, problems = yamlnodes.compose(text, file)
     if root is None:
         return None, problems, dict
     data, problems, tree = yamlnodes.read_data(root, file)
     return data, problems, lambda: yamlnodes.line_map(root, tree)
+
+
+def _lines(text, file):
+    """{path: line} of text that ``yamlsubset`` read, from PyYAML's node tree."""
+    root, _ = yamlnodes.compose(text, file)
+    return {} if root is None else yamlnodes.line_map(root, tree=True)
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,0 +1,314 @@
+"""The YAML product files are written in, read without a node tree; anything else declined.
+
+PyYAML's composer builds a Python node object, with two marks, for each of the ~50,000
+values of a 1000-component product: that was half the time of loading one. ``read`` reads
+the subset of YAML that ``save_product`` writes, and that people write by hand, straight
+into plain data and a {path: line} map. It returns None for anything outside the subset,
+and the file is then read by ``yamlnodes`` as before. Whatever it accepts, it reads into
+the same data as ``yamlnodes.compose`` + ``read_data``, with the same lines for
+``problems.line_of`` (tests compare the two on products and on thousands of mutated files).
+
+The subset, line by line:
+
+- block mappings whose keys are plain words (``[A-Za-z_][A-Za-z0-9_.-]*``, not a YAML
+  keyword such as ``yes`` or ``null``), block sequences (indented or not) and mappings
+  that start on a sequence's dash (``- id: c0``);
+- after a key or a dash: a nested block on the next lines, or on the same line a plain
+  scalar, a quoted one without escapes, or a flow collection (``[..]``, ``{..}``) that may
+  go on over more lines; plain scalars inside flow collections are numbers (JSON's form) or
+  start with a letter or ``_`` and hold only word characters, spaces and ``.-/()+;=<>&*!|%~^$@``;
+- comment lines, and `` #`` comments on lines without quotes.
+
+Declined (the slow path reads, and reports, them): tabs, carriage returns, other line
+breaks, a byte-order mark, control characters, document markers and directives, anchors,
+aliases, tags, block scalars (``|``, ``>``), plain or quoted scalars over several lines,
+empty values, duplicate keys, keys that are not plain words, quotes in flow collections,
+nesting over 16 levels in a block or in a flow collection.
+
+Flow collections are read in one go: all of them are joined into one JSON array, their
+plain words quoted and YAML 1.1's true/false/null words replaced by regular expressions,
+and ``json.loads`` reads it. A flow collection over several lines is read the same way, but
+its values' own lines are not recorded: ``lines_exact`` is then False, and a caller that
+needs lines asks ``yamlnodes`` for them.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import yaml
+
+from . import yamlnodes
+
+MAX_BLOCK_DEPTH = 16
+MAX_FLOW_DEPTH = 16
+
+# Characters a product file in the subset never holds (PyYAML reads or refuses them).
+_ODD = re.compile("[^\n\x20-\x7e\xa0-\u2027\u202a-\ud7ff\ue000-\ufefe\uff00-\ufffd\U00010000-\U0010ffff]")
+# Every row: its indent, a dash (with its spaces), a lone dash, a key (its colon and spaces
+# dropped), and the rest.
+_ROW = re.compile(r"^( *)(?:(- +)|(-)$)?(?:([A-Za-z_][A-Za-z0-9_.\-]*):(?: +|$))?(.*)$", re.M)
+_SINGLE = re.compile(r"'((?:[^']|'')*)'")
+_DOUBLE = re.compile(r'"([^"\\]*)"')
+# A plain scalar in block context starting with a letter or "_": YAML resolves it to text
+# unless it is one of the keywords below (no other implicit type starts with a letter).
+_WORDS = re.compile(r"[A-Za-z_][^:#\[\]{}'\"\\]*")
+# Other plain scalars in block context (numbers and the like), typed by PyYAML's resolver.
+_OTHER = re.compile(r"[0-9+.~]|-[^ ]")
+_KEYWORDS = {
+    **dict.fromkeys(("true", "True", "TRUE", "yes", "Yes", "YES", "on", "On", "ON"), True),
+    **dict.fromkeys(("false", "False", "FALSE", "no", "No", "NO", "off", "Off", "OFF"), False),
+    **dict.fromkeys(("null", "Null", "NULL"), None),
+}
+# In the joined flow text: a plain word after an opening bracket, a comma or ": " (to be
+# quoted), then the keyword words (quoted by then) made JSON's true, false and null.
+_W = r"[\w.\-/()+;=<>&*!|%~^$@]"
+_WORD = re.compile(rf"(?:(?<=[\[{{,])|(?<=: )) *([A-Za-z_]{_W}*(?: +{_W}+)*)(?= *(?:[\]}},]|: ))")
+# The same when flow collections went on over several rows (joined by newlines): a key is
+# on one row; a value may go on over rows (each newline then reads as one space).
+_WORD_ROWS = re.compile(rf"(?:(?<=[\[{{,\n])|(?<=: )) *([A-Za-z_](?:{_W}*(?: +{_W}+)*(?= *: )"
+                        rf"|{_W}*(?:[ \n]+{_W}+)*(?=[ \n]*[\]}},])))")
+_TRUE = re.compile(r'"(?:true|True|TRUE|yes|Yes|YES|on|On|ON)"')
+_FALSE = re.compile(r'"(?:false|False|FALSE|no|No|NO|off|Off|OFF)"')
+_NULL = re.compile(r'"(?:null|Null|NULL)"')
+_BRACKETS = re.compile(r"[\[\]{}]")
+_MISSING = object()
+
+
+class _Decline(Exception):
+    """The text is outside the subset."""
+
+
+def read(text: str):
+    """(data, lines, lines_exact) of YAML text in the subset, or None outside it.
+
+    ``lines``: {path: line} of every value in block style (each flow collection's values
+    take its line through ``problems.line_of``); ``lines_exact``: no flow collection spans
+    several lines, so ``lines`` gives every path the line ``yamlnodes.line_map`` gives."""
+    if _ODD.search(text) is not None:
+        return None
+    try:
+        return _Reader(text).read()
+    except (_Decline, ValueError, RecursionError):
+        return None
+
+
+def _pairs(pairs):
+    out = dict(pairs)
+    if len(out) != len(pairs):
+        raise _Decline  # a duplicate key: yamlnodes names it
+    return out
+
+
+def _refuse(name):
+    raise _Decline  # -Infinity: YAML text, JSON a number
+
+
+def _flow_depth(text):
+    depth = deepest = 0
+    for ch in _BRACKETS.findall(text):
+        depth += 1 if ch in "[{" else -1
+        deepest = max(deepest, depth)
+    return deepest
+
+
+def _cut_comment(row):
+    """A row without its `` #`` comment; rows with quotes (where "#" may be text) declined."""
+    if "'" in row or '"' in row:
+        raise _Decline
+    k = row.find(" #")
+    if k >= 0:
+        row = row[:k]
+    if "#" in row:
+        raise _Decline  # "a#b": text in YAML, but rare enough to leave to yamlnodes
+    return row
+
+
+class _Reader:
+    def __init__(self, text):
+        self.text = text
+        self.rows = text.split("\n")
+        self.lines = {}
+        self.flows = []  # flow collections' texts, in file order
+        self.slots = []  # (container, key or index) each flow collection's value goes to
+        self.exact = True
+        self.scalars = {}  # block plain scalar text -> value, for this read
+
+    def read(self):
+        table = _ROW.findall(self.text)  # (indent, dash, lone dash, key, rest) of every row
+        lines = self.lines
+        stack = []  # frames [indent, container, path, is_mapping]
+        pending = None  # (mapping, key, path, indent) of a "key:" waiting for its block
+        root = None
+        i = 0
+        n = len(table)
+        while i < n:
+            indent, dash, lone, key, rest = table[i]
+            i += 1
+            if "#" in rest:
+                if rest[0] == "#":
+                    if dash or key:
+                        raise _Decline  # an empty value with a comment
+                    continue
+                rest = _cut_comment(rest)
+            if rest and rest[-1] == " ":
+                rest = rest.rstrip(" ")
+            if not (rest or key or dash):
+                if lone:
+                    raise _Decline  # a lone dash: the item on the next rows
+                continue
+            indent = len(indent)
+            if root is None:
+                if indent or dash or not key:
+                    raise _Decline  # a product is a mapping at the left margin
+                root = {}
+                lines[""] = i
+                stack.append([0, root, "", True])
+            elif pending is not None:
+                mapping, pkey, path, pindent = pending
+                pending = None
+                if indent > pindent or (indent == pindent and dash):
+                    value = [] if dash else {}
+                    mapping[pkey] = value
+                    lines[path] = i
+                    if len(stack) >= MAX_BLOCK_DEPTH:
+                        raise _Decline
+                    stack.append([indent, value, path, not dash])
+                else:
+                    raise _Decline  # an empty value (null): yamlnodes gives its line
+            else:
+                while stack[-1][0] > indent:
+                    stack.pop()
+                    if not stack:
+                        raise _Decline
+                top = stack[-1]
+                if key and not dash and not top[3] and top[0] == indent:
+                    stack.pop()  # a key after an unindented sequence ends it
+                    if not stack:
+                        raise _Decline
+                    top = stack[-1]
+                if top[0] != indent:
+                    raise _Decline  # a continuation row or a misplaced entry
+            top = stack[-1]
+            if dash:
+                if top[3]:
+                    raise _Decline  # a dash where the mapping wants a key
+                seq = top[1]
+                path = f"{top[2]}[{len(seq)}]"
+                lines[path] = i
+                if key:
+                    mapping = {}
+                    seq.append(mapping)
+                    if len(stack) >= MAX_BLOCK_DEPTH:
+                        raise _Decline
+                    top = [indent + len(dash), mapping, path, True]
+                    stack.append(top)
+                else:
+                    seq.append(None)
+                    seq[-1], i = self.value(rest, seq, len(seq) - 1, indent, i)
+                    continue
+            elif not key or not top[3]:
+                raise _Decline  # not "key: value" where a mapping wants one
+            mapping = top[1]
+            if key in mapping or key in _KEYWORDS:
+                raise _Decline  # a duplicate, or a key YAML reads as true/false/null
+            path = f"{top[2]}.{key}" if top[2] else key
+            mapping[key] = None
+            if not rest:
+                pending = (mapping, key, path, top[0])
+                continue
+            lines[path] = i
+            mapping[key], i = self.value(rest, mapping, key, top[0], i)
+        if root is None or pending is not None:
+            raise _Decline
+        self.fill()
+        return root, lines, self.exact
+
+    def clean(self, row):
+        """A continuation row without its comment and trailing spaces ('' for a blank or
+        comment row)."""
+        if "#" in row:
+            if row.lstrip(" ").startswith("#"):
+                return ""
+            row = _cut_comment(row)
+        return row.rstrip(" ")
+
+    def value(self, rest, container, key, indent, i):
+        """(value, next row) of the text after a key or a dash; a flow collection's value is
+        filled in later (``fill``)."""
+        first = rest[0]
+        if first == "[" or first == "{":
+            if rest.count("[") + rest.count("{") != rest.count("]") + rest.count("}"):
+                parts = [rest]
+                while True:  # the collection goes on over the next rows
+                    if i >= len(self.rows):
+                        raise _Decline
+                    row = self.clean(self.rows[i])
+                    i += 1
+                    if not row or len(row) - len(row.lstrip(" ")) <= indent:
+                        raise _Decline  # a blank line (a line break in a value) or a dedent
+                    parts.append(row.strip(" "))
+                    rest = "\n".join(parts)
+                    if rest.count("[") + rest.count("{") == rest.count("]") + rest.count("}"):
+                        break
+                self.exact = False
+            if rest[-1] not in "]}":
+                raise _Decline  # text after the collection
+            if "'" in rest or '"' in rest:
+                raise _Decline
+            opens = rest.count("[") + rest.count("{")
+            if opens > MAX_FLOW_DEPTH and _flow_depth(rest) > MAX_FLOW_DEPTH:
+                raise _Decline
+            self.flows.append(rest)
+            self.slots.append((container, key))
+            return None, i
+        if first == "'":
+            m = _SINGLE.fullmatch(rest)
+            if m is None:
+                raise _Decline
+            return m.group(1).replace("''", "'"), i
+        if first == '"':
+            m = _DOUBLE.fullmatch(rest)
+            if m is None:
+                raise _Decline
+            return m.group(1), i
+        return self.plain(rest), i
+
+    def plain(self, text):
+        """The value of a plain scalar in block context."""
+        value = self.scalars.get(text, _MISSING)
+        if value is not _MISSING:
+            return value
+        if _WORDS.fullmatch(text) is not None:
+            value = _KEYWORDS.get(text, text)
+        elif _OTHER.match(text) is not None and not any(c in text for c in ":#[]{}'\"\\"):
+            tag = yamlnodes._RESOLVER.resolve(yaml.ScalarNode, text, (True, False))
+            try:
+                value = yamlnodes._fast(yaml.ScalarNode(tag, text), 0, set())
+            except (yamlnodes._Unusual, ValueError, OverflowError, KeyError):
+                raise _Decline from None  # a date, a merge key, an unreadable number
+        else:
+            raise _Decline
+        self.scalars[text] = value
+        return value
+
+    def fill(self):
+        """Every flow collection read by one ``json.loads`` and put in its place."""
+        if not self.flows:
+            return
+        # split() gives [text, word, text, word, ..., text]: joined by '"', every word quoted
+        text = "[" + ",".join(self.flows) + "]"
+        if self.exact:
+            text = '"'.join(_WORD.split(text))
+        else:
+            text = '"'.join(_WORD_ROWS.split(text)).replace("\n", " ")
+        text = _NULL.sub("null", _FALSE.sub("false", _TRUE.sub("true", text)))
+        try:
+            values = json.loads(text, object_pairs_hook=_pairs, parse_constant=_refuse)
+        except json.JSONDecodeError:
+            raise _Decline from None
+        if len(values) != len(self.flows):
+            raise _Decline  # a text held two collections ("[a], [b]")
+        for (container, key), value in zip(self.slots, values):
+            container[key] = value
