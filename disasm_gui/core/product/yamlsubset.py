@@ -16,7 +16,8 @@ The subset, line by line:
 - after a key or a dash: a nested block on the next lines, or on the same line a plain
   scalar, a quoted one without escapes, or a flow collection (``[..]``, ``{..}``) that may
   go on over more lines; plain scalars inside flow collections are numbers (JSON's form) or
-  start with a letter or ``_`` and hold only word characters, spaces and ``.-/()+;=<>&*!|%~^$@``;
+  start with a letter or ``_`` and hold only letters, digits, ``_``, spaces and
+  ``.-/()+;=<>&*!|%~^$@``;
 - comment lines, and `` #`` comments on lines without quotes.
 
 Declined (the slow path reads, and reports, them): tabs, carriage returns, other line
@@ -51,9 +52,10 @@ _ODD = re.compile("[^\n\x20-\x7e\xa0-\u2027\u202a-\ud7ff\ue000-\ufefe\uff00-\uff
 _ROW = re.compile(r"^( *)(?:(- +)|(-)$)?(?:([A-Za-z_][A-Za-z0-9_.\-]*):(?: +|$))?(.*)$", re.M)
 _SINGLE = re.compile(r"'((?:[^']|'')*)'")
 _DOUBLE = re.compile(r'"([^"\\]*)"')
-# A plain scalar in block context starting with a letter or "_": YAML resolves it to text
+# A plain scalar in block context starting with a letter or "_" (quotes may follow, as in
+# "it's"): YAML resolves it to text
 # unless it is one of the keywords below (no other implicit type starts with a letter).
-_WORDS = re.compile(r"[A-Za-z_][^:#\[\]{}'\"\\]*")
+_WORDS = re.compile(r"[^\W\d][^:#\[\]{}\\]*")
 # Other plain scalars in block context (numbers and the like), typed by PyYAML's resolver.
 _OTHER = re.compile(r"[0-9+.~]|-[^ ]")
 _KEYWORDS = {
@@ -64,10 +66,10 @@ _KEYWORDS = {
 # In the joined flow text: a plain word after an opening bracket, a comma or ": " (to be
 # quoted), then the keyword words (quoted by then) made JSON's true, false and null.
 _W = r"[\w.\-/()+;=<>&*!|%~^$@]"
-_WORD = re.compile(rf"(?:(?<=[\[{{,])|(?<=: )) *([A-Za-z_]{_W}*(?: +{_W}+)*)(?= *(?:[\]}},]|: ))")
+_WORD = re.compile(rf"(?:(?<=[\[{{,])|(?<=: )) *([^\W\d]{_W}*(?: +{_W}+)*)(?= *(?:[\]}},]|: ))")
 # The same when flow collections went on over several rows (joined by newlines): a key is
 # on one row; a value may go on over rows (each newline then reads as one space).
-_WORD_ROWS = re.compile(rf"(?:(?<=[\[{{,\n])|(?<=: )) *([A-Za-z_](?:{_W}*(?: +{_W}+)*(?= *: )"
+_WORD_ROWS = re.compile(rf"(?:(?<=[\[{{,\n])|(?<=: )) *([^\W\d](?:{_W}*(?: +{_W}+)*(?= *: )"
                         rf"|{_W}*(?:[ \n]+{_W}+)*(?=[ \n]*[\]}},])))")
 _TRUE = re.compile(r'"(?:true|True|TRUE|yes|Yes|YES|on|On|ON)"')
 _FALSE = re.compile(r'"(?:false|False|FALSE|no|No|NO|off|Off|OFF)"')
