@@ -150,6 +150,7 @@ DECLINED = {
     "empty value": "a:\nb: 1\n",
     "empty value at the end": "a: 1\nb:\n",
     "lone dash": "a:\n-\n  b: 1\n",
+    "dash and spaces": "a:\n-   \n- b\n",
     "duplicate key": "a: 1\na: 2\n",
     "duplicate flow key": "a: {b: 1, b: 2}\n",
     "keyword key": "yes: 1\n",
@@ -299,11 +300,15 @@ def test_mutated_files_read_as_pyyaml_reads_them_or_are_declined():
 
 
 def _problems(text, monkeypatch, fast):
+    """(product, problems, read by the subset) of loading ``text`` through the subset
+    (whatever its size) or through PyYAML."""
+    read = yamlsubset.read
+    used = []
     with monkeypatch.context() as m:
-        if not fast:
-            m.setattr(yamlsubset, "read", lambda text: None)
+        m.setattr(productfile, "SUBSET_FROM_CHARS", 0 if fast else 10**9)
+        m.setattr(yamlsubset, "read", lambda text: used.append(read(text)) or used[-1])
         product, problems = read_product(text, "p.yaml", str(ROOT / "products"))
-    return product, problems
+    return product, problems, bool(used) and used[0] is not None
 
 
 @pytest.mark.parametrize("path", PRODUCTS, ids=lambda p: p.name)
@@ -319,9 +324,35 @@ def test_loading_gives_the_same_problems_and_lines_either_way(path, monkeypatch)
         m = rng.choice(words)
         text = text[:m.start()] + rng.choice(["nosuchpart", "-1", "yes", "1e400", "x y", "[1]", "{}"]) \
             + text[m.end():]
-        fast_product, fast_problems = _problems(text, monkeypatch, fast=True)
-        slow_product, slow_problems = _problems(text, monkeypatch, fast=False)
+        fast_product, fast_problems, subset = _problems(text, monkeypatch, fast=True)
+        slow_product, slow_problems, pyyaml_only = _problems(text, monkeypatch, fast=False)
+        assert not pyyaml_only
         assert fast_problems == slow_problems
         assert fast_product == slow_product
-        broken += bool(slow_problems)
-    assert broken > 10
+        broken += bool(slow_problems) and subset
+    assert broken > 10  # broken products the subset read
+
+
+def test_large_files_are_read_by_the_subset_and_small_ones_by_pyyaml(tmp_path, monkeypatch):
+    read = yamlsubset.read
+    calls = []
+    monkeypatch.setattr(yamlsubset, "read", lambda text: calls.append(len(text)) or read(text))
+    small, large = tmp_path / "small.yaml", tmp_path / "large.yaml"
+    small.write_text(_generated(5, 1))
+    large.write_text(_generated(300, 3))
+    assert len(small.read_text()) < productfile.SUBSET_FROM_CHARS <= len(large.read_text())
+    load_product(small)
+    assert calls == []
+    assert load_product(large) == productfile.product_from_data(
+        yamlnodes.read_data(yamlnodes.compose(large.read_text())[0])[0], str(large), str(tmp_path))[0]
+    assert calls == [len(large.read_text())]
+
+
+def test_the_odd_characters_are_the_complement_of_what_the_subset_reads():
+    """_ODD lists the few odd ranges; on every code point it agrees with the complement of
+    newline and YAML's printable characters less tab, CR, NEL, the line and paragraph
+    separators and the byte-order mark."""
+    every = "".join(map(chr, range(0x110000)))
+    complement = re.compile("[^\n\x20-\x7e\xa0-\u2027\u202a-\ud7ff\ue000-\ufefe\uff00-\ufffd\U00010000-\U0010ffff]")
+    assert yamlsubset._ODD.findall(every) == complement.findall(every)
+    assert "\t" in yamlsubset._ODD.findall(every) and "\n" not in yamlsubset._ODD.findall(every)

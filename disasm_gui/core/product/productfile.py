@@ -42,12 +42,13 @@ from .model import (
     Union,
 )
 from .problems import Problem, ProductError
-from . import files, yamlnodes, yamlsubset
+from . import files, yamlnodes
 from .validation import plain_floats, validate_product
 
 FORMAT = "disasm-product/1"
 MAX_DEPTH = yamlnodes.MAX_DEPTH
 MAX_FILE_BYTES = 16 * 1024 * 1024  # a 1000-component product is about 0.3 MB
+SUBSET_FROM_CHARS = 32_000  # a 100-component product is about 27,000 characters
 
 TOP_KEYS = (
     "format", "name", "tools", "components", "fasteners", "subassemblies", "unions",
@@ -87,14 +88,24 @@ def parse_yaml(text, file=None):
 def _parse(text, file):
     """(data, problems, lines()) where lines() builds the {path: line} map on demand.
 
-    Text in the subset of YAML that product files are written in is read by ``yamlsubset``
-    (the same data and lines, without PyYAML's node tree); anything else by PyYAML."""
+    A large text in the subset of YAML that product files are written in is read by
+    ``yamlsubset`` (the same data and lines, without PyYAML's node tree); anything else by
+    PyYAML. Below ``SUBSET_FROM_CHARS`` PyYAML takes a few ms, less than importing
+    ``yamlsubset`` (its regular expressions and json, 5 ms) costs a command such as
+    ``disasm validate``."""
     if isinstance(text, bytes):
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError:
             pass  # compose says where
-    fast = yamlsubset.read(text) if isinstance(text, str) else None
+    fast = None
+    if isinstance(text, str) and len(text) >= SUBSET_FROM_CHARS:
+        from . import yamlsubset
+
+        try:
+            fast = yamlsubset.read(text)
+        except Exception:  # noqa: BLE001 - a slip of the fast reader must not lose a file PyYAML reads
+            fast = None
     if fast is not None:
         data, lines, exact = fast
         return data, [], (lambda: lines) if exact else (lambda: _lines(text, file))

@@ -46,7 +46,8 @@ MAX_BLOCK_DEPTH = 16
 MAX_FLOW_DEPTH = 16
 
 # Characters a product file in the subset never holds (PyYAML reads or refuses them).
-_ODD = re.compile("[^\n\x20-\x7e\xa0-\u2027\u202a-\ud7ff\ue000-\ufefe\uff00-\ufffd\U00010000-\U0010ffff]")
+# (Written as the few odd ranges: the complement, as a negated class, takes 9 ms to compile.)
+_ODD = re.compile("[\x00-\x09\x0b-\x1f\x7f-\x9f\u2028\u2029\ud800-\udfff\ufeff\ufffe\uffff]")
 # Every row: its indent, a dash (with its spaces), a lone dash, a key (its colon and spaces
 # dropped), and the rest.
 _ROW = re.compile(r"^( *)(?:(- +)|(-)$)?(?:([A-Za-z_][A-Za-z0-9_.\-]*):(?: +|$))?(.*)$", re.M)
@@ -207,6 +208,8 @@ class _Reader:
                     top = [indent + len(dash), mapping, path, True]
                     stack.append(top)
                 else:
+                    if not rest:
+                        raise _Decline  # "- " and nothing: an empty item, or one on the next rows
                     seq.append(None)
                     seq[-1], i = self.value(rest, seq, len(seq) - 1, indent, i)
                     continue
