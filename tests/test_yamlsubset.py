@@ -42,7 +42,8 @@ def same(a, b):
 
 
 def compare(text):
-    """'declined', or 'exact'/'inexact' after checking the subset's reading against PyYAML's."""
+    """'declined', or 'one row'/'rows' (a flow collection spans rows) after checking the
+    subset's reading against PyYAML's: data, and the line of every path."""
     fast = yamlsubset.read(text)
     if fast is None:
         return "declined"
@@ -50,15 +51,14 @@ def compare(text):
     assert root is not None, problems
     data, problems, _ = yamlnodes.read_data(root)
     assert problems == []
-    fast_data, lines, exact = fast
+    fast_data, lines = fast
     assert same(fast_data, data)
-    full = yamlnodes.to_data(root)[1]
-    if exact:
-        for path, line in full.items():
-            assert line_of(path, lines) == line, path
-    else:  # the loader then takes the lines from PyYAML: they must cover the same paths
-        assert productfile._lines(text, None).keys() <= full.keys()
-    return "exact" if exact else "inexact"
+    full, short = yamlnodes.to_data(root)[1], lines()
+    for path, line in full.items():
+        assert line_of(path, short) == line, path
+    reader = yamlsubset._Reader(text)
+    reader.read()
+    return "rows" if reader.spans else "one row"
 
 
 HAND = {
@@ -188,18 +188,18 @@ def _generated(n, seed):
 
 @pytest.mark.parametrize("path", PRODUCTS, ids=lambda p: p.name)
 def test_bundled_products_and_their_fresh_dumps_read_as_pyyaml_reads_them(path):
-    assert compare(path.read_text()) in ("exact", "inexact")
-    assert compare(dump_product_text(load_product(path))) == "exact"
+    assert compare(path.read_text()) == "rows"
+    assert compare(dump_product_text(load_product(path))) == "one row"
 
 
 @pytest.mark.parametrize("n, seed", [(5, 1), (40, 2), (300, 3)])
 def test_generated_products_read_as_pyyaml_reads_them(n, seed):
-    assert compare(_generated(n, seed)) in ("exact", "inexact")  # long member lists wrap
+    assert compare(_generated(n, seed)) in ("one row", "rows")  # long member lists wrap
 
 
 @pytest.mark.parametrize("name", HAND)
 def test_hand_written_cases_read_as_pyyaml_reads_them(name):
-    assert compare(HAND[name]) == ("inexact" if name == "flow over rows" else "exact")
+    assert compare(HAND[name]) == ("rows" if name == "flow over rows" else "one row")
 
 
 def test_hand_written_values_are_the_ones_yaml_1_1_gives():
@@ -293,10 +293,10 @@ def test_mutated_files_read_as_pyyaml_reads_them_or_are_declined():
     seeds = [p.read_text() for p in PRODUCTS] + [_generated(12, 2), _generated(30, 3)]
     seeds += list(HAND.values())
     rng = random.Random(20261222)
-    outcomes = {"declined": 0, "exact": 0, "inexact": 0}
+    outcomes = {"declined": 0, "one row": 0, "rows": 0}
     for _ in range(2500):
         outcomes[compare(_mutate(rng.choice(seeds), rng))] += 1
-    assert outcomes["exact"] > 150 and outcomes["inexact"] > 150, outcomes
+    assert outcomes["one row"] > 150 and outcomes["rows"] > 150, outcomes
 
 
 def _problems(text, monkeypatch, fast):

@@ -107,19 +107,13 @@ def _parse(text, file):
         except Exception:  # noqa: BLE001 - a slip of the fast reader must not lose a file PyYAML reads
             fast = None
     if fast is not None:
-        data, lines, exact = fast
-        return data, [], (lambda: lines) if exact else (lambda: _lines(text, file))
+        data, lines = fast
+        return data, [], lines
     root, problems = yamlnodes.compose(text, file)
     if root is None:
         return None, problems, dict
     data, problems, tree = yamlnodes.read_data(root, file)
     return data, problems, lambda: yamlnodes.line_map(root, tree)
-
-
-def _lines(text, file):
-    """{path: line} of text that ``yamlsubset`` read, from PyYAML's node tree."""
-    root, _ = yamlnodes.compose(text, file)
-    return {} if root is None else yamlnodes.line_map(root, tree=True)
 
 
 # --------------------------------------------------------------------------------------------

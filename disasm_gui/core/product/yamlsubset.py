@@ -28,9 +28,8 @@ nesting over 16 levels in a block or in a flow collection.
 
 Flow collections are read in one go: all of them are joined into one JSON array, their
 plain words quoted and YAML 1.1's true/false/null words replaced by regular expressions,
-and ``json.loads`` reads it. A flow collection over several lines is read the same way, but
-its values' own lines are not recorded: ``lines_exact`` is then False, and a caller that
-needs lines asks ``yamlnodes`` for them.
+and ``json.loads`` reads it. The lines of the values inside a flow collection over several
+rows are asked of PyYAML's composer, on those rows alone, when a problem needs them.
 """
 
 from __future__ import annotations
@@ -84,11 +83,9 @@ class _Decline(Exception):
 
 
 def read(text: str):
-    """(data, lines, lines_exact) of YAML text in the subset, or None outside it.
-
-    ``lines``: {path: line} of every value in block style (each flow collection's values
-    take its line through ``problems.line_of``); ``lines_exact``: no flow collection spans
-    several lines, so ``lines`` gives every path the line ``yamlnodes.line_map`` gives."""
+    """(data, lines) of YAML text in the subset, or None outside it. ``lines()`` gives the
+    {path: line} map for ``problems.line_of``: every path gets the line ``yamlnodes``' map
+    gives it (a flow collection on one row records its own line only, as there)."""
     if _ODD.search(text) is not None:
         return None
     try:
@@ -135,7 +132,7 @@ class _Reader:
         self.lines = {}
         self.flows = []  # flow collections' texts, in file order
         self.slots = []  # (container, key or index) each flow collection's value goes to
-        self.exact = True
+        self.spans = []  # (path, first row, end row) of each flow collection over several rows
         self.scalars = {}  # block plain scalar text -> value, for this read
 
     def read(self):
@@ -211,7 +208,7 @@ class _Reader:
                     if not rest:
                         raise _Decline  # "- " and nothing: an empty item, or one on the next rows
                     seq.append(None)
-                    seq[-1], i = self.value(rest, seq, len(seq) - 1, indent, i)
+                    seq[-1], i = self.value(rest, seq, len(seq) - 1, path, indent, i)
                     continue
             elif not key or not top[3]:
                 raise _Decline  # not "key: value" where a mapping wants one
@@ -224,11 +221,11 @@ class _Reader:
                 pending = (mapping, key, path, top[0])
                 continue
             lines[path] = i
-            mapping[key], i = self.value(rest, mapping, key, top[0], i)
+            mapping[key], i = self.value(rest, mapping, key, path, top[0], i)
         if root is None or pending is not None:
             raise _Decline
         self.fill()
-        return root, lines, self.exact
+        return root, self.all_lines
 
     def clean(self, row):
         """A continuation row without its comment and trailing spaces ('' for a blank or
@@ -239,12 +236,13 @@ class _Reader:
             row = _cut_comment(row)
         return row.rstrip(" ")
 
-    def value(self, rest, container, key, indent, i):
+    def value(self, rest, container, key, path, indent, i):
         """(value, next row) of the text after a key or a dash; a flow collection's value is
         filled in later (``fill``)."""
         first = rest[0]
         if first == "[" or first == "{":
             if rest.count("[") + rest.count("{") != rest.count("]") + rest.count("}"):
+                first_row = i
                 parts = [rest]
                 while True:  # the collection goes on over the next rows
                     if i >= len(self.rows):
@@ -257,7 +255,7 @@ class _Reader:
                     rest = "\n".join(parts)
                     if rest.count("[") + rest.count("{") == rest.count("]") + rest.count("}"):
                         break
-                self.exact = False
+                self.spans.append((path, first_row, i))
             if rest[-1] not in "]}":
                 raise _Decline  # text after the collection
             if "'" in rest or '"' in rest:
@@ -304,7 +302,7 @@ class _Reader:
             return
         # split() gives [text, word, text, word, ..., text]: joined by '"', every word quoted
         text = "[" + ",".join(self.flows) + "]"
-        if self.exact:
+        if not self.spans:
             text = '"'.join(_WORD.split(text))
         else:
             text = '"'.join(_WORD_ROWS.split(text)).replace("\n", " ")
@@ -317,3 +315,18 @@ class _Reader:
             raise _Decline  # a text held two collections ("[a], [b]")
         for (container, key), value in zip(self.slots, values):
             container[key] = value
+
+    def all_lines(self):
+        """{path: line}: the block rows' lines, and those of the values of each flow
+        collection over several rows, from PyYAML's composer on its rows alone."""
+        lines = dict(self.lines)
+        for path, first, end in self.spans:
+            row = self.rows[first - 1]
+            start = min(k for k in (row.find("["), row.find("{")) if k >= 0)  # keys hold no brackets
+            root, _ = yamlnodes.compose(" " * start + row[start:] + "\n" + "\n".join(self.rows[first:end]))
+            if root is None:  # not expected: the whole file's map, then
+                root, _ = yamlnodes.compose(self.text)
+                return {} if root is None else yamlnodes.line_map(root, tree=True)
+            for sub, line in yamlnodes.line_map(root, tree=True).items():
+                lines[path + sub if sub[:1] in ("", "[") else f"{path}.{sub}"] = line + first - 1
+        return lines
