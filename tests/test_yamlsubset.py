@@ -56,7 +56,7 @@ def compare(text):
     full, short = yamlnodes.to_data(root)[1], lines()
     for path, line in full.items():
         assert line_of(path, short) == line, path
-    reader = yamlsubset._Reader(text)
+    reader = yamlsubset._Reader(text.replace("\r\n", "\n"))  # as read() does
     reader.read()
     return "rows" if reader.spans else "one row"
 
@@ -133,7 +133,8 @@ components:
 
 DECLINED = {
     "tab": "a:\t1\n",
-    "carriage return": "a: 1\r\nb: 2\r\n",
+    "carriage return": "a: 1\rb: 2\r",
+    "carriage return in a row": "a: x\ry\n",
     "line separator": "a: x\u2028y\n",
     "byte-order mark": "\ufeffa: 1\n",
     "control character": "a: \x07\n",
@@ -200,6 +201,12 @@ def test_generated_products_read_as_pyyaml_reads_them(n, seed):
 @pytest.mark.parametrize("name", HAND)
 def test_hand_written_cases_read_as_pyyaml_reads_them(name):
     assert compare(HAND[name]) == ("rows" if name == "flow over rows" else "one row")
+
+
+@pytest.mark.parametrize("path", PRODUCTS, ids=lambda p: p.name)
+def test_rows_ending_in_cr_lf_read_as_pyyaml_reads_them(path):
+    assert compare(path.read_text().replace("\n", "\r\n")) == "rows"
+    assert compare(dump_product_text(load_product(path)).replace("\n", "\r\n")) == "one row"
 
 
 def test_hand_written_values_are_the_ones_yaml_1_1_gives():

@@ -20,7 +20,7 @@ The subset, line by line:
   ``.-/()+;=<>&*!|%~^$@``;
 - comment lines, and `` #`` comments on lines without quotes.
 
-Declined (the slow path reads, and reports, them): tabs, carriage returns, other line
+Rows may end in CR LF. Declined (the slow path reads, and reports, them): tabs, other line
 breaks, a byte-order mark, control characters, document markers and directives, anchors,
 aliases, tags, block scalars (``|``, ``>``), plain or quoted scalars over several lines,
 empty values, duplicate keys, keys that are not plain words, quotes in flow collections,
@@ -86,6 +86,8 @@ def read(text: str):
     """(data, lines) of YAML text in the subset, or None outside it. ``lines()`` gives the
     {path: line} map for ``problems.line_of``: every path gets the line ``yamlnodes``' map
     gives it (a flow collection on one row records its own line only, as there)."""
+    if "\r" in text:
+        text = text.replace("\r\n", "\n")  # one line break to YAML too; a lone CR stays odd
     if _ODD.search(text) is not None:
         return None
     try:
