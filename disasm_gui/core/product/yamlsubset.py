@@ -16,8 +16,8 @@ The subset, line by line:
 - after a key or a dash: a nested block on the next lines, or on the same line a plain
   scalar, a quoted one without escapes, or a flow collection (``[..]``, ``{..}``) that may
   go on over more lines; plain scalars inside flow collections are numbers (JSON's form) or
-  start with a letter or ``_`` and hold only letters, digits, ``_``, spaces and
-  ``.-/()+;=<>&*!|%~^$@``;
+  words: they start with a letter, ``_`` or a character past ASCII and hold only those,
+  digits, spaces and ``.-/()+;=<>&*!|%~^$@``;
 - comment lines, and `` #`` comments on lines without quotes.
 
 Rows may end in CR LF. Declined (the slow path reads, and reports, them): tabs, other line
@@ -52,10 +52,12 @@ _ODD = re.compile("[\x00-\x09\x0b-\x1f\x7f-\x9f\u2028\u2029\ud800-\udfff\ufeff\u
 _ROW = re.compile(r"^( *)(?:(- +)|(-)$)?(?:([A-Za-z_][A-Za-z0-9_.\-]*):(?: +|$))?(.*)$", re.M)
 _SINGLE = re.compile(r"'((?:[^']|'')*)'")
 _DOUBLE = re.compile(r'"([^"\\]*)"')
-# A plain scalar in block context starting with a letter or "_" (quotes may follow, as in
-# "it's"): YAML resolves it to text
-# unless it is one of the keywords below (no other implicit type starts with a letter).
-_WORDS = re.compile(r"[^\W\d][^:#\[\]{}\\]*")
+# The first character of a word: a letter, "_", or any other character past ASCII (no YAML
+# implicit type starts with one of those), written as its complement's few ranges.
+_FIRST = r"[^\x00-\x40\x5b-\x5e\x60\x7b-\x9f]"
+# A plain scalar in block context starting so (quotes may follow, as in "it's"): YAML
+# resolves it to text unless it is one of the keywords below.
+_WORDS = re.compile(_FIRST + r"[^:#\[\]{}\\]*")
 # Other plain scalars in block context (numbers and the like), typed by PyYAML's resolver.
 _OTHER = re.compile(r"[0-9+.~]|-[^ ]")
 _KEYWORDS = {
@@ -63,17 +65,20 @@ _KEYWORDS = {
     **dict.fromkeys(("false", "False", "FALSE", "no", "No", "NO", "off", "Off", "OFF"), False),
     **dict.fromkeys(("null", "Null", "NULL"), None),
 }
-# In the joined flow text: a plain word after an opening bracket, a comma or ": " (to be
-# quoted), then the keyword words (quoted by then) made JSON's true, false and null.
-_W = r"[\w.\-/()+;=<>&*!|%~^$@]"
-_WORD = re.compile(rf"(?:(?<=[\[{{,])|(?<=: )) *([^\W\d]{_W}*(?: +{_W}+)*)(?= *(?:[\]}},]|: ))")
+# In the joined flow text: a plain word after an opening bracket, a comma or a space (to
+# be quoted: a word after a space that is not after a delimiter leaves two values side by
+# side, which JSON refuses), then the keyword words (quoted by then) made JSON's true,
+# false and null. Checking the character before the first one, rather than looking behind
+# at every position, lets the search skip to the letters.
+_W = r"[^\x00-\x20\"#',:?\[\]\\`{}\x7f-\x9f]"  # letters, digits, !$%&()*+-./;<=>@^_|~, past ASCII
+_WORD = re.compile(rf"({_FIRST}(?<=[\[{{, ].){_W}*(?: +{_W}+)*)(?= *(?:[\]}},]|: ))")
 # The same when flow collections went on over several rows (joined by newlines): a key is
 # on one row; a value may go on over rows (each newline then reads as one space).
-_WORD_ROWS = re.compile(rf"(?:(?<=[\[{{,\n])|(?<=: )) *([^\W\d](?:{_W}*(?: +{_W}+)*(?= *: )"
+_WORD_ROWS = re.compile(rf"({_FIRST}(?<=[\[{{, \n].)(?:{_W}*(?: +{_W}+)*(?= *: )"
                         rf"|{_W}*(?:[ \n]+{_W}+)*(?=[ \n]*[\]}},])))")
-_TRUE = re.compile(r'"(?:true|True|TRUE|yes|Yes|YES|on|On|ON)"')
-_FALSE = re.compile(r'"(?:false|False|FALSE|no|No|NO|off|Off|OFF)"')
-_NULL = re.compile(r'"(?:null|Null|NULL)"')
+# (The look-ahead at the first letters first: a third faster over the quotes of every word.)
+_KEYWORD = re.compile('"(?=[' + "".join(sorted({w[0] for w in _KEYWORDS})) + '])(?:' + "|".join(_KEYWORDS) + ')"')
+_JSON_KEYWORDS = {f'"{word}"': json.dumps(value) for word, value in _KEYWORDS.items()}
 _BRACKETS = re.compile(r"[\[\]{}]")
 _MISSING = object()
 
@@ -88,8 +93,8 @@ def read(text: str):
     gives it (a flow collection on one row records its own line only, as there)."""
     if "\r" in text:
         text = text.replace("\r\n", "\n")  # one line break to YAML too; a lone CR stays odd
-    if _ODD.search(text) is not None:
-        return None
+    if not text.replace("\n", " ").isprintable() and _ODD.search(text) is not None:
+        return None  # (every odd character is one Python does not print: the quick test first)
     try:
         return _Reader(text).read()
     except (_Decline, ValueError, RecursionError):
@@ -218,8 +223,8 @@ class _Reader:
             if key in mapping or key in _KEYWORDS:
                 raise _Decline  # a duplicate, or a key YAML reads as true/false/null
             path = f"{top[2]}.{key}" if top[2] else key
-            mapping[key] = None
             if not rest:
+                mapping[key] = None  # its place in the key order, until its block is read
                 pending = (mapping, key, path, top[0])
                 continue
             lines[path] = i
@@ -243,7 +248,8 @@ class _Reader:
         filled in later (``fill``)."""
         first = rest[0]
         if first == "[" or first == "{":
-            if rest.count("[") + rest.count("{") != rest.count("]") + rest.count("}"):
+            opens = rest.count("[") + rest.count("{")
+            if opens != rest.count("]") + rest.count("}"):
                 first_row = i
                 parts = [rest]
                 while True:  # the collection goes on over the next rows
@@ -255,14 +261,14 @@ class _Reader:
                         raise _Decline  # a blank line (a line break in a value) or a dedent
                     parts.append(row.strip(" "))
                     rest = "\n".join(parts)
-                    if rest.count("[") + rest.count("{") == rest.count("]") + rest.count("}"):
+                    opens = rest.count("[") + rest.count("{")
+                    if opens == rest.count("]") + rest.count("}"):
                         break
                 self.spans.append((path, first_row, i))
             if rest[-1] not in "]}":
                 raise _Decline  # text after the collection
             if "'" in rest or '"' in rest:
                 raise _Decline
-            opens = rest.count("[") + rest.count("{")
             if opens > MAX_FLOW_DEPTH and _flow_depth(rest) > MAX_FLOW_DEPTH:
                 raise _Decline
             self.flows.append(rest)
@@ -308,7 +314,8 @@ class _Reader:
             text = '"'.join(_WORD.split(text))
         else:
             text = '"'.join(_WORD_ROWS.split(text)).replace("\n", " ")
-        text = _NULL.sub("null", _FALSE.sub("false", _TRUE.sub("true", text)))
+        if _KEYWORD.search(text) is not None:
+            text = _KEYWORD.sub(lambda m: _JSON_KEYWORDS[m.group()], text)
         try:
             values = json.loads(text, object_pairs_hook=_pairs, parse_constant=_refuse)
         except json.JSONDecodeError:
