@@ -7,7 +7,8 @@ Goals: a 1000-component product loads, with located problems, in <= 0.15 s; ``di
 validate products/minimal.yaml`` takes <= 0.15 s wall; saving a 1000-component product
 stays well under a second.
 
-Timed, each as the median of ``--runs`` runs:
+Timed, each as the median of ``--runs`` runs (this machine's speed changes about twofold
+from minute to minute: compare trees in turn, ``--tree``):
 
 - ``load``: ``core.loading.load_product`` (YAML, structure, SPEC §1 rules, arm check) of
   ``generate_product(1000, 0)`` saved to a file, in-process after one warm-up load;
@@ -67,6 +68,14 @@ def main() -> int:
         med, lo, hi = median_time(lambda: loading.load_product(path), args.runs)
         print(f"load {args.components} components ({size / 1e3:.0f} kB): median {med:.3f} s (min {lo:.3f}, max {hi:.3f})"
               f"  goal <= 0.150 s")
+        try:  # which reader read it (a tree from before yamlsubset has PyYAML only)
+            from disasm_gui.core.product import productfile, yamlsubset
+        except ImportError:
+            print("    read by PyYAML (this tree has no yamlsubset)")
+        else:
+            text = path.read_text()
+            by = "yamlsubset" if len(text) >= productfile.SUBSET_FROM_CHARS and yamlsubset.read(text) else "PyYAML"
+            print(f"    read by {by}")
 
         bad = Path(d) / "bad.yaml"
         text = path.read_text()
