@@ -248,7 +248,7 @@ _DATA = st.recursive(_SCALARS, lambda inner: st.one_of(
        flow=st.sampled_from([False, None, True]), width=st.sampled_from([20, 40, 100]),
        indent=st.sampled_from([2, 4]))
 def test_what_the_writers_dumper_writes_reads_as_pyyaml_reads_it(data, flow, width, indent):
-    text = yaml.dump(data, Dumper=productfile._Dumper, sort_keys=False, allow_unicode=True,
+    text = yaml.dump(data, Dumper=productfile._dumper(), sort_keys=False, allow_unicode=True,
                      default_flow_style=flow, width=width, indent=indent)
     compare(text)
 
@@ -307,13 +307,12 @@ def test_mutated_files_read_as_pyyaml_reads_them_or_are_declined():
 
 
 def _problems(text, monkeypatch, fast):
-    """(product, problems, read by the subset) of loading ``text`` through the subset
-    (whatever its size) or through PyYAML."""
+    """(product, problems, read by the subset) of loading ``text`` through the subset or,
+    the subset made to decline, through PyYAML."""
     read = yamlsubset.read
     used = []
     with monkeypatch.context() as m:
-        m.setattr(productfile, "SUBSET_FROM_CHARS", 0 if fast else 10**9)
-        m.setattr(yamlsubset, "read", lambda text: used.append(read(text)) or used[-1])
+        m.setattr(yamlsubset, "read", lambda text: used.append(read(text) if fast else None) or used[-1])
         product, problems = read_product(text, "p.yaml", str(ROOT / "products"))
     return product, problems, bool(used) and used[0] is not None
 
@@ -340,19 +339,23 @@ def test_loading_gives_the_same_problems_and_lines_either_way(path, monkeypatch)
     assert broken > 10  # broken products the subset read
 
 
-def test_large_files_are_read_by_the_subset_and_small_ones_by_pyyaml(tmp_path, monkeypatch):
-    read = yamlsubset.read
-    calls = []
-    monkeypatch.setattr(yamlsubset, "read", lambda text: calls.append(len(text)) or read(text))
-    small, large = tmp_path / "small.yaml", tmp_path / "large.yaml"
-    small.write_text(_generated(5, 1))
-    large.write_text(_generated(300, 3))
-    assert len(small.read_text()) < productfile.SUBSET_FROM_CHARS <= len(large.read_text())
-    load_product(small)
-    assert calls == []
-    assert load_product(large) == productfile.product_from_data(
-        yamlnodes.read_data(yamlnodes.compose(large.read_text())[0])[0], str(large), str(tmp_path))[0]
-    assert calls == [len(large.read_text())]
+def test_reading_a_product_in_the_subset_does_not_import_pyyaml(tmp_path):
+    """``disasm validate products/minimal.yaml`` must not pay for PyYAML's import (its
+    reader compiles a large character class); a save, or a file outside the subset, does."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from disasm_gui.core.loading import load_product, check_file\n"
+            "load_product(sys.argv[1])\n"
+            "print('yaml' in sys.modules)\n"
+            "check_file(sys.argv[2])\n"
+            "print('yaml' in sys.modules)\n")
+    outside = tmp_path / "outside.yaml"
+    outside.write_text("format: disasm-product/1\nname: &n x\n")  # an anchor: PyYAML reads it
+    out = subprocess.run([sys.executable, "-c", code, str(ROOT / "products" / "minimal.yaml"), str(outside)],
+                         capture_output=True, text=True, check=True, cwd=ROOT).stdout.split()
+    assert out == ["False", "True"]
 
 
 def test_the_odd_characters_are_the_complement_of_what_the_subset_reads():

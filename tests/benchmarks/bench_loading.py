@@ -69,13 +69,11 @@ def main() -> int:
         print(f"load {args.components} components ({size / 1e3:.0f} kB): median {med:.3f} s (min {lo:.3f}, max {hi:.3f})"
               f"  goal <= 0.150 s")
         try:  # which reader read it (a tree from before yamlsubset has PyYAML only)
-            from disasm_gui.core.product import productfile, yamlsubset
+            from disasm_gui.core.product import yamlsubset
         except ImportError:
             print("    read by PyYAML (this tree has no yamlsubset)")
         else:
-            text = path.read_text()
-            by = "yamlsubset" if len(text) >= productfile.SUBSET_FROM_CHARS and yamlsubset.read(text) else "PyYAML"
-            print(f"    read by {by}")
+            print(f"    read by {'yamlsubset' if yamlsubset.read(path.read_text()) else 'PyYAML'}")
 
         bad = Path(d) / "bad.yaml"
         text = path.read_text()

@@ -56,6 +56,11 @@ class ProductError(Exception):
         super().__init__("\n".join(str(p) for p in self.problems))
 
 
+def one_line(text) -> str:
+    """A message on one line: whitespace runs (PyYAML's snippets, newlines) become one space."""
+    return " ".join(str(text).split())
+
+
 def line_of(path: str, lines: dict) -> Optional[int]:
     """The line of ``path`` in a {path: line} map, or of its nearest recorded parent."""
     p = path

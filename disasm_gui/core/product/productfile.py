@@ -17,8 +17,6 @@ import gc
 import math
 from pathlib import Path
 
-import yaml
-
 from .model import (
     ARM,
     BOX,
@@ -41,14 +39,12 @@ from .model import (
     Tool,
     Union,
 )
-from .problems import Problem, ProductError
-from . import files, yamlnodes
+from .problems import Problem, ProductError, one_line
+from . import files, yamlsubset
 from .validation import plain_floats, validate_product
 
 FORMAT = "disasm-product/1"
-MAX_DEPTH = yamlnodes.MAX_DEPTH
 MAX_FILE_BYTES = 16 * 1024 * 1024  # a 1000-component product is about 0.3 MB
-SUBSET_FROM_CHARS = 32_000  # a 100-component product is about 27,000 characters
 
 TOP_KEYS = (
     "format", "name", "tools", "components", "fasteners", "subassemblies", "unions",
@@ -79,6 +75,8 @@ def parse_yaml(text, file=None):
     """Parse YAML text. Returns (data, lines, problems); data is None when it cannot be read.
 
     Tags, merge keys, alias bombs and deep nesting are refused (``yamlnodes``)."""
+    from . import yamlnodes
+
     root, problems = yamlnodes.compose(text, file)
     if root is None:
         return None, {}, problems
@@ -88,27 +86,24 @@ def parse_yaml(text, file=None):
 def _parse(text, file):
     """(data, problems, lines()) where lines() builds the {path: line} map on demand.
 
-    A large text in the subset of YAML that product files are written in is read by
-    ``yamlsubset`` (the same data and lines, without PyYAML's node tree); anything else by
-    PyYAML. Below ``SUBSET_FROM_CHARS`` PyYAML takes a few ms, less than importing
-    ``yamlsubset`` (its regular expressions and json, 5 ms) costs a command such as
-    ``disasm validate``."""
+    Text in the subset of YAML that product files are written in is read by ``yamlsubset``
+    (the same data and lines, without PyYAML's node tree, and without importing PyYAML:
+    ``disasm validate`` does not pay for it); anything else by PyYAML (``yamlnodes``)."""
     if isinstance(text, bytes):
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError:
             pass  # compose says where
-    fast = None
-    if isinstance(text, str) and len(text) >= SUBSET_FROM_CHARS:
-        from . import yamlsubset
-
+    if isinstance(text, str):
         try:
             fast = yamlsubset.read(text)
         except Exception:  # noqa: BLE001 - a slip of the fast reader must not lose a file PyYAML reads
             fast = None
-    if fast is not None:
-        data, lines = fast
-        return data, [], lines
+        if fast is not None:
+            data, lines = fast
+            return data, [], lines
+    from . import yamlnodes
+
     root, problems = yamlnodes.compose(text, file)
     if root is None:
         return None, problems, dict
@@ -585,7 +580,7 @@ def _read_product(text, file, base_dir, checks):
     except (RecursionError, MemoryError) as exc:  # pathological input: still a located problem
         return None, [Problem(f"the document cannot be read ({type(exc).__name__})", "", file)]
     except Exception as exc:  # noqa: BLE001 - the promise: a bad file is problems, never a traceback
-        return None, [Problem(f"the document cannot be read ({type(exc).__name__}: {yamlnodes.one_line(exc)})",
+        return None, [Problem(f"the document cannot be read ({type(exc).__name__}: {one_line(exc)})",
                               "", file)]
 
 
@@ -648,13 +643,20 @@ class _FlowMap(dict):
     """A mapping written in YAML flow style ({a: 1})."""
 
 
-class _Dumper(yaml.SafeDumper):
-    pass
+def _dumper():
+    """PyYAML's safe dumper writing ``_Flow``, ``_FlowMap`` and tuples in flow style. Made
+    when a save needs it: reading a product does not import PyYAML."""
+    import yaml
 
+    class Dumper(yaml.SafeDumper):
+        pass
 
-_Dumper.add_representer(_Flow, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", v, flow_style=True))
-_Dumper.add_representer(_FlowMap, lambda d, v: d.represent_mapping("tag:yaml.org,2002:map", v.items(), flow_style=True))
-_Dumper.add_representer(tuple, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", list(v), flow_style=True))
+    Dumper.add_representer(_Flow, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", v, flow_style=True))
+    Dumper.add_representer(_FlowMap, lambda d, v: d.represent_mapping("tag:yaml.org,2002:map", v.items(),
+                                                                     flow_style=True))
+    Dumper.add_representer(tuple, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", list(v),
+                                                                   flow_style=True))
+    return Dumper
 
 
 def _item_common(item, out):
@@ -770,10 +772,7 @@ def product_to_dict(product: Product) -> dict:
 
 
 def dump_product_text(product: Product) -> str:
-    return yaml.dump(
-        product_to_dict(product), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100,
-        default_flow_style=False,
-    )
+    return _dump_block(product_to_dict(product))
 
 
 def atomic_write_text(path, text: str) -> None:
@@ -783,8 +782,11 @@ def atomic_write_text(path, text: str) -> None:
 
 
 def _dump_block(value) -> str:
-    """A value in the fresh dump's style (for entries the minimal-diff writer adds)."""
-    return yaml.dump(value, Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100,
+    """A value in the fresh dump's style (a whole product, or the entries the minimal-diff
+    writer adds)."""
+    import yaml
+
+    return yaml.dump(value, Dumper=_dumper(), sort_keys=False, allow_unicode=True, width=100,
                      default_flow_style=False)
 
 
@@ -794,6 +796,8 @@ def _form_of(text, base_dir=None, unknown=None):
     writer then dumps afresh). ``unknown`` (a list) receives the paths of keys the product
     does not know (a misspelt key): a save keeps them as the user wrote them (they stay
     problems of the file, located, until the user fixes them)."""
+    from . import yamlnodes
+
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:

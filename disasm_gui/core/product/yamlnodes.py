@@ -22,7 +22,7 @@ import re
 import yaml
 from yaml.constructor import SafeConstructor
 
-from .problems import Problem
+from .problems import Problem, one_line
 
 MAX_DEPTH = 64
 MAX_ALIAS_VALUES = 100_000  # values repeated by aliases, all aliases together
@@ -78,11 +78,6 @@ Loader.add_implicit_resolver(
 _RESOLVER = yaml.resolver.Resolver()
 _RESOLVER.yaml_implicit_resolvers = Loader.yaml_implicit_resolvers
 _CONSTRUCTOR = SafeConstructor()
-
-
-def one_line(text) -> str:
-    """A message on one line: whitespace runs (PyYAML's snippets, newlines) become one space."""
-    return " ".join(str(text).split())
 
 
 def compose(text, file=None):

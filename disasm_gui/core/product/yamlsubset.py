@@ -37,10 +37,6 @@ from __future__ import annotations
 import json
 import re
 
-import yaml
-
-from . import yamlnodes
-
 MAX_BLOCK_DEPTH = 16
 MAX_FLOW_DEPTH = 16
 
@@ -58,7 +54,10 @@ _FIRST = r"[^\x00-\x40\x5b-\x5e\x60\x7b-\x9f]"
 # A plain scalar in block context starting so (quotes may follow, as in "it's"): YAML
 # resolves it to text unless it is one of the keywords below.
 _WORDS = re.compile(_FIRST + r"[^:#\[\]{}\\]*")
-# Other plain scalars in block context (numbers and the like), typed by PyYAML's resolver.
+# Numbers as JSON writes them: YAML 1.1 (with 1e-3 read as a number, as yamlnodes does)
+# reads them as the same int or float.
+_NUMBER = re.compile(r"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?")
+# Other plain scalars in block context (012, .inf, ~ and the like), typed by PyYAML's resolver.
 _OTHER = re.compile(r"[0-9+.~]|-[^ ]")
 _KEYWORDS = {
     **dict.fromkeys(("true", "True", "TRUE", "yes", "Yes", "YES", "on", "On", "ON"), True),
@@ -293,7 +292,13 @@ class _Reader:
             return value
         if _WORDS.fullmatch(text) is not None:
             value = _KEYWORDS.get(text, text)
+        elif _NUMBER.fullmatch(text) is not None:
+            value = int(text) if text.isdigit() or text[1:].isdigit() else float(text)
         elif _OTHER.match(text) is not None and not any(c in text for c in ":#[]{}'\"\\"):
+            import yaml
+
+            from . import yamlnodes
+
             tag = yamlnodes._RESOLVER.resolve(yaml.ScalarNode, text, (True, False))
             try:
                 value = yamlnodes._fast(yaml.ScalarNode(tag, text), 0, set())
@@ -328,6 +333,8 @@ class _Reader:
     def all_lines(self):
         """{path: line}: the block rows' lines, and those of the values of each flow
         collection over several rows, from PyYAML's composer on its rows alone."""
+        from . import yamlnodes
+
         lines = dict(self.lines)
         for path, first, end in self.spans:
             row = self.rows[first - 1]
