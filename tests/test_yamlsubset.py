@@ -366,3 +366,15 @@ def test_the_odd_characters_are_the_complement_of_what_the_subset_reads():
     complement = re.compile("[^\n\x20-\x7e\xa0-\u2027\u202a-\ud7ff\ue000-\ufefe\uff00-\ufffd\U00010000-\U0010ffff]")
     assert yamlsubset._ODD.findall(every) == complement.findall(every)
     assert "\t" in yamlsubset._ODD.findall(every) and "\n" not in yamlsubset._ODD.findall(every)
+
+
+def test_the_keyword_table_is_pyyamls_true_false_and_null_words():
+    """KEYWORDS (read by the subset and by yamlnodes' fast walk) against PyYAML's resolver
+    and constructor, and a few spellings that are text."""
+    loader = yaml.SafeLoader("")
+    for word, value in yamlsubset.KEYWORDS.items():
+        tag = yamlnodes._RESOLVER.resolve(yaml.ScalarNode, word, (True, False))
+        assert tag in (yamlnodes.BOOL, yamlnodes.NULL), word
+        assert loader.construct_object(yaml.ScalarNode(tag, word)) is value, word
+    for word in ("tRUE", "y", "n", "Yes!", "nul", "~"):
+        assert word not in yamlsubset.KEYWORDS

@@ -23,6 +23,7 @@ import yaml
 from yaml.constructor import SafeConstructor
 
 from .problems import Problem, one_line
+from .yamlsubset import KEYWORDS
 
 MAX_DEPTH = 64
 MAX_ALIAS_VALUES = 100_000  # values repeated by aliases, all aliases together
@@ -225,9 +226,6 @@ _SCALAR = yaml.ScalarNode
 _MAPPING = yaml.MappingNode
 _construct_int = _CONSTRUCTOR.construct_yaml_int
 _construct_float = _CONSTRUCTOR.construct_yaml_float
-_BOOLS = {"true": True, "True": True, "TRUE": True, "false": False, "False": False, "FALSE": False,
-          "yes": True, "Yes": True, "YES": True, "no": False, "No": False, "NO": False,
-          "on": True, "On": True, "ON": True, "off": False, "Off": False, "OFF": False}
 
 
 def _fast(node, depth, seen):
@@ -247,7 +245,7 @@ def _fast(node, depth, seen):
             except ValueError:
                 return _construct_float(node)
         if tag == BOOL:
-            return _BOOLS[node.value]
+            return KEYWORDS[node.value]  # (a bool's words are among them)
         if tag == NULL:
             return None
         raise _Unusual

@@ -52,14 +52,16 @@ _DOUBLE = re.compile(r'"([^"\\]*)"')
 # implicit type starts with one of those), written as its complement's few ranges.
 _FIRST = r"[^\x00-\x40\x5b-\x5e\x60\x7b-\x9f]"
 # A plain scalar in block context starting so (quotes may follow, as in "it's"): YAML
-# resolves it to text unless it is one of the keywords below.
+# resolves it to text unless it is one of the KEYWORDS.
 _WORDS = re.compile(_FIRST + r"[^:#\[\]{}\\]*")
 # Numbers as JSON writes them: YAML 1.1 (with 1e-3 read as a number, as yamlnodes does)
 # reads them as the same int or float.
 _NUMBER = re.compile(r"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?")
 # Other plain scalars in block context (012, .inf, ~ and the like), typed by PyYAML's resolver.
 _OTHER = re.compile(r"[0-9+.~]|-[^ ]")
-_KEYWORDS = {
+# YAML 1.1's true/false and null words, as PyYAML's resolver reads them (yamlnodes' fast
+# walk reads a bool with this table too).
+KEYWORDS = {
     **dict.fromkeys(("true", "True", "TRUE", "yes", "Yes", "YES", "on", "On", "ON"), True),
     **dict.fromkeys(("false", "False", "FALSE", "no", "No", "NO", "off", "Off", "OFF"), False),
     **dict.fromkeys(("null", "Null", "NULL"), None),
@@ -76,8 +78,8 @@ _WORD = re.compile(rf"({_FIRST}(?<=[\[{{, ].){_W}*(?: +{_W}+)*)(?= *(?:[\]}},]|:
 _WORD_ROWS = re.compile(rf"({_FIRST}(?<=[\[{{, \n].)(?:{_W}*(?: +{_W}+)*(?= *: )"
                         rf"|{_W}*(?:[ \n]+{_W}+)*(?=[ \n]*[\]}},])))")
 # (The look-ahead at the first letters first: a third faster over the quotes of every word.)
-_KEYWORD = re.compile('"(?=[' + "".join(sorted({w[0] for w in _KEYWORDS})) + '])(?:' + "|".join(_KEYWORDS) + ')"')
-_JSON_KEYWORDS = {f'"{word}"': json.dumps(value) for word, value in _KEYWORDS.items()}
+_KEYWORD = re.compile('"(?=[' + "".join(sorted({w[0] for w in KEYWORDS})) + '])(?:' + "|".join(KEYWORDS) + ')"')
+_JSON_KEYWORDS = {f'"{word}"': json.dumps(value) for word, value in KEYWORDS.items()}
 _BRACKETS = re.compile(r"[\[\]{}]")
 _MISSING = object()
 
@@ -219,7 +221,7 @@ class _Reader:
             elif not key or not top[3]:
                 raise _Decline  # not "key: value" where a mapping wants one
             mapping = top[1]
-            if key in mapping or key in _KEYWORDS:
+            if key in mapping or key in KEYWORDS:
                 raise _Decline  # a duplicate, or a key YAML reads as true/false/null
             path = f"{top[2]}.{key}" if top[2] else key
             if not rest:
@@ -291,7 +293,7 @@ class _Reader:
         if value is not _MISSING:
             return value
         if _WORDS.fullmatch(text) is not None:
-            value = _KEYWORDS.get(text, text)
+            value = KEYWORDS.get(text, text)
         elif _NUMBER.fullmatch(text) is not None:
             value = int(text) if text.isdigit() or text[1:].isdigit() else float(text)
         elif _OTHER.match(text) is not None and not any(c in text for c in ":#[]{}'\"\\"):
