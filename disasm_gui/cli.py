@@ -598,6 +598,7 @@ def main(argv=None) -> int:
         sys.stdout.flush()  # a full disk shows here, not after the exit status is decided
         return status
     except KeyboardInterrupt:
+        forget_handled_interrupt()
         print("disasm: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # the reader went away (| head): quietly stop, as cat does
@@ -614,9 +615,19 @@ def program() -> None:
     try:
         status = main()
     except KeyboardInterrupt:  # in the instant between main's own guard and the next line
+        forget_handled_interrupt()
         status = 130
     _ignore_late_sigint()
     sys.exit(status)
+
+
+def forget_handled_interrupt() -> None:
+    """Tell Python that the KeyboardInterrupt just caught was handled. When one comes out of
+    code Python ran from a string (``exec``/``eval`` of text: a dataclass being made, a
+    namedtuple, as modules import), CPython notes it as unhandled, and when the program was
+    started as ``python -m disasm_gui.cli`` it then ends the process with SIGINT (status -2)
+    after the exit status 130 was chosen. Evaluating a string clears that note."""
+    eval("None")
 
 
 def _ignore_late_sigint() -> None:

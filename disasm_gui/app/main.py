@@ -87,12 +87,13 @@ def offer_recovery(window, store) -> bool:
 def main(argv=None) -> int:
     """The app; Ctrl+C while it starts (the Qt imports take a while) ends it with
     'disasm-gui: interrupted' and exit 130, as the command line does, not a traceback."""
-    from ..cli import _restore_sigint
+    from ..cli import _restore_sigint, forget_handled_interrupt
 
     try:
         _restore_sigint()
         return _main(argv)
     except KeyboardInterrupt:
+        forget_handled_interrupt()
         print("disasm-gui: interrupted", file=sys.stderr)
         return 130
 

@@ -1,0 +1,64 @@
+"""Ctrl+C ends ``disasm`` and ``disasm-gui`` with "interrupted" and status 130, also when the
+KeyboardInterrupt comes out of code Python runs from a string (``exec``/``eval`` of text, as
+``dataclass`` and ``namedtuple`` do while modules import) and the program was started with
+``python -m``: CPython then notes the interrupt as unhandled and, unless told otherwise, kills
+the process with SIGINT (status -2) after the program chose 130. CI saw it once in the hostile
+corpus (SIGINT 0.8 s after numpy starts loading); here the interrupt is put inside such code."""
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+# The command's work, replaced by code run from a string that interrupts itself.
+INTERRUPTED_IN_TEXT = """
+import os, signal
+
+def interrupted_in_text(*args, **kwargs):
+    exec("os.kill(os.getpid(), signal.SIGINT)\\nfor _ in range(10 ** 8): pass",
+         {"os": os, "signal": signal})
+    return 0
+"""
+
+PROGRAMS = {
+    "disasm": INTERRUPTED_IN_TEXT + textwrap.dedent("""
+        import sys
+        import disasm_gui.cli as cli
+        cli._run = interrupted_in_text
+        sys.argv = ["disasm", "validate", "no-such-file.yaml"]
+        cli.program()
+    """),
+    "disasm-gui": INTERRUPTED_IN_TEXT + textwrap.dedent("""
+        import sys
+        import disasm_gui.app.main as app
+        app._main = interrupted_in_text
+        sys.exit(app.main([]))
+    """),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PROGRAMS))
+def test_interrupt_inside_text_code_run_as_module_exits_130(tmp_path, name):
+    (tmp_path / "interrupted_program.py").write_text(PROGRAMS[name])
+    out = subprocess.run([sys.executable, "-m", "interrupted_program"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 130, (out.returncode, out.stderr)
+    assert out.stderr == f"{name}: interrupted\n"
+
+
+def test_python_itself_kills_the_process_without_being_told(tmp_path):
+    """The behaviour the programs guard against is real on this Python: the same module,
+    without the programs' handling, ends with -2 although it asked for 130."""
+    code = INTERRUPTED_IN_TEXT + textwrap.dedent("""
+        import sys
+        try:
+            interrupted_in_text()
+        except KeyboardInterrupt:
+            pass
+        sys.exit(130)
+    """)
+    (tmp_path / "bare_program.py").write_text(code)
+    out = subprocess.run([sys.executable, "-m", "bare_program"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == -2, (out.returncode, out.stderr)
