@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .core.interrupts import caused_by_interrupt, held as interrupts_held
 
 # What a command needs is imported inside it (``disasm validate`` must not pay for numpy,
 # OpenCV or Pinocchio), and ``main`` runs every import under its KeyboardInterrupt guard.
@@ -598,16 +599,26 @@ def main(argv=None) -> int:
         sys.stdout.flush()  # a full disk shows here, not after the exit status is decided
         return status
     except KeyboardInterrupt:
-        forget_handled_interrupt()
-        print("disasm: interrupted", file=sys.stderr)
-        return 130
+        return _interrupted()
     except BrokenPipeError:  # the reader went away (| head): quietly stop, as cat does
         _silence_stdout()
         return EXIT_OK
     except OSError as exc:  # standard output on a full disk, a closed descriptor
+        if caused_by_interrupt(exc):
+            return _interrupted()
         _silence_stdout()
         print(f"disasm: cannot write to standard output: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
+    except Exception as exc:
+        if caused_by_interrupt(exc):  # a Ctrl+C that Python wrapped (in a RuntimeError, as a class was made)
+            return _interrupted()
+        raise
+
+
+def _interrupted() -> int:
+    forget_handled_interrupt()
+    print("disasm: interrupted", file=sys.stderr)
+    return 130
 
 
 def program() -> None:
@@ -673,24 +684,13 @@ NATIVE_IMPORTS = {
 
 def _import_native(names) -> None:
     import importlib
-    import signal
 
-    held = []
-    try:
-        previous = signal.signal(signal.SIGINT, lambda signum, frame: held.append(signum))
-    except ValueError:  # not the main thread: nothing to hold back
-        previous = None
-    try:
+    with interrupts_held():
         for name in names:
             try:
                 importlib.import_module(name)
             except ImportError:
                 pass  # the command's own import says what is missing
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
-    if held:
-        raise KeyboardInterrupt
 
 
 def _run(args) -> int:

@@ -13,8 +13,8 @@ CORE = ROOT / "disasm_gui" / "core"
 # subject -> the core subjects and top-level modules it may import
 ALLOWED = {
     "product": {"product"},
-    "planning": {"planning", "product", "progress", "numbacache"},
-    "servo": {"servo", "product", "progress", "geometry", "numbacache"},
+    "planning": {"planning", "product", "progress", "numbacache", "interrupts"},
+    "servo": {"servo", "product", "progress", "geometry", "numbacache", "interrupts"},
     "geometry": {"geometry", "product", "progress"},
 }
 FORBIDDEN_EVERYWHERE = ("PySide6", "shiboken6", "pyqtgraph", "disasm_gui.app")

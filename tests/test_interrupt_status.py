@@ -62,3 +62,79 @@ def test_python_itself_kills_the_process_without_being_told(tmp_path):
     out = subprocess.run([sys.executable, "-m", "bare_program"], cwd=tmp_path, capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == -2, (out.returncode, out.stderr)
+
+
+def test_interrupt_wrapped_by_python_as_a_class_is_made_exits_130(tmp_path):
+    """A Ctrl+C inside a ``__set_name__`` (as a dataclass field is made while a module imports)
+    reaches the program as a RuntimeError on Python 3.11 (its cause the KeyboardInterrupt):
+    still "interrupted" and 130, no traceback."""
+    program = textwrap.dedent("""
+        import sys
+        import disasm_gui.cli as cli
+
+        class Field:
+            def __set_name__(self, owner, name):
+                raise KeyboardInterrupt
+
+        def made_while_interrupted(*args, **kwargs):
+            class Shape:
+                placement = Field()
+            return 0
+
+        cli._run = made_while_interrupted
+        sys.argv = ["disasm", "validate", "no-such-file.yaml"]
+        cli.program()
+    """)
+    (tmp_path / "wrapped_program.py").write_text(program)
+    out = subprocess.run([sys.executable, "-m", "wrapped_program"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=60)
+    assert (out.returncode, out.stderr) == (130, "disasm: interrupted\n")
+
+
+def test_a_command_error_that_is_not_an_interrupt_is_not_called_one(tmp_path):
+    program = textwrap.dedent("""
+        import sys
+        import disasm_gui.cli as cli
+
+        def broken(*args, **kwargs):
+            raise RuntimeError("a bug")
+
+        cli._run = broken
+        sys.argv = ["disasm", "validate", "no-such-file.yaml"]
+        cli.program()
+    """)
+    (tmp_path / "broken_program.py").write_text(program)
+    out = subprocess.run([sys.executable, "-m", "broken_program"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 1
+    assert out.stderr.rstrip().endswith("RuntimeError: a bug")
+
+
+def test_numba_loading_the_servo_kernel_finishes_before_ctrl_c_acts(tmp_path):
+    """A SIGINT while ``kernel.load()`` has numba make its dispatchers waits: all six are made
+    (the kernel is loaded, not half of it) and the KeyboardInterrupt comes after."""
+    pytest.importorskip("numba")
+    program = textwrap.dedent("""
+        import os, signal
+        import numba
+        from disasm_gui.core.servo import kernel
+
+        real, made = numba.njit, []
+
+        def njit(*args, **kwargs):
+            if not made:
+                os.kill(os.getpid(), signal.SIGINT)
+            made.append(1)
+            return real(*args, **kwargs)
+
+        numba.njit = njit
+        try:
+            kernel.load()
+            print("not interrupted")
+        except KeyboardInterrupt:
+            print("interrupted after", len(made), kernel.loaded())
+    """)
+    (tmp_path / "loading_program.py").write_text(program)
+    out = subprocess.run([sys.executable, "-m", "loading_program"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120)
+    assert out.stdout == "interrupted after 6 True\n", out.stdout + out.stderr

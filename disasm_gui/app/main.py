@@ -88,14 +88,19 @@ def main(argv=None) -> int:
     """The app; Ctrl+C while it starts (the Qt imports take a while) ends it with
     'disasm-gui: interrupted' and exit 130, as the command line does, not a traceback."""
     from ..cli import _restore_sigint, forget_handled_interrupt
+    from ..core.interrupts import caused_by_interrupt
 
     try:
         _restore_sigint()
         return _main(argv)
+    except Exception as exc:
+        if not caused_by_interrupt(exc):  # a Ctrl+C that Python wrapped (in a RuntimeError, as a class was made)
+            raise
     except KeyboardInterrupt:
-        forget_handled_interrupt()
-        print("disasm-gui: interrupted", file=sys.stderr)
-        return 130
+        pass
+    forget_handled_interrupt()
+    print("disasm-gui: interrupted", file=sys.stderr)
+    return 130
 
 
 def _main(argv=None) -> int:

@@ -11,5 +11,6 @@ Subjects, one package each; imports run one way (tests/test_architecture.py enfo
 
 At the top, modules that compose subjects or serve all of them: ``progress`` (the state
 object of long work), ``loading`` (product file + the arm check), ``document`` (the open
-document: product, undo stack, servo costs).
+document: product, undo stack, servo costs), ``interrupts`` (Ctrl+C held back while numba
+loads a kernel).
 """

@@ -384,6 +384,11 @@ def cases() -> list:
         c.append(Case(f"signals: SIGINT {delay} s after numpy starts loading", "signals",
                       lambda tmp: ["costs", str(DESKTOP)], expect=(0, 130),
                       sigint_after=("numpy", delay)))
+    # the plan command: its servo costs have numba read the kernels from its cache too
+    for delay in (0.3, 0.7):
+        c.append(Case(f"signals: SIGINT {delay} s after numpy starts loading, plan", "signals",
+                      lambda tmp: ["plan", str(DESKTOP), "--target", "ram1"], expect=(0, 130),
+                      sigint_after=("numpy", delay)))
     return c
 
 

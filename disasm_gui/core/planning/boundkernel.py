@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from .. import numbacache
+from .. import interrupts, numbacache
 
 MAX_TOOLS = 8  # the change DP keeps 2^n_tools values per node
 _compiled = {}  # name -> numba dispatcher, filled by load()
@@ -62,15 +62,16 @@ def load() -> bool:
         if loaded():
             return True
         try:
-            import numba
+            with interrupts.held():  # Ctrl+C waits for numba, in the main thread (core/interrupts.py)
+                import numba
 
-            def jit(f):
-                # numba's on-disk cache (core/numbacache.py finds it); where it has no place
-                # (RuntimeError) the Python DPs run
-                return numba.njit(cache=True, nogil=True)(f)
+                def jit(f):
+                    # numba's on-disk cache (core/numbacache.py finds it); where it has no place
+                    # (RuntimeError) the Python DPs run
+                    return numba.njit(cache=True, nogil=True)(f)
 
-            ready = {"changes": jit(_change_bound), "tools": jit(_tool_bounds)}
-            _warm_up(ready)
+                ready = {"changes": jit(_change_bound), "tools": jit(_tool_bounds)}
+                _warm_up(ready)
         except Exception as exc:  # numba missing or unusable: the Python DPs run
             _failed.append(f"{type(exc).__name__}: {exc}")
             return False

@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from .. import numbacache
+from .. import interrupts, numbacache
 from .robotgeometry import joint_motion
 
 _compiled = {}  # name -> numba dispatcher, filled by load()
@@ -71,19 +71,20 @@ def load() -> bool:
     if loaded():
         return True
     try:
-        import numba
+        with interrupts.held():  # Ctrl+C waits for numba (core/interrupts.py)
+            import numba
 
-        def jit(f):
-            # numba's on-disk cache (core/numbacache.py finds it); where it has no place
-            # (RuntimeError) the numpy checks run instead
-            return numba.njit(cache=True, nogil=True)(f)
+            def jit(f):
+                # numba's on-disk cache (core/numbacache.py finds it); where it has no place
+                # (RuntimeError) the numpy checks run instead
+                return numba.njit(cache=True, nogil=True)(f)
 
-        g = globals()
-        g["_depth"] = jit(_depth)  # the callee first: numba binds it
-        _compiled["centres"] = jit(_shape_centres)
-        _compiled["collisions"] = jit(_collision_candidates)
-        _compiled["occlusions"] = jit(_occlusions)
-        _warm_up()  # compiled (or read from the cache) now, with the types of every later call
+            g = globals()
+            g["_depth"] = jit(_depth)  # the callee first: numba binds it
+            _compiled["centres"] = jit(_shape_centres)
+            _compiled["collisions"] = jit(_collision_candidates)
+            _compiled["occlusions"] = jit(_occlusions)
+            _warm_up()  # compiled (or read from the cache) now, with the types of every later call
     except Exception as exc:  # numba missing or unusable: the numpy checks run
         _failed.append(f"{type(exc).__name__}: {exc}")
         _compiled.clear()

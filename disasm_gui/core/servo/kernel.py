@@ -30,7 +30,7 @@ import numpy as np
 
 import importlib.util
 
-from .. import numbacache
+from .. import interrupts, numbacache
 
 _compiled = {}  # name -> numba dispatcher, filled by load()
 _failed = []  # why numba could not be used in this process
@@ -65,19 +65,20 @@ def load() -> bool:
     if loaded():
         return True
     try:
-        import numba
+        with interrupts.held():  # Ctrl+C waits for numba (core/interrupts.py)
+            import numba
 
-        def jit(f):  # error_model="numpy": a division by zero gives inf (the kernel never divides
-            # by zero: C's diagonal is > 0, and Z > 0 is checked first) instead of a check per division
-            try:  # numba's on-disk cache (core/numbacache.py finds it); none where it has no place
-                return numba.njit(cache=True, nogil=True, error_model="numpy")(f)
-            except RuntimeError:
-                return numba.njit(nogil=True, error_model="numpy")(f)
+            def jit(f):  # error_model="numpy": a division by zero gives inf (the kernel never divides
+                # by zero: C's diagonal is > 0, and Z > 0 is checked first) instead of a check per division
+                try:  # numba's on-disk cache (core/numbacache.py finds it); none where it has no place
+                    return numba.njit(cache=True, nogil=True, error_model="numpy")(f)
+                except RuntimeError:
+                    return numba.njit(nogil=True, error_model="numpy")(f)
 
-        g = globals()
-        for name in ("_cholesky", "_gram", "_gram_solve", "_least_squares", "_step_trajectory"):
-            g[name] = jit(g[name])  # callees first: numba binds them when it compiles their callers
-        _compiled["batch"] = jit(_step_batch)
+            g = globals()
+            for name in ("_cholesky", "_gram", "_gram_solve", "_least_squares", "_step_trajectory"):
+                g[name] = jit(g[name])  # callees first: numba binds them when it compiles their callers
+            _compiled["batch"] = jit(_step_batch)
     except Exception as exc:  # numba missing or unusable: the numpy loop runs
         _failed.append(f"{type(exc).__name__}: {exc}")
         return False
@@ -494,5 +495,10 @@ class Batch:
     def step(self, order: np.ndarray, chunk: int, arena: Arena) -> int:
         """One round: the trajectories ``order`` (indices), each up to ``chunk`` more steps,
         into ``arena`` until it is full; returns how many of ``order`` were stepped."""
-        return _compiled["batch"](order, chunk, self.q, self.k, self.status, self.first, self.samples, self.info,
-                                  arena.uv, arena.wv, arena.wr, arena.pose, arena.q, arena.v, *self._inputs)
+        batch = _compiled["batch"]
+        args = (order, chunk, self.q, self.k, self.status, self.first, self.samples, self.info,
+                arena.uv, arena.wv, arena.wr, arena.pose, arena.q, arena.v, *self._inputs)
+        if batch.signatures:
+            return batch(*args)
+        with interrupts.held():  # the first call: numba reads the kernel from its cache (core/interrupts.py)
+            return batch(*args)
