@@ -38,11 +38,16 @@ PROGRAMS = {
 }
 
 
+def run_as_module(folder, name: str, code: str, timeout=60):
+    """``code`` run as ``python -m <name>`` (the form CPython ends with SIGINT), from ``folder``."""
+    (folder / f"{name}.py").write_text(code)
+    return subprocess.run([sys.executable, "-m", name], cwd=folder, capture_output=True, text=True,
+                          timeout=timeout)
+
+
 @pytest.mark.parametrize("name", sorted(PROGRAMS))
 def test_interrupt_inside_text_code_run_as_module_exits_130(tmp_path, name):
-    (tmp_path / "interrupted_program.py").write_text(PROGRAMS[name])
-    out = subprocess.run([sys.executable, "-m", "interrupted_program"], cwd=tmp_path,
-                         capture_output=True, text=True, timeout=60)
+    out = run_as_module(tmp_path, "interrupted_program", PROGRAMS[name])
     assert out.returncode == 130, (out.returncode, out.stderr)
     assert out.stderr == f"{name}: interrupted\n"
 
@@ -58,9 +63,7 @@ def test_python_itself_kills_the_process_without_being_told(tmp_path):
             pass
         sys.exit(130)
     """)
-    (tmp_path / "bare_program.py").write_text(code)
-    out = subprocess.run([sys.executable, "-m", "bare_program"], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=60)
+    out = run_as_module(tmp_path, "bare_program", code)
     assert out.returncode == -2, (out.returncode, out.stderr)
 
 
@@ -85,9 +88,7 @@ def test_interrupt_wrapped_by_python_as_a_class_is_made_exits_130(tmp_path):
         sys.argv = ["disasm", "validate", "no-such-file.yaml"]
         cli.program()
     """)
-    (tmp_path / "wrapped_program.py").write_text(program)
-    out = subprocess.run([sys.executable, "-m", "wrapped_program"], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=60)
+    out = run_as_module(tmp_path, "wrapped_program", program)
     assert (out.returncode, out.stderr) == (130, "disasm: interrupted\n")
 
 
@@ -103,9 +104,7 @@ def test_a_command_error_that_is_not_an_interrupt_is_not_called_one(tmp_path):
         sys.argv = ["disasm", "validate", "no-such-file.yaml"]
         cli.program()
     """)
-    (tmp_path / "broken_program.py").write_text(program)
-    out = subprocess.run([sys.executable, "-m", "broken_program"], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=60)
+    out = run_as_module(tmp_path, "broken_program", program)
     assert out.returncode == 1
     assert out.stderr.rstrip().endswith("RuntimeError: a bug")
 
@@ -134,7 +133,5 @@ def test_numba_loading_the_servo_kernel_finishes_before_ctrl_c_acts(tmp_path):
         except KeyboardInterrupt:
             print("interrupted after", len(made), kernel.loaded())
     """)
-    (tmp_path / "loading_program.py").write_text(program)
-    out = subprocess.run([sys.executable, "-m", "loading_program"], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=120)
+    out = run_as_module(tmp_path, "loading_program", program, timeout=120)
     assert out.stdout == "interrupted after 6 True\n", out.stdout + out.stderr
