@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .core.interrupts import caused_by_interrupt, held as interrupts_held
+from .core.interrupts import caused_by_interrupt, forget_handled_interrupt, held as interrupts_held
 
 # What a command needs is imported inside it (``disasm validate`` must not pay for numpy,
 # OpenCV or Pinocchio), and ``main`` runs every import under its KeyboardInterrupt guard.
@@ -630,15 +630,6 @@ def program() -> None:
         status = 130
     _ignore_late_sigint()
     sys.exit(status)
-
-
-def forget_handled_interrupt() -> None:
-    """Tell Python that the KeyboardInterrupt just caught was handled. When one comes out of
-    code Python ran from a string (``exec``/``eval`` of text: a dataclass being made, a
-    namedtuple, as modules import), CPython notes it as unhandled, and when the program was
-    started as ``python -m disasm_gui.cli`` it then ends the process with SIGINT (status -2)
-    after the exit status 130 was chosen. Evaluating a string clears that note."""
-    eval("None")
 
 
 def _ignore_late_sigint() -> None:

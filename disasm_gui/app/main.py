@@ -87,8 +87,8 @@ def offer_recovery(window, store) -> bool:
 def main(argv=None) -> int:
     """The app; Ctrl+C while it starts (the Qt imports take a while) ends it with
     'disasm-gui: interrupted' and exit 130, as the command line does, not a traceback."""
-    from ..cli import _restore_sigint, forget_handled_interrupt
-    from ..core.interrupts import caused_by_interrupt
+    from ..cli import _restore_sigint
+    from ..core.interrupts import caused_by_interrupt, forget_handled_interrupt
 
     try:
         _restore_sigint()

@@ -10,7 +10,8 @@ Python's own handler is in place: under any other handler (the app's, a test's, 
 ``held()``) it changes nothing.
 
 ``caused_by_interrupt`` tells an error that a KeyboardInterrupt became (Python wraps one raised
-in a class's ``__set_name__``, as a dataclass field is made, in a RuntimeError) from others.
+in a class's ``__set_name__``, as a dataclass field is made, in a RuntimeError) from others;
+``forget_handled_interrupt`` is what the programs call once they have caught one.
 Imports nothing of the core.
 """
 from __future__ import annotations
@@ -46,3 +47,12 @@ def caused_by_interrupt(exc: BaseException) -> bool:
         seen.add(id(exc))
         exc = exc.__cause__ or exc.__context__
     return False
+
+
+def forget_handled_interrupt() -> None:
+    """Tell Python that the KeyboardInterrupt just caught was handled. When one comes out of
+    code Python ran from a string (``exec``/``eval`` of text: a dataclass being made, a
+    namedtuple, as modules import), CPython notes it as unhandled, and when the program was
+    started as ``python -m disasm_gui.cli`` it then ends the process with SIGINT (status -2)
+    after the exit status 130 was chosen. Evaluating a string clears that note."""
+    eval("None")
