@@ -166,8 +166,10 @@ def test_cli_time_limits_bound_slow_servo_runs(tmp_path):
     assert out.returncode == 0, out.stderr
     assert "cut short by the time limit" in out.stdout and "ram1/gripper" in out.stdout
 
+    # 0.5 s, as for costs: with 1 s a fast machine used up the servo's 1,000,000-sample budget
+    # (servo.SAMPLE_BUDGET) first, and its trajectories stopped with sample_limit, not cut short
     start = time.monotonic()
-    out = disasm("plan", slow, "--target", "ram1", "--time-limit", "1")
+    out = disasm("plan", slow, "--target", "ram1", "--time-limit", "0.5")
     assert time.monotonic() - start < 60  # a guard against a hang, not a speed measurement
     assert out.returncode in (0, 3) and "Traceback" not in out.stderr, out.stderr
     assert "servo trajectories cut short" in out.stderr and "/screwdriver" in out.stderr
